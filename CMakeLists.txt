@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(hitf_sim VERSION 0.1.0 LANGUAGES C CXX)
+
+# HITF-Sim: a headless MuJoCo harness for identity-conditioned desk tidying.
+# One library target per module; modules depend downward only:
+#   hitf_common  <- hitf_sim  <- (later modules)  <- hitf (CLI)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(HITF_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HITF_BUILD_BENCH "Build the Google Benchmark binary" ON)
+
+find_package(mujoco 2.2 REQUIRED CONFIG)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(nlohmann_json 3.11 REQUIRED)
+
+# Paths the binaries use to find shipped data when run from the build tree.
+set(HITF_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+
+add_subdirectory(src/common)
+add_subdirectory(sim)
+add_subdirectory(src/app)
+
+if(HITF_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(HITF_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,104 @@
+#include <fstream>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "sim/sim.h"
+
+namespace hitf::sim {
+namespace {
+
+void WriteImage(const std::filesystem::path& path, const cv::Mat& img) {
+  if (!cv::imwrite(path.string(), img)) throw std::runtime_error("cannot write " + path.string());
+}
+
+void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+// a stable, well-spread colour per label id (0 stays black)
+cv::Vec3b LabelColor(int id) {
+  if (id == 0) return {0, 0, 0};
+  uint32_t h = uint32_t(id) * 2654435761u;
+  h ^= h >> 15;
+  return {uint8_t(64 + (h & 0xBF)), uint8_t(64 + ((h >> 8) & 0xBF)), uint8_t(64 + ((h >> 16) & 0xBF))};
+}
+
+}  // namespace
+
+void WriteNpy(const cv::Mat& mat, const std::filesystem::path& path) {
+  if (mat.type() != CV_32FC1 || !mat.isContinuous()) throw std::invalid_argument("WriteNpy needs a continuous CV_32FC1");
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(mat.rows) + ", " +
+                       std::to_string(mat.cols) + "), }";
+  // magic (6) + version (2) + header length (2) + header, padded with spaces to a multiple of 64
+  const size_t total = 10 + header.size() + 1;
+  header.append((64 - total % 64) % 64, ' ');
+  header.push_back('\n');
+  std::ofstream out(path, std::ios::binary);
+  const char magic[] = "\x93NUMPY\x01\x00";
+  out.write(magic, 8);
+  const uint16_t len = uint16_t(header.size());
+  const char len_le[2] = {char(len & 0xFF), char(len >> 8)};
+  out.write(len_le, 2);
+  out.write(header.data(), std::streamsize(header.size()));
+  out.write(reinterpret_cast<const char*>(mat.data), std::streamsize(mat.total() * sizeof(float)));
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels, const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
+  if (!frame.rgb.empty()) {
+    cv::Mat bgr;
+    cv::cvtColor(frame.rgb, bgr, cv::COLOR_RGB2BGR);
+    WriteImage(dir / "rgb.png", bgr);
+  }
+  if (!frame.depth_m.empty()) {
+    cv::Mat mm;
+    frame.depth_m.convertTo(mm, CV_16UC1, 1000.0);  // saturates at 65.535 m
+    WriteImage(dir / "depth.png", mm);
+    WriteNpy(frame.depth_m, dir / "depth.npy");
+  }
+  if (!frame.labels.empty()) {
+    cv::Mat color(frame.labels.size(), CV_8UC3);
+    for (int r = 0; r < color.rows; ++r) {
+      for (int c = 0; c < color.cols; ++c) color.at<cv::Vec3b>(r, c) = LabelColor(frame.labels.at<int>(r, c));
+    }
+    WriteImage(dir / "seg.png", color);
+    nlohmann::json seg = nlohmann::json::object();
+    std::vector<int> pixels(labels.size(), 0);
+    for (int r = 0; r < frame.labels.rows; ++r) {
+      for (int c = 0; c < frame.labels.cols; ++c) {
+        const int id = frame.labels.at<int>(r, c);
+        if (id >= 0 && id < int(pixels.size())) ++pixels[id];
+      }
+    }
+    for (size_t i = 0; i < labels.size(); ++i) seg["labels"][std::to_string(i)] = labels[i];
+    for (size_t i = 0; i < labels.size(); ++i) {
+      if (pixels[i]) seg["pixels"][labels[i]] = pixels[i];
+    }
+    seg["encoding"] = "seg.png colours are per label id; the ids themselves are in labels";
+    WriteText(dir / "seg.json", seg.dump(2) + "\n");
+  }
+  const CameraIntrinsics& k = frame.camera.intrinsics;
+  const Eigen::Matrix4d t = frame.camera.T_world_cam.matrix();
+  nlohmann::json cam;
+  cam["camera"] = frame.camera.name;
+  cam["width"] = k.width;
+  cam["height"] = k.height;
+  cam["K"] = {{k.fx, 0.0, k.cx}, {0.0, k.fy, k.cy}, {0.0, 0.0, 1.0}};
+  for (int r = 0; r < 4; ++r) cam["T_world_cam"].push_back({t(r, 0), t(r, 1), t(r, 2), t(r, 3)});
+  cam["znear_m"] = k.znear_m;
+  cam["zfar_m"] = k.zfar_m;
+  cam["fovy_deg"] = k.fovy_deg;
+  cam["sim_time_s"] = frame.sim_time_s;
+  cam["conventions"] = "OpenCV camera frame (x right, y down, z forward); pixel centres at integer (u, v); "
+                       "depth is metres along z, 0 = no return; T_world_cam maps camera to world coordinates";
+  WriteText(dir / "camera.json", cam.dump(2) + "\n");
+}
+
+}  // namespace hitf::sim

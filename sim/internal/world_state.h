@@ -1,0 +1,42 @@
+// The World's private state, shared by world.cc and renderer.cc.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "sim/internal/mujoco_raii.h"
+#include "sim/sim.h"
+
+namespace hitf::sim {
+
+/// Ids of every named element the project uses, looked up once when the model is built; the
+/// lookup fails with InputError naming the missing element.
+struct SceneIds {
+  std::array<int, 6> arm_joints{}, arm_actuators{};
+  int gripper_actuator = -1, finger_left_joint = -1, finger_right_joint = -1;
+  int user_body = -1, user_mocap = -1, face_texture = -1, desk_top_geom = -1;
+  std::map<std::string, int> cameras;  // manifest camera name -> camera id
+  std::vector<int> object_bodies;      // in build order
+  std::vector<int> object_qpos;        // qpos address of each object's free joint
+
+  static SceneIds FromModel(const mjModel* m, const SceneManifest& manifest,
+                            const std::vector<std::string>& object_names);
+};
+
+struct World::State {
+  SceneManifest manifest;
+  ObjectLibrary library;
+  uint64_t seed = 0;
+  std::string mjcf;
+  internal::ModelPtr model;
+  internal::DataPtr data;
+  SceneIds ids;
+  std::vector<std::string> object_names;
+  std::vector<std::string> labels;  // segmentation labels
+  std::vector<int> geom_label;      // geom id -> label index
+  LightingPreset lighting;
+  bool user_present = true;
+  uint64_t face_revision = 0;
+};
+
+}  // namespace hitf::sim

@@ -1,0 +1,191 @@
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+#include <mujoco/mujoco.h>
+
+#include "sim/internal/gl_context.h"
+#include "sim/internal/world_state.h"
+
+namespace hitf::sim {
+
+GlBackend ParseGlBackend(std::string_view name) {
+  if (name == "auto") return GlBackend::kAuto;
+  if (name == "egl") return GlBackend::kEgl;
+  if (name == "osmesa") return GlBackend::kOsmesa;
+  if (name == "none") return GlBackend::kNone;
+  throw InputError("--gl", "gl", "unknown GL backend '" + std::string(name) + "' (valid: auto, egl, osmesa, none)");
+}
+
+std::string_view GlBackendName(GlBackend backend) {
+  switch (backend) {
+    case GlBackend::kAuto: return "auto";
+    case GlBackend::kEgl: return "egl";
+    case GlBackend::kOsmesa: return "osmesa";
+    case GlBackend::kNone: return "none";
+  }
+  return "none";
+}
+
+GlBackend GlBackendFromEnvironment(GlBackend fallback) {
+  const char* env = std::getenv("HITF_GL");
+  if (!env || !*env) return fallback;
+  try {
+    return ParseGlBackend(env);
+  } catch (const InputError&) {
+    throw InputError("HITF_GL", "HITF_GL", "unknown GL backend '" + std::string(env) + "' (valid: auto, egl, osmesa, none)");
+  }
+}
+
+struct Renderer::State {
+  GlBackend backend = GlBackend::kNone;
+  std::string description;
+  const mjModel* model = nullptr;  // the World model this renderer is bound to
+  std::unique_ptr<internal::GlContext> gl;
+  std::unique_ptr<internal::VisScene> scene;
+  std::unique_ptr<internal::RenderContext> context;
+  mjvOption option;
+  mjvCamera camera;
+  uint64_t face_revision = ~0ull;
+  std::vector<unsigned char> rgb_buffer;
+  std::vector<float> depth_buffer;
+};
+
+Renderer::Renderer(std::unique_ptr<State> state) : state_(std::move(state)) {}
+Renderer::~Renderer() {
+  // MuJoCo's GL objects must be freed with the context current
+  if (state_->gl) state_->gl->MakeCurrent();
+  state_->context.reset();
+  state_->scene.reset();
+}
+
+std::unique_ptr<Renderer> Renderer::Create(const World& world, GlBackend requested) {
+  const mjModel* m = world.state_->model.get();
+  auto st = std::make_unique<State>();
+  st->model = m;
+  mjv_defaultOption(&st->option);
+  mjv_defaultCamera(&st->camera);
+  st->camera.type = mjCAMERA_FIXED;
+  if (requested != GlBackend::kNone) {
+    try {
+      st->gl = internal::CreateGlContext(requested, m->vis.global.offwidth, m->vis.global.offheight);
+    } catch (const std::runtime_error& e) {
+      if (requested != GlBackend::kAuto) throw;
+      st->description = std::string("none (no GL context: ") + e.what() + ")";
+    }
+  }
+  if (st->gl) {
+    st->backend = st->gl->backend();
+    st->description = st->gl->description();
+    st->scene = std::make_unique<internal::VisScene>(m, 2000);
+    st->context = std::make_unique<internal::RenderContext>(m);
+    mjr_setBuffer(mjFB_OFFSCREEN, st->context->get());
+    if (st->context->get()->currentBuffer != mjFB_OFFSCREEN) {
+      throw std::runtime_error("the GL context has no offscreen framebuffer");
+    }
+  } else if (st->description.empty()) {
+    st->description = "none (physics only)";
+  }
+  return std::unique_ptr<Renderer>(new Renderer(std::move(st)));
+}
+
+GlBackend Renderer::backend() const { return state_->backend; }
+const std::string& Renderer::description() const { return state_->description; }
+
+Frame Renderer::Render(const World& world, std::string_view camera_name, const RenderRequest& request) {
+  const World::State& ws = *world.state_;
+  if (ws.model.get() != state_->model) throw std::logic_error("Renderer used with a World it was not created for");
+  Frame frame;
+  frame.camera = world.Camera(camera_name);
+  frame.sim_time_s = ws.data->time;
+  if (!state_->gl || !(request.rgb || request.depth || request.segmentation)) return frame;
+
+  State& st = *state_;
+  if (!st.gl->MakeCurrent()) throw std::runtime_error("cannot make the GL context current");
+  const mjModel* m = st.model;
+  mjrContext* con = st.context->get();
+  mjvScene* scn = st.scene->get();
+  if (st.face_revision != world.face_texture_revision()) {
+    mjr_uploadTexture(m, con, ws.ids.face_texture);
+    st.face_revision = world.face_texture_revision();
+  }
+  st.camera.fixedcamid = ws.ids.cameras.at(frame.camera.name);
+  // mjv_updateScene only reads mjData here (no perturbation, no profiler figures)
+  mjv_updateScene(m, const_cast<mjData*>(ws.data.get()), &st.option, nullptr, &st.camera, mjCAT_ALL, scn);
+
+  // lighting preset: scene lights scaled and tinted, the headlight set
+  const LightingPreset& lp = ws.lighting;
+  for (int i = 0; i < scn->nlight; ++i) {
+    mjvLight& l = scn->lights[i];
+    for (int c = 0; c < 3; ++c) {
+      if (l.headlight) {
+        l.ambient[c] = float(lp.headlight_ambient);
+        l.diffuse[c] = float(lp.headlight_diffuse) * lp.tint[c];
+        l.specular[c] = float(0.3 * lp.headlight_diffuse);
+      } else {
+        l.ambient[c] *= float(lp.light_scale) * lp.tint[c];
+        l.diffuse[c] *= float(lp.light_scale) * lp.tint[c];
+        l.specular[c] *= float(lp.light_scale);
+      }
+    }
+  }
+
+  const int w = frame.camera.intrinsics.width, h = frame.camera.intrinsics.height;
+  const mjrRect viewport{0, 0, w, h};
+  st.rgb_buffer.resize(size_t(w) * h * 3);
+  st.depth_buffer.resize(size_t(w) * h);
+
+  if (request.rgb || request.depth) {
+    scn->flags[mjRND_SEGMENT] = 0;
+    scn->flags[mjRND_IDCOLOR] = 0;
+    mjr_render(viewport, scn, con);
+    mjr_readPixels(request.rgb ? st.rgb_buffer.data() : nullptr, request.depth ? st.depth_buffer.data() : nullptr,
+                   viewport, con);
+    if (request.rgb) {
+      frame.rgb.create(h, w, CV_8UC3);
+      for (int r = 0; r < h; ++r) {  // GL rows are bottom-up
+        std::memcpy(frame.rgb.ptr(r), st.rgb_buffer.data() + size_t(h - 1 - r) * w * 3, size_t(w) * 3);
+      }
+    }
+    if (request.depth) {
+      // MuJoCo 2.2's depth buffer is non-linear in [0, 1]: depth = near / (1 - d (1 - near / far))
+      const double znear = frame.camera.intrinsics.znear_m, zfar = frame.camera.intrinsics.zfar_m;
+      const double k = 1.0 - znear / zfar;
+      frame.depth_m.create(h, w, CV_32FC1);
+      for (int r = 0; r < h; ++r) {
+        const float* src = st.depth_buffer.data() + size_t(h - 1 - r) * w;
+        float* dst = frame.depth_m.ptr<float>(r);
+        for (int c = 0; c < w; ++c) dst[c] = src[c] >= 1.0f ? 0.0f : float(znear / (1.0 - src[c] * k));
+      }
+    }
+  }
+
+  if (request.segmentation) {
+    scn->flags[mjRND_SEGMENT] = 1;
+    scn->flags[mjRND_IDCOLOR] = 1;
+    mjr_render(viewport, scn, con);
+    scn->flags[mjRND_SEGMENT] = 0;
+    scn->flags[mjRND_IDCOLOR] = 0;
+    mjr_readPixels(st.rgb_buffer.data(), nullptr, viewport, con);
+    // each pixel's colour encodes (index into scn->geoms) + 1; map it to a label
+    std::vector<int> geom_to_label(scn->ngeom + 1, 0);
+    for (int i = 0; i < scn->ngeom; ++i) {
+      const mjvGeom& g = scn->geoms[i];
+      if (g.objtype == mjOBJ_GEOM && g.segid >= 0 && g.segid < scn->ngeom) {
+        geom_to_label[g.segid + 1] = world.LabelOfGeom(g.objid);
+      }
+    }
+    frame.labels.create(h, w, CV_32SC1);
+    for (int r = 0; r < h; ++r) {
+      const unsigned char* src = st.rgb_buffer.data() + size_t(h - 1 - r) * w * 3;
+      int* dst = frame.labels.ptr<int>(r);
+      for (int c = 0; c < w; ++c) {
+        const int id = src[3 * c] | (src[3 * c + 1] << 8) | (src[3 * c + 2] << 16);
+        dst[c] = id < int(geom_to_label.size()) ? geom_to_label[id] : 0;
+      }
+    }
+  }
+  return frame;
+}
+
+}  // namespace hitf::sim

@@ -1,0 +1,360 @@
+// hitf_sim: the MuJoCo adapter. Scene manifests and the object library (data), the World (model +
+// state built from a manifest, a chosen object set and a seed; ground truth), and the offscreen
+// Renderer (EGL / OSMesa / none) producing RGB-D + segmentation Frames with intrinsics and pose.
+//
+// This is the only module that includes MuJoCo headers; this header only forward-declares the
+// MuJoCo types so that users of the module do not see them. Frames: world z up, metres; camera
+// frames follow OpenCV (x right, y down, z forward). Threading: a World and a Renderer are used
+// from one thread at a time; a Renderer's GL context is current on the thread that renders.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "common/common.h"
+
+struct mjModel_;
+struct mjData_;
+
+namespace hitf::sim {
+
+// ---------------------------------------------------------------------------------------------
+// MuJoCo version
+
+/// The MuJoCo library version string ("2.2.2").
+std::string MujocoVersion();
+/// Throws std::runtime_error if the MuJoCo headers this was built with differ from the library
+/// loaded at run time (they must match exactly).
+void CheckMujocoVersion();
+/// Routes MuJoCo's warnings to stderr (instead of stdout and MUJOCO_LOG.TXT) and turns its fatal
+/// errors into a one-line message and exit code 3 (instead of a "press Enter" prompt). Sets
+/// process-wide MuJoCo hooks: call it from main() only.
+void InstallMujocoMessageHandlers();
+
+// ---------------------------------------------------------------------------------------------
+// Vocabularies and the object library
+
+using Rgb = std::array<float, 3>;
+
+/// How a material renders and its friction against the desk (assets/vocab/materials.json).
+struct MaterialLook {
+  std::string name;
+  float specular = 0.5f, shininess = 0.5f, reflectance = 0.f, alpha = 1.f;
+  double friction = 0.8;
+};
+
+/// One primitive of an object, in the object frame (origin at the footprint centre on the desk,
+/// z up, metres). `size` holds MuJoCo half-sizes; `color` is resolved to a colour name.
+struct ObjectPart {
+  std::string geom_type;  // box | cylinder | capsule | sphere | ellipsoid
+  std::array<double, 3> size{};
+  std::array<double, 3> pos_m{};
+  std::array<double, 3> euler_deg{};
+  std::string color;     // a colour name from the vocabulary
+  std::string material;  // a material name from the vocabulary
+};
+
+/// Ground truth of one library object: its attributes and its build.
+struct ObjectInfo {
+  std::string name, category, color, accent_color, shape, material, function;
+  double mass_kg = 0;
+  std::array<double, 3> size_m{};  // full extents of the object's box at rest (x, y, z)
+  std::vector<ObjectPart> parts;
+  /// Radius of the object's footprint circle on the desk (half the xy diagonal), metres.
+  double FootprintRadius() const;
+  /// The attributes as key/value pairs (category, color, shape, material, function).
+  std::map<std::string, std::string> Attributes() const;
+};
+
+/// The object library and its vocabularies, loaded from scenes/objects/library.json and
+/// assets/vocab/{colors,materials}.json. Loading validates everything (unknown category, colour or
+/// material; bad part) and throws InputError naming the file and field.
+class ObjectLibrary {
+ public:
+  static ObjectLibrary Load(const std::filesystem::path& library_json,
+                            const std::filesystem::path& vocab_dir);
+  /// The shipped library under DataRoot().
+  static ObjectLibrary LoadDefault();
+
+  const std::vector<ObjectInfo>& objects() const { return objects_; }
+  /// nullptr if there is no such object.
+  const ObjectInfo* Find(std::string_view name) const;
+  /// Throws InputError (listing close names) if there is no such object.
+  const ObjectInfo& Get(std::string_view name) const;
+  const std::map<std::string, Rgb>& colors() const { return colors_; }
+  const std::map<std::string, MaterialLook>& materials() const { return materials_; }
+  const std::filesystem::path& source() const { return source_; }
+
+ private:
+  std::vector<ObjectInfo> objects_;
+  std::map<std::string, Rgb> colors_;
+  std::map<std::string, MaterialLook> materials_;
+  std::filesystem::path source_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Scene manifests
+
+/// One lettered desk region (a cell of the 3 x 3 grid), world frame.
+struct DeskRegion {
+  char letter = '?';
+  Eigen::Vector2d center_xy_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d min_xy_m = Eigen::Vector2d::Zero(), max_xy_m = Eigen::Vector2d::Zero();
+};
+
+/// The desk top and its lettered region grid (defined once, in the scene manifest).
+struct Desk {
+  Eigen::Vector2d center_xy_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d size_xy_m = Eigen::Vector2d(1.0, 0.7);
+  double top_z_m = 0.75;
+  std::vector<DeskRegion> regions;  // in letter order
+
+  /// The paper's letter_to_coord map: region letter -> centre on the desk top (x, y, top_z).
+  std::map<char, Eigen::Vector3d> LetterToCoord() const;
+  /// The region containing (x, y), or std::nullopt if the point is off the desk top.
+  std::optional<char> RegionAt(double x_m, double y_m) const;
+  /// The region with this letter; nullptr if there is none.
+  const DeskRegion* Region(char letter) const;
+  bool Contains(double x_m, double y_m, double margin_m = 0) const;
+};
+
+/// A named lighting preset: scene lights scaled and tinted, headlight levels set.
+struct LightingPreset {
+  std::string name;
+  double light_scale = 1.0;
+  double headlight_ambient = 0.25, headlight_diffuse = 0.35;
+  Rgb tint{1, 1, 1};
+};
+
+/// An object of a scene's default set; a missing pose is sampled from the seed.
+struct ObjectPlacement {
+  std::string name;
+  std::optional<Eigen::Vector2d> xy_m;  // on the desk top, world frame
+  std::optional<double> yaw_deg;
+};
+
+/// A scene: the MJCF it is built from plus the data the harness needs about it. Loaded from
+/// scenes/NAME.json; paths inside are relative to the manifest's folder.
+struct SceneManifest {
+  std::string name, description;
+  std::filesystem::path manifest_path, mjcf_path;
+  Desk desk;
+  std::map<std::string, std::array<int, 2>> camera_sizes;  // camera name -> width, height
+  std::map<std::string, LightingPreset> lighting_presets;
+  std::string default_lighting = "bright";
+  std::array<double, 6> arm_home_deg{};
+  double gripper_open_m = 0.04;
+  Eigen::Vector3d user_seat_xyz_m = Eigen::Vector3d::Zero(), user_away_xyz_m = Eigen::Vector3d(3, 3, 0);
+  std::vector<ObjectPlacement> objects;
+
+  /// Reads and validates a manifest (unknown keys rejected). Throws InputError.
+  static SceneManifest FromJsonFile(const std::filesystem::path& path);
+  /// Resolves `--scene NAME|PATH`: a name of a shipped scene, a manifest .json path, or an MJCF
+  /// .xml path (which then replaces desk_default's MJCF). Throws InputError listing the shipped
+  /// scene names when nothing matches.
+  static SceneManifest Resolve(std::string_view name_or_path);
+  /// Names of the shipped scenes (scenes/*.json under DataRoot()).
+  static std::vector<std::string> ShippedSceneNames();
+  /// The JSON form (as written into result files).
+  nlohmann::json ToJson() const;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Faces
+
+/// How the seated user's face looks; painted into the face texture by World::SetFaceAppearance.
+struct FaceAppearance {
+  uint64_t seed = 0;  // small per-user variation of feature placement
+  Rgb skin{0.87f, 0.72f, 0.60f};
+  std::string hair = "short";  // short | long | bald
+  Rgb hair_color{0.2f, 0.1f, 0.05f};
+  bool glasses = false;
+};
+
+/// Paints a face texture (RGB, 8-bit, square, row 0 at the top of the face). Deterministic.
+cv::Mat PaintFace(const FaceAppearance& face, int size_px);
+
+// ---------------------------------------------------------------------------------------------
+// The world
+
+/// What to build: a manifest's objects (or a chosen subset/superset) at given or sampled poses.
+struct WorldOptions {
+  uint64_t seed = 0;
+  /// Objects to place; empty means the manifest's default set. Poses left empty are sampled
+  /// collision-free on the desk from the seed.
+  std::vector<ObjectPlacement> objects;
+  std::string lighting;        // empty: the manifest's default preset
+  double settle_s = 0.3;       // physics time to let objects come to rest after building
+  bool user_present = true;
+};
+
+/// Ground truth of one object.
+struct ObjectState {
+  std::string name;
+  Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // body origin (footprint centre)
+  Eigen::Quaterniond orientation_world = Eigen::Quaterniond::Identity();
+  double yaw_rad = 0;
+  std::optional<char> region;  // the desk region under the object, if it is on the desk top
+  bool on_desk = false;        // resting on the desk top (within 3 cm of its surface)
+  bool upright = false;        // object z axis within 30 degrees of world z
+};
+
+/// Intrinsics of a pinhole camera (OpenCV convention: pixel centres at integer coordinates,
+/// cx = (width - 1) / 2), plus MuJoCo's clipping planes in metres.
+struct CameraIntrinsics {
+  int width = 0, height = 0;
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  double znear_m = 0, zfar_m = 0;
+  double fovy_deg = 0;
+  Eigen::Matrix3d K() const;
+};
+
+/// A camera's intrinsics and pose (T_world_cam maps OpenCV camera coordinates to world).
+struct CameraModel {
+  std::string name;
+  CameraIntrinsics intrinsics;
+  Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+};
+
+/// Back-projects pixel (u, v) at metric depth `depth_m` (along the optical axis) into camera
+/// coordinates (OpenCV frame).
+Eigen::Vector3d Deproject(const CameraIntrinsics& k, double u, double v, double depth_m);
+/// Projects a camera-frame point to pixel coordinates (u, v).
+Eigen::Vector2d Project(const CameraIntrinsics& k, const Eigen::Vector3d& p_cam);
+
+/// A built scene: owns the MuJoCo model and data. Build fails with InputError on bad input
+/// (unknown object, unplaceable layout, MJCF error with MuJoCo's message, missing named element).
+/// Same manifest, options and seed give the same model and the same state after any number of
+/// steps. Move-only.
+class World {
+ public:
+  static World Build(const SceneManifest& manifest, const ObjectLibrary& library,
+                     const WorldOptions& options = {});
+  World(World&&) noexcept;
+  World& operator=(World&&) noexcept;
+  ~World();
+
+  /// Raw MuJoCo access for sim-level code and tests (never null).
+  const mjModel_* model() const;
+  mjData_* data();
+  const mjData_* data() const;
+
+  const SceneManifest& manifest() const;
+  const ObjectLibrary& library() const;
+  /// The generated MJCF the model was compiled from (for inspection and bug reports).
+  const std::string& mjcf() const;
+  uint64_t seed() const;
+
+  /// Advances physics by `steps` timesteps. Returns false if MuJoCo reported a warning
+  /// (instability, contact buffer full); the state is still valid.
+  bool Step(int steps = 1);
+  double time_s() const;
+  double timestep_s() const;
+
+  /// Names of the objects in the scene, in build order.
+  std::vector<std::string> ObjectNames() const;
+  /// Ground truth of every object / of one (throws InputError for an unknown name).
+  std::vector<ObjectState> ObjectStates() const;
+  ObjectState ObjectStateOf(std::string_view name) const;
+  /// Teleports an object to (x, y) on the desk top with a yaw, at rest.
+  void SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, double yaw_rad);
+
+  /// Switches the lighting preset (takes effect on the next rendered frame). Throws InputError
+  /// naming the valid presets.
+  void SetLighting(std::string_view preset);
+  const LightingPreset& lighting() const;
+
+  /// Puts the user in the seat or takes them away (out of every camera's view).
+  void SetUserPresent(bool present);
+  bool user_present() const;
+  /// Repaints the face texture; renderers upload it before their next frame.
+  void SetFaceAppearance(const FaceAppearance& face);
+  /// Increments whenever the face texture changes (renderers compare it to re-upload).
+  uint64_t face_texture_revision() const;
+
+  /// The intrinsics and current pose of a named camera (throws InputError naming valid cameras).
+  CameraModel Camera(std::string_view name) const;
+  std::vector<std::string> CameraNames() const;
+
+  /// Segmentation labels: index 0 is "background"; then "floor", "desk", "arm", "user",
+  /// "room", then each object's name. Stable for the lifetime of the World.
+  const std::vector<std::string>& SegmentationLabels() const;
+  /// The label index of a MuJoCo geom id (0 when unlabelled).
+  int LabelOfGeom(int geom_id) const;
+
+ private:
+  struct State;
+  explicit World(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+  friend class Renderer;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Rendering
+
+/// GL backends. kAuto tries EGL (GPU device, then Mesa surfaceless), then OSMesa, then none.
+enum class GlBackend { kAuto, kEgl, kOsmesa, kNone };
+/// "auto" | "egl" | "osmesa" | "none"; throws InputError for anything else.
+GlBackend ParseGlBackend(std::string_view name);
+std::string_view GlBackendName(GlBackend backend);
+/// The backend named by $HITF_GL, or `fallback` when it is unset.
+GlBackend GlBackendFromEnvironment(GlBackend fallback = GlBackend::kAuto);
+
+/// What to read back for a frame.
+struct RenderRequest {
+  bool rgb = true;
+  bool depth = true;
+  bool segmentation = false;
+};
+
+/// One camera frame. Images are row 0 at the top; empty when not requested (or backend none).
+struct Frame {
+  CameraModel camera;
+  double sim_time_s = 0;
+  cv::Mat rgb;      // CV_8UC3, RGB channel order
+  cv::Mat depth_m;  // CV_32FC1, metres along the optical axis; 0 where nothing was hit
+  cv::Mat labels;   // CV_32SC1, index into World::SegmentationLabels()
+};
+
+/// An offscreen renderer bound to one World's model. Backend none renders nothing (frames carry
+/// only the camera model). A process uses one GL library: after EGL has been chosen, OSMesa
+/// cannot be (and vice versa); Create throws std::runtime_error then, and when a requested
+/// backend cannot start.
+class Renderer {
+ public:
+  static std::unique_ptr<Renderer> Create(const World& world, GlBackend requested);
+  ~Renderer();
+
+  GlBackend backend() const;
+  /// e.g. "egl (surfaceless): llvmpipe (LLVM 15.0.6, 256 bits)".
+  const std::string& description() const;
+  /// Renders `camera` of `world` (which must be the World this renderer was created for).
+  Frame Render(const World& world, std::string_view camera, const RenderRequest& request = {});
+
+ private:
+  struct State;
+  explicit Renderer(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
+
+/// Writes a frame as rgb.png, depth.png (uint16 millimetres), depth.npy (float32 metres),
+/// seg.png (colourised), seg.json (label id -> name) and camera.json (K, T_world_cam, size,
+/// clipping planes) into `dir` (created if needed). Files for parts the frame lacks are skipped.
+/// Throws std::runtime_error if a file cannot be written.
+void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels,
+                     const std::filesystem::path& dir);
+
+/// Writes a float32 matrix as a NumPy .npy file (C order).
+void WriteNpy(const cv::Mat& mat_32f, const std::filesystem::path& path);
+
+}  // namespace hitf::sim

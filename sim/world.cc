@@ -1,0 +1,486 @@
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <cstdio>
+#include <cstring>
+
+#include <mujoco/mujoco.h>
+#include <opencv2/imgproc.hpp>
+
+#include "sim/internal/world_state.h"
+
+namespace hitf::sim {
+namespace {
+
+constexpr char kObjectsMarker[] = "<!-- hitf:objects -->";
+constexpr char kAssetsMarker[] = "<!-- hitf:assets -->";
+constexpr double kDeg = M_PI / 180.0;
+
+std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open MJCF file");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Fmt(double v) {
+  std::ostringstream s;
+  s.precision(9);
+  s << v;
+  return s.str();
+}
+
+double PartVolume(const ObjectPart& p) {
+  const auto& s = p.size;
+  if (p.geom_type == "box") return 8 * s[0] * s[1] * s[2];
+  if (p.geom_type == "cylinder") return M_PI * s[0] * s[0] * 2 * s[1];
+  if (p.geom_type == "capsule") return M_PI * s[0] * s[0] * 2 * s[1] + 4.0 / 3.0 * M_PI * std::pow(s[0], 3);
+  if (p.geom_type == "ellipsoid") return 4.0 / 3.0 * M_PI * s[0] * s[1] * s[2];
+  return 4.0 / 3.0 * M_PI * std::pow(s[0], 3);
+}
+
+std::string MaterialName(const std::string& object, const ObjectPart& p) {
+  return "obj/" + object + "/" + p.color + "_" + p.material;
+}
+
+// materials for one object's parts (one per distinct colour/material pair)
+std::string ObjectAssetsXml(const ObjectInfo& info, const ObjectLibrary& lib) {
+  std::ostringstream xml;
+  std::vector<std::string> seen;
+  for (const auto& p : info.parts) {
+    const std::string name = MaterialName(info.name, p);
+    if (std::find(seen.begin(), seen.end(), name) != seen.end()) continue;
+    seen.push_back(name);
+    const Rgb& c = lib.colors().at(p.color);
+    const MaterialLook& look = lib.materials().at(p.material);
+    xml << "    <material name=\"" << name << "\" rgba=\"" << c[0] << " " << c[1] << " " << c[2] << " "
+        << look.alpha << "\" specular=\"" << look.specular << "\" shininess=\"" << look.shininess
+        << "\" reflectance=\"" << look.reflectance << "\"/>\n";
+  }
+  return xml.str();
+}
+
+// a free body for one object: its origin at the footprint centre, resting on the desk top
+std::string ObjectBodyXml(const ObjectInfo& info, const ObjectLibrary& lib, const Eigen::Vector3d& pos,
+                          double yaw_rad) {
+  double total_volume = 0;
+  for (const auto& p : info.parts) total_volume += PartVolume(p);
+  std::ostringstream xml;
+  xml << "    <body name=\"obj/" << info.name << "\" pos=\"" << Fmt(pos.x()) << " " << Fmt(pos.y()) << " "
+      << Fmt(pos.z()) << "\" euler=\"0 0 " << Fmt(yaw_rad / kDeg) << "\">\n";
+  xml << "      <freejoint name=\"obj/" << info.name << "\"/>\n";
+  for (size_t i = 0; i < info.parts.size(); ++i) {
+    const ObjectPart& p = info.parts[i];
+    const double mass = info.mass_kg * PartVolume(p) / total_volume;
+    const double friction = lib.materials().at(p.material).friction;
+    xml << "      <geom name=\"obj/" << info.name << "/" << i << "\" type=\"" << p.geom_type << "\" size=\"";
+    const size_t n = p.geom_type == "box" || p.geom_type == "ellipsoid" ? 3 : p.geom_type == "sphere" ? 1 : 2;
+    for (size_t k = 0; k < n; ++k) xml << (k ? " " : "") << Fmt(p.size[k]);
+    xml << "\" pos=\"" << Fmt(p.pos_m[0]) << " " << Fmt(p.pos_m[1]) << " " << Fmt(p.pos_m[2]) << "\"";
+    if (p.euler_deg != std::array<double, 3>{0, 0, 0}) {
+      xml << " euler=\"" << Fmt(p.euler_deg[0]) << " " << Fmt(p.euler_deg[1]) << " " << Fmt(p.euler_deg[2]) << "\"";
+    }
+    xml << " mass=\"" << Fmt(mass) << "\" friction=\"" << Fmt(friction) << " 0.005 0.0001\" condim=\"4\""
+        << " material=\"" << MaterialName(info.name, p) << "\"/>\n";
+  }
+  xml << "    </body>\n";
+  return xml.str();
+}
+
+struct PlacedObject {
+  const ObjectInfo* info;
+  Eigen::Vector2d xy;
+  double yaw;
+};
+
+// fixed poses first, then collision-free samples on the desk top from the layout RNG
+std::vector<PlacedObject> LayOut(const SceneManifest& manifest, const ObjectLibrary& lib,
+                                 const std::vector<ObjectPlacement>& wanted, uint64_t seed) {
+  const std::string where = manifest.manifest_path.string();
+  std::mt19937_64 rng(SubSeed(seed, "world.layout"));
+  std::vector<PlacedObject> placed(wanted.size());
+  std::vector<bool> done(wanted.size(), false);
+  constexpr double kClearance = 0.01;
+  const Desk& desk = manifest.desk;
+  for (size_t i = 0; i < wanted.size(); ++i) {
+    const ObjectInfo& info = lib.Get(wanted[i].name);
+    for (size_t j = 0; j < i; ++j) {
+      if (wanted[j].name == wanted[i].name) {
+        throw InputError(where, "objects", "object '" + wanted[i].name + "' is listed twice");
+      }
+    }
+    placed[i].info = &info;
+    placed[i].yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : 0.0;
+    if (wanted[i].xy_m) {
+      placed[i].xy = *wanted[i].xy_m;
+      if (!desk.Contains(placed[i].xy.x(), placed[i].xy.y())) {
+        throw InputError(where, "objects", "pose of '" + info.name + "' is off the desk top");
+      }
+      done[i] = true;
+    }
+  }
+  for (size_t i = 0; i < wanted.size(); ++i) {
+    if (done[i]) continue;
+    const double r = placed[i].info->FootprintRadius();
+    const Eigen::Vector2d half = 0.5 * desk.size_xy_m - Eigen::Vector2d::Constant(r + kClearance);
+    if (half.minCoeff() <= 0) throw InputError(where, "objects", "'" + placed[i].info->name + "' does not fit on the desk");
+    std::uniform_real_distribution<double> ux(-half.x(), half.x()), uy(-half.y(), half.y()), uyaw(-M_PI, M_PI);
+    bool ok = false;
+    for (int attempt = 0; attempt < 5000 && !ok; ++attempt) {
+      const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
+      const double yaw = uyaw(rng);
+      ok = true;
+      for (size_t j = 0; j < wanted.size() && ok; ++j) {
+        if (j == i || !done[j]) continue;
+        ok = (xy - placed[j].xy).norm() >= r + placed[j].info->FootprintRadius() + kClearance;
+      }
+      if (ok) {
+        placed[i].xy = xy;
+        placed[i].yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : yaw;
+      }
+    }
+    if (!ok) {
+      throw InputError(where, "objects", "cannot place '" + placed[i].info->name +
+                                             "' without overlapping others: the desk is too crowded");
+    }
+    done[i] = true;
+  }
+  return placed;
+}
+
+int RequireId(const mjModel* m, int type, const std::string& name, const SceneManifest& manifest) {
+  const int id = mj_name2id(m, type, name.c_str());
+  if (id < 0) {
+    throw InputError(manifest.mjcf_path.string(), name, "the scene MJCF has no element with this name");
+  }
+  return id;
+}
+
+}  // namespace
+
+SceneIds SceneIds::FromModel(const mjModel* m, const SceneManifest& manifest,
+                             const std::vector<std::string>& object_names) {
+  static const char* kJoints[6] = {"arm/j1_pan",         "arm/j2_shoulder",   "arm/j3_elbow",
+                                   "arm/j4_wrist_pitch", "arm/j5_wrist_roll", "arm/j6_wrist_pitch2"};
+  SceneIds ids;
+  for (int i = 0; i < 6; ++i) {
+    ids.arm_joints[i] = RequireId(m, mjOBJ_JOINT, kJoints[i], manifest);
+    ids.arm_actuators[i] = RequireId(m, mjOBJ_ACTUATOR, kJoints[i], manifest);
+  }
+  ids.gripper_actuator = RequireId(m, mjOBJ_ACTUATOR, "arm/gripper", manifest);
+  ids.finger_left_joint = RequireId(m, mjOBJ_JOINT, "arm/finger_left", manifest);
+  ids.finger_right_joint = RequireId(m, mjOBJ_JOINT, "arm/finger_right", manifest);
+  ids.user_body = RequireId(m, mjOBJ_BODY, "user", manifest);
+  ids.user_mocap = m->body_mocapid[ids.user_body];
+  if (ids.user_mocap < 0) throw InputError(manifest.mjcf_path.string(), "user", "the user body must be mocap=\"true\"");
+  ids.face_texture = RequireId(m, mjOBJ_TEXTURE, "user_face", manifest);
+  if (m->tex_type[ids.face_texture] != mjTEXTURE_2D) {
+    throw InputError(manifest.mjcf_path.string(), "user_face", "the face texture must be type=\"2d\"");
+  }
+  ids.desk_top_geom = RequireId(m, mjOBJ_GEOM, "desk_top", manifest);
+  for (const auto& [name, size] : manifest.camera_sizes) {
+    ids.cameras[name] = RequireId(m, mjOBJ_CAMERA, name, manifest);
+    if (size[0] > m->vis.global.offwidth || size[1] > m->vis.global.offheight) {
+      throw InputError(manifest.manifest_path.string(), "cameras." + name,
+                       "larger than the MJCF offscreen buffer (visual/global offwidth x offheight = " +
+                           std::to_string(m->vis.global.offwidth) + " x " + std::to_string(m->vis.global.offheight) + ")");
+    }
+  }
+  for (const auto& name : object_names) {
+    const int body = RequireId(m, mjOBJ_BODY, "obj/" + name, manifest);
+    ids.object_bodies.push_back(body);
+    ids.object_qpos.push_back(m->jnt_qposadr[m->body_jntadr[body]]);
+  }
+  return ids;
+}
+
+std::string MujocoVersion() { return mj_versionString(); }
+
+void CheckMujocoVersion() {
+  if (mj_version() != mjVERSION_HEADER) {
+    throw std::runtime_error("MuJoCo header version " + std::to_string(mjVERSION_HEADER) +
+                             " does not match the library version " + std::to_string(mj_version()));
+  }
+}
+
+World::World(std::unique_ptr<State> state) : state_(std::move(state)) {}
+World::World(World&&) noexcept = default;
+World& World::operator=(World&&) noexcept = default;
+World::~World() = default;
+
+World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, const WorldOptions& options) {
+  CheckMujocoVersion();
+  auto st = std::make_unique<State>();
+  st->manifest = manifest;
+  st->library = library;
+  st->seed = options.seed;
+
+  const std::vector<ObjectPlacement>& wanted = options.objects.empty() ? manifest.objects : options.objects;
+  const std::vector<PlacedObject> placed = LayOut(manifest, library, wanted, options.seed);
+
+  // compose the MJCF: the scene file with object assets and bodies spliced in at its markers
+  std::string xml = ReadText(manifest.mjcf_path);
+  const size_t at_assets = xml.find(kAssetsMarker), at_objects = xml.find(kObjectsMarker);
+  if (at_assets == std::string::npos || at_objects == std::string::npos) {
+    throw InputError(manifest.mjcf_path.string(), at_assets == std::string::npos ? "asset" : "worldbody",
+                     std::string("missing the marker comment ") +
+                         (at_assets == std::string::npos ? kAssetsMarker : kObjectsMarker));
+  }
+  std::string assets, bodies;
+  for (const auto& p : placed) {
+    st->object_names.push_back(p.info->name);
+    assets += ObjectAssetsXml(*p.info, library);
+    bodies += ObjectBodyXml(*p.info, library, {p.xy.x(), p.xy.y(), manifest.desk.top_z_m + 0.0005}, p.yaw);
+  }
+  // splice the later marker first so the earlier offset stays valid
+  if (at_objects > at_assets) {
+    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, "\n" + bodies);
+    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, "\n" + assets);
+  } else {
+    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, "\n" + assets);
+    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, "\n" + bodies);
+  }
+  st->mjcf = xml;
+
+  // compile from memory; <include> files resolve relative to the scene file's folder
+  internal::Vfs vfs;
+  const std::string path = manifest.mjcf_path.string();
+  if (mj_makeEmptyFileVFS(vfs.get(), path.c_str(), int(xml.size())) != 0) {
+    throw std::runtime_error("cannot allocate MuJoCo VFS file for " + path);
+  }
+  std::memcpy(vfs.get()->filedata[vfs.get()->nfile - 1], xml.data(), xml.size());
+  char error[1024] = "";
+  st->model.reset(mj_loadXML(path.c_str(), vfs.get(), error, sizeof(error)));
+  if (!st->model) throw InputError(path, "", std::string("MJCF error: ") + error);
+  const mjModel* m = st->model.get();
+  st->ids = SceneIds::FromModel(m, manifest, st->object_names);
+  st->data.reset(mj_makeData(m));
+  if (!st->data) throw std::runtime_error("mj_makeData failed for " + path);
+
+  // segmentation labels: fixed classes, then one per object
+  st->labels = {"background", "floor", "desk", "arm", "user", "room"};
+  for (const auto& n : st->object_names) st->labels.push_back(n);
+  st->geom_label.assign(m->ngeom, 0);
+  for (int g = 0; g < m->ngeom; ++g) {
+    const int body = m->geom_bodyid[g];
+    const char* geom_name = mj_id2name(m, mjOBJ_GEOM, g);
+    const char* body_name = mj_id2name(m, mjOBJ_BODY, body);
+    const std::string bn = body_name ? body_name : "";
+    int label = 5;  // room: walls, chair, anything else static
+    if (geom_name && std::string(geom_name) == "floor") label = 1;
+    else if (bn == "desk") label = 2;
+    else if (bn.rfind("arm/", 0) == 0) label = 3;
+    else if (bn == "user") label = 4;
+    for (size_t i = 0; i < st->ids.object_bodies.size(); ++i) {
+      if (st->ids.object_bodies[i] == body) label = int(6 + i);
+    }
+    st->geom_label[g] = label;
+  }
+
+  World world(std::move(st));
+  world.SetLighting(options.lighting.empty() ? manifest.default_lighting : options.lighting);
+  mjData* d = world.data();
+  for (int i = 0; i < 6; ++i) {
+    const double q = manifest.arm_home_deg[i] * kDeg;
+    d->qpos[m->jnt_qposadr[world.state_->ids.arm_joints[i]]] = q;
+    d->ctrl[world.state_->ids.arm_actuators[i]] = q;
+  }
+  d->qpos[m->jnt_qposadr[world.state_->ids.finger_left_joint]] = manifest.gripper_open_m;
+  d->qpos[m->jnt_qposadr[world.state_->ids.finger_right_joint]] = manifest.gripper_open_m;
+  d->ctrl[world.state_->ids.gripper_actuator] = manifest.gripper_open_m;
+  world.SetUserPresent(options.user_present);
+  world.SetFaceAppearance(FaceAppearance{});
+  mj_forward(m, d);
+  world.Step(int(std::lround(options.settle_s / m->opt.timestep)));
+  return world;
+}
+
+const mjModel_* World::model() const { return state_->model.get(); }
+mjData_* World::data() { return state_->data.get(); }
+const mjData_* World::data() const { return state_->data.get(); }
+const SceneManifest& World::manifest() const { return state_->manifest; }
+const ObjectLibrary& World::library() const { return state_->library; }
+const std::string& World::mjcf() const { return state_->mjcf; }
+uint64_t World::seed() const { return state_->seed; }
+double World::time_s() const { return state_->data->time; }
+double World::timestep_s() const { return state_->model->opt.timestep; }
+const std::vector<std::string>& World::SegmentationLabels() const { return state_->labels; }
+std::vector<std::string> World::ObjectNames() const { return state_->object_names; }
+
+int World::LabelOfGeom(int geom_id) const {
+  if (geom_id < 0 || geom_id >= int(state_->geom_label.size())) return 0;
+  return state_->geom_label[geom_id];
+}
+
+bool World::Step(int steps) {
+  const mjModel* m = state_->model.get();
+  mjData* d = state_->data.get();
+  int warnings_before = 0;
+  for (int w = 0; w < mjNWARNING; ++w) warnings_before += d->warning[w].number;
+  for (int i = 0; i < steps; ++i) mj_step(m, d);
+  int warnings_after = 0;
+  for (int w = 0; w < mjNWARNING; ++w) warnings_after += d->warning[w].number;
+  return warnings_after == warnings_before;
+}
+
+ObjectState World::ObjectStateOf(std::string_view name) const {
+  const auto& names = state_->object_names;
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) {
+    throw InputError(state_->manifest.name, "object", "no object '" + std::string(name) + "' in this scene");
+  }
+  const int body = state_->ids.object_bodies[it - names.begin()];
+  const mjData* d = state_->data.get();
+  ObjectState s;
+  s.name = *it;
+  s.position_world_m = {d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]};
+  s.orientation_world = Eigen::Quaterniond(d->xquat[4 * body], d->xquat[4 * body + 1], d->xquat[4 * body + 2],
+                                           d->xquat[4 * body + 3]);
+  const Eigen::Matrix3d r = s.orientation_world.toRotationMatrix();
+  s.yaw_rad = std::atan2(r(1, 0), r(0, 0));
+  s.upright = r(2, 2) >= std::cos(30 * kDeg);
+  const Desk& desk = state_->manifest.desk;
+  const ObjectInfo& info = *state_->library.Find(s.name);
+  const double height = s.position_world_m.z() - desk.top_z_m;
+  const double tallest = std::max({info.size_m[0], info.size_m[1], info.size_m[2]});
+  s.on_desk = desk.Contains(s.position_world_m.x(), s.position_world_m.y()) && height > -0.02 && height < tallest + 0.02;
+  if (s.on_desk) s.region = desk.RegionAt(s.position_world_m.x(), s.position_world_m.y());
+  return s;
+}
+
+std::vector<ObjectState> World::ObjectStates() const {
+  std::vector<ObjectState> out;
+  for (const auto& n : state_->object_names) out.push_back(ObjectStateOf(n));
+  return out;
+}
+
+void World::SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, double yaw_rad) {
+  const auto& names = state_->object_names;
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) {
+    throw InputError(state_->manifest.name, "object", "no object '" + std::string(name) + "' in this scene");
+  }
+  const size_t i = it - names.begin();
+  const mjModel* m = state_->model.get();
+  mjData* d = state_->data.get();
+  mjtNum* q = d->qpos + state_->ids.object_qpos[i];
+  q[0] = xy_m.x();
+  q[1] = xy_m.y();
+  q[2] = state_->manifest.desk.top_z_m + 0.0005;
+  q[3] = std::cos(yaw_rad / 2);
+  q[4] = 0;
+  q[5] = 0;
+  q[6] = std::sin(yaw_rad / 2);
+  const int dof = m->jnt_dofadr[m->body_jntadr[state_->ids.object_bodies[i]]];
+  for (int k = 0; k < 6; ++k) d->qvel[dof + k] = 0;
+  mj_forward(m, d);
+}
+
+void World::SetLighting(std::string_view preset) {
+  const auto& presets = state_->manifest.lighting_presets;
+  const auto it = presets.find(std::string(preset));
+  if (it == presets.end()) {
+    std::string valid;
+    for (const auto& [n, unused] : presets) valid += (valid.empty() ? "" : ", ") + n;
+    throw InputError(state_->manifest.manifest_path.string(), "lighting",
+                     "unknown lighting preset '" + std::string(preset) + "' (valid: " + valid + ")");
+  }
+  state_->lighting = it->second;
+}
+
+const LightingPreset& World::lighting() const { return state_->lighting; }
+
+void World::SetUserPresent(bool present) {
+  const Eigen::Vector3d& p = present ? state_->manifest.user_seat_xyz_m : state_->manifest.user_away_xyz_m;
+  mjData* d = state_->data.get();
+  for (int k = 0; k < 3; ++k) d->mocap_pos[3 * state_->ids.user_mocap + k] = p[k];
+  state_->user_present = present;
+  mj_kinematics(state_->model.get(), d);
+  mj_camlight(state_->model.get(), d);
+}
+
+bool World::user_present() const { return state_->user_present; }
+
+void World::SetFaceAppearance(const FaceAppearance& face) {
+  mjModel* m = state_->model.get();
+  const int t = state_->ids.face_texture;
+  const int w = m->tex_width[t], h = m->tex_height[t];
+  cv::Mat img = PaintFace(face, std::min(w, h));
+  if (img.cols != w || img.rows != h) cv::resize(img, img, cv::Size(w, h));
+  // texture row 0 is the top of the face (the geom's local +y is up)
+  std::memcpy(m->tex_rgb + m->tex_adr[t], img.data, size_t(w) * h * 3);
+  ++state_->face_revision;
+}
+
+uint64_t World::face_texture_revision() const { return state_->face_revision; }
+
+std::vector<std::string> World::CameraNames() const {
+  std::vector<std::string> out;
+  for (const auto& [n, unused] : state_->ids.cameras) out.push_back(n);
+  return out;
+}
+
+CameraModel World::Camera(std::string_view name) const {
+  const auto it = state_->ids.cameras.find(std::string(name));
+  if (it == state_->ids.cameras.end()) {
+    std::string valid;
+    for (const auto& n : CameraNames()) valid += (valid.empty() ? "" : ", ") + n;
+    throw InputError(state_->manifest.manifest_path.string(), "camera",
+                     "unknown camera '" + std::string(name) + "' (valid: " + valid + ")");
+  }
+  const mjModel* m = state_->model.get();
+  const mjData* d = state_->data.get();
+  const int id = it->second;
+  const auto size = state_->manifest.camera_sizes.at(it->first);
+  CameraModel cam;
+  cam.name = it->first;
+  CameraIntrinsics& k = cam.intrinsics;
+  k.width = size[0];
+  k.height = size[1];
+  k.fovy_deg = m->cam_fovy[id];
+  k.fy = 0.5 * k.height / std::tan(0.5 * k.fovy_deg * kDeg);
+  k.fx = k.fy;
+  k.cx = 0.5 * (k.width - 1);
+  k.cy = 0.5 * (k.height - 1);
+  k.znear_m = m->vis.map.znear * m->stat.extent;
+  k.zfar_m = m->vis.map.zfar * m->stat.extent;
+  Eigen::Matrix3d r_mj;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) r_mj(a, b) = d->cam_xmat[9 * id + 3 * a + b];
+  }
+  // MuJoCo cameras look along -z with y up; OpenCV cameras look along +z with y down
+  cam.T_world_cam.linear() = r_mj * Eigen::Vector3d(1, -1, -1).asDiagonal();
+  cam.T_world_cam.translation() = Eigen::Vector3d(d->cam_xpos[3 * id], d->cam_xpos[3 * id + 1], d->cam_xpos[3 * id + 2]);
+  return cam;
+}
+
+Eigen::Matrix3d CameraIntrinsics::K() const {
+  Eigen::Matrix3d k;
+  k << fx, 0, cx, 0, fy, cy, 0, 0, 1;
+  return k;
+}
+
+Eigen::Vector3d Deproject(const CameraIntrinsics& k, double u, double v, double depth_m) {
+  return {(u - k.cx) / k.fx * depth_m, (v - k.cy) / k.fy * depth_m, depth_m};
+}
+
+Eigen::Vector2d Project(const CameraIntrinsics& k, const Eigen::Vector3d& p) {
+  return {k.fx * p.x() / p.z() + k.cx, k.fy * p.y() / p.z() + k.cy};
+}
+
+}  // namespace hitf::sim
+
+namespace hitf::sim {
+
+void InstallMujocoMessageHandlers() {
+  mju_user_warning = [](const char* msg) { std::fprintf(stderr, "hitf: MuJoCo warning: %s\n", msg); };
+  mju_user_error = [](const char* msg) {
+    std::fprintf(stderr, "hitf: MuJoCo error: %s\n", msg);
+    std::exit(3);
+  };
+}
+
+}  // namespace hitf::sim

@@ -1,0 +1,8 @@
+# hitf_app: the command line (library, so tests can call RunCli) and the `hitf` binary.
+add_library(hitf_app cli.cc args.cc world_commands.cc)
+target_include_directories(hitf_app PUBLIC ${HITF_SOURCE_ROOT}/src)
+target_link_libraries(hitf_app PUBLIC hitf_common PRIVATE hitf_sim)
+
+add_executable(hitf main.cc)
+target_link_libraries(hitf PRIVATE hitf_app hitf_sim)
+set_target_properties(hitf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,68 @@
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "app/app.h"
+#include "app/internal/args.h"
+#include "app/internal/commands.h"
+#include "common/common.h"
+
+namespace hitf::app {
+namespace {
+
+struct Subcommand {
+  const char* name;
+  const char* summary;
+  int (*run)(int, char**, int);
+};
+
+// the one table of subcommands
+constexpr Subcommand kSubcommands[] = {
+    {"render", "render a camera of a scene to RGB, depth, segmentation and camera files", RenderCommand},
+    {"objects", "list the object library with its attributes", ObjectsCommand},
+    {"scenes", "list the shipped scenes", ScenesCommand},
+};
+
+void PrintHelp() {
+  std::cout << "hitf " << ToolVersion() << " (" << GitRevision() << "): HITF-Sim, a headless MuJoCo harness for\n"
+            << "identity-conditioned, preference-aware desk tidying.\n\n"
+            << "usage: hitf SUBCOMMAND [OPTIONS]    (hitf SUBCOMMAND --help for its options)\n\nsubcommands:\n";
+  for (const auto& s : kSubcommands) {
+    std::string name = s.name;
+    std::cout << "  " << name << std::string(12 - name.size(), ' ') << s.summary << "\n";
+  }
+  std::cout << "\nenvironment: HITF_GL=auto|egl|osmesa|none (GL backend), HITF_DATA_DIR (shipped data folder)\n";
+}
+
+}  // namespace
+
+int RunCli(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" || std::string(argv[1]) == "help") {
+    PrintHelp();
+    return argc < 2 ? 2 : 0;
+  }
+  if (std::string(argv[1]) == "--version") {
+    std::cout << "hitf " << ToolVersion() << " (" << GitRevision() << ")\n";
+    return 0;
+  }
+  const std::string name = argv[1];
+  for (const auto& s : kSubcommands) {
+    if (name != s.name) continue;
+    try {
+      return s.run(argc, argv, 2);
+    } catch (const UsageError& e) {
+      std::cerr << "hitf " << name << ": " << e.what() << "\n";
+      return 2;
+    } catch (const InputError& e) {
+      std::cerr << "hitf " << name << ": " << e.what() << "\n";
+      return 2;
+    } catch (const std::exception& e) {
+      std::cerr << "hitf " << name << ": error: " << e.what() << "\n";
+      return 1;
+    }
+  }
+  std::cerr << "hitf: unknown subcommand '" << name << "' (see hitf --help)\n";
+  return 2;
+}
+
+}  // namespace hitf::app

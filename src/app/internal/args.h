@@ -1,0 +1,52 @@
+// A small command-line option parser for the hitf subcommands: --name VALUE, --name=VALUE and
+// boolean --flag; unknown options and missing values are usage errors (exit 2).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hitf::app {
+
+/// A usage error: printed as one line, exit code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One option a subcommand accepts.
+struct OptionSpec {
+  std::string name;          // without the leading "--"
+  std::string value_name;    // empty for a boolean flag
+  std::string help;
+  std::string default_value; // shown in --help; empty: no default
+};
+
+/// Parsed options of one subcommand.
+class Args {
+ public:
+  /// Parses argv[first..] against `specs`; throws UsageError. "--help"/"-h" sets help().
+  Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first);
+  bool help() const { return help_; }
+  bool Flag(const std::string& name) const;
+  std::optional<std::string> Get(const std::string& name) const;
+  /// The value, or the spec's default; throws UsageError when neither exists.
+  std::string Require(const std::string& name) const;
+  /// Integer value (or default); throws UsageError naming the option when malformed.
+  long long Integer(const std::string& name) const;
+  const std::vector<std::string>& positional() const { return positional_; }
+
+ private:
+  const OptionSpec* Find(const std::string& name) const;
+  std::vector<OptionSpec> specs_;
+  std::map<std::string, std::string> values_;
+  std::vector<std::string> positional_;
+  bool help_ = false;
+};
+
+/// Formats a subcommand's --help text.
+std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs);
+
+}  // namespace hitf::app

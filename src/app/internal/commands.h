@@ -1,0 +1,10 @@
+// The hitf subcommands, one function each (argv[first] is the first option after the name).
+#pragma once
+
+namespace hitf::app {
+
+int RenderCommand(int argc, char** argv, int first);
+int ObjectsCommand(int argc, char** argv, int first);
+int ScenesCommand(int argc, char** argv, int first);
+
+}  // namespace hitf::app

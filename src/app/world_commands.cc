@@ -1,0 +1,183 @@
+// hitf render | objects | scenes
+#include <chrono>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "app/internal/args.h"
+#include "app/internal/commands.h"
+#include "sim/sim.h"
+
+namespace hitf::app {
+namespace {
+
+std::vector<std::string> SplitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+uint64_t ParseSeed(const Args& args) {
+  const long long seed = args.Integer("seed");
+  if (seed < 0) throw UsageError("option --seed expects a non-negative integer");
+  return uint64_t(seed);
+}
+
+}  // namespace
+
+int RenderCommand(int argc, char** argv, int first) {
+  const std::vector<OptionSpec> specs = {
+      {"scene", "NAME|PATH", "shipped scene name, manifest .json or MJCF .xml", "desk_default"},
+      {"camera", "NAME", "desk_rgbd | face | overview (the scene's cameras)", "desk_rgbd"},
+      {"lighting", "PRESET", "lighting preset (bright | dim)", ""},
+      {"seed", "N", "layout seed for objects without a fixed pose", "0"},
+      {"objects", "A,B,...", "objects to place instead of the scene's default set", ""},
+      {"no-user", "", "render with the seat empty", ""},
+      {"gl", "BACKEND", "auto | egl | osmesa (or $HITF_GL)", ""},
+      {"out", "DIR", "output folder (created)", ""},
+  };
+  Args args(specs, argc, argv, first);
+  if (args.help()) {
+    std::cout << HelpText("hitf render [--scene NAME|PATH] [--camera NAME] [--lighting bright|dim] [--seed N] --out DIR",
+                          "Builds the scene, lets it settle and writes rgb.png, depth.png (uint16 mm), depth.npy\n"
+                          "(float32 m), seg.png, seg.json (label id -> name), camera.json (K, T_world_cam) and\n"
+                          "render.json (versions, GL backend, ground truth) into DIR.",
+                          specs);
+    return 0;
+  }
+  if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional()[0] + "'");
+  const std::string out = args.Require("out");
+  const sim::GlBackend gl =
+      args.Get("gl") ? sim::ParseGlBackend(*args.Get("gl")) : sim::GlBackendFromEnvironment(sim::GlBackend::kAuto);
+  if (gl == sim::GlBackend::kNone) throw UsageError("--gl none renders no images; choose auto, egl or osmesa");
+
+  const sim::SceneManifest manifest = sim::SceneManifest::Resolve(args.Require("scene"));
+  const sim::ObjectLibrary library = sim::ObjectLibrary::LoadDefault();
+  sim::WorldOptions options;
+  options.seed = ParseSeed(args);
+  if (auto l = args.Get("lighting")) options.lighting = *l;
+  if (auto objs = args.Get("objects")) {
+    for (const auto& n : SplitCommas(*objs)) options.objects.push_back({n, std::nullopt, std::nullopt});
+  }
+  options.user_present = !args.Flag("no-user");
+  // validate the camera and lighting before paying for a GL context
+  if (!options.lighting.empty() && !manifest.lighting_presets.count(options.lighting)) {
+    std::string valid;
+    for (const auto& [n, unused] : manifest.lighting_presets) valid += (valid.empty() ? "" : ", ") + n;
+    throw UsageError("unknown lighting '" + options.lighting + "' (valid: " + valid + ")");
+  }
+  const std::string camera = args.Require("camera");
+  if (!manifest.camera_sizes.count(camera)) {
+    std::string valid;
+    for (const auto& [n, unused] : manifest.camera_sizes) valid += (valid.empty() ? "" : ", ") + n;
+    throw UsageError("unknown camera '" + camera + "' (valid: " + valid + ")");
+  }
+
+  sim::World world = sim::World::Build(manifest, library, options);
+  auto renderer = sim::Renderer::Create(world, gl);
+  if (renderer->backend() == sim::GlBackend::kNone) {
+    throw std::runtime_error("no GL backend could start: " + renderer->description());
+  }
+  std::cerr << "hitf render: gl backend " << renderer->description() << "\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  sim::Frame frame = renderer->Render(world, camera, {true, true, true});
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  sim::WriteFrameFiles(frame, world.SegmentationLabels(), out);
+
+  nlohmann::json info;
+  info["tool_version"] = ToolVersion();
+  info["git_revision"] = GitRevision();
+  info["mujoco_version"] = sim::MujocoVersion();
+  info["gl_backend"] = sim::GlBackendName(renderer->backend());
+  info["gl_description"] = renderer->description();
+  info["scene"] = manifest.ToJson();
+  info["camera"] = camera;
+  info["seed"] = options.seed;
+  info["lighting"] = world.lighting().name;
+  info["user_present"] = world.user_present();
+  info["render_ms"] = ms;
+  info["sim_time_s"] = world.time_s();
+  for (const auto& s : world.ObjectStates()) {
+    info["objects"].push_back({{"name", s.name},
+                               {"position_world_m", {s.position_world_m.x(), s.position_world_m.y(), s.position_world_m.z()}},
+                               {"yaw_rad", s.yaw_rad},
+                               {"region", s.region ? std::string(1, *s.region) : std::string()},
+                               {"on_desk", s.on_desk},
+                               {"upright", s.upright}});
+  }
+  std::ofstream(std::filesystem::path(out) / "render.json") << info.dump(2) << "\n";
+  std::cout << "wrote " << out << "/{rgb.png,depth.png,depth.npy,seg.png,seg.json,camera.json,render.json}"
+            << " (" << camera << ", " << frame.camera.intrinsics.width << "x" << frame.camera.intrinsics.height << ", "
+            << world.lighting().name << ", seed " << options.seed << ")\n";
+  return 0;
+}
+
+int ObjectsCommand(int argc, char** argv, int first) {
+  const std::vector<OptionSpec> specs = {{"json", "", "machine-readable output", ""}};
+  Args args(specs, argc, argv, first);
+  if (args.help()) {
+    std::cout << HelpText("hitf objects [--json]", "Lists the object library (scenes/objects/library.json).", specs);
+    return 0;
+  }
+  const sim::ObjectLibrary library = sim::ObjectLibrary::LoadDefault();
+  if (args.Flag("json")) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& o : library.objects()) {
+      out.push_back({{"name", o.name},
+                     {"category", o.category},
+                     {"color", o.color},
+                     {"accent_color", o.accent_color},
+                     {"shape", o.shape},
+                     {"material", o.material},
+                     {"function", o.function},
+                     {"size_m", o.size_m},
+                     {"mass_kg", o.mass_kg},
+                     {"parts", o.parts.size()}});
+    }
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << std::left << std::setw(28) << "name" << std::setw(14) << "category" << std::setw(8) << "color"
+            << std::setw(13) << "shape" << std::setw(9) << "material" << std::setw(14) << "function"
+            << "size cm (x y z)    mass g\n";
+  for (const auto& o : library.objects()) {
+    std::ostringstream size;
+    size << std::fixed << std::setprecision(1) << o.size_m[0] * 100 << " " << o.size_m[1] * 100 << " " << o.size_m[2] * 100;
+    std::cout << std::left << std::setw(28) << o.name << std::setw(14) << o.category << std::setw(8) << o.color
+              << std::setw(13) << o.shape << std::setw(9) << o.material << std::setw(14) << o.function << std::setw(19)
+              << size.str() << int(std::lround(o.mass_kg * 1000)) << "\n";
+  }
+  std::cout << library.objects().size() << " objects\n";
+  return 0;
+}
+
+int ScenesCommand(int argc, char** argv, int first) {
+  const std::vector<OptionSpec> specs = {{"json", "", "machine-readable output", ""}};
+  Args args(specs, argc, argv, first);
+  if (args.help()) {
+    std::cout << HelpText("hitf scenes [--json]", "Lists the shipped scenes (scenes/*.json).", specs);
+    return 0;
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& name : sim::SceneManifest::ShippedSceneNames()) {
+    const auto m = sim::SceneManifest::FromJsonFile(DataRoot() / "scenes" / (name + ".json"));
+    nlohmann::json j = m.ToJson();
+    j["description"] = m.description;
+    out.push_back(j);
+    if (!args.Flag("json")) {
+      std::string cams, lights;
+      for (const auto& [c, unused] : m.camera_sizes) cams += (cams.empty() ? "" : ", ") + c;
+      for (const auto& [l, unused] : m.lighting_presets) lights += (lights.empty() ? "" : ", ") + l;
+      std::cout << m.name << ": " << m.description << "\n  cameras: " << cams << "; lighting: " << lights
+                << "; default objects: " << m.objects.size() << "\n";
+    }
+  }
+  if (args.Flag("json")) std::cout << out.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace hitf::app

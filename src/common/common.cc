@@ -1,0 +1,155 @@
+#include "common/common.h"
+
+#include <fstream>
+#include <sstream>
+
+namespace hitf {
+
+InputError::InputError(std::string file, std::string field, std::string reason)
+    : std::runtime_error(file + ": " + (field.empty() ? "" : field + ": ") + reason),
+      file_(std::move(file)),
+      field_(std::move(field)),
+      reason_(std::move(reason)) {}
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // turn the byte offset into a line number a person can jump to
+    const size_t offset = std::min<size_t>(e.byte, text.size());
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + offset, '\n'));
+    throw InputError(path.string(), "", "malformed JSON at line " + std::to_string(line));
+  }
+}
+
+JsonReader::JsonReader(const nlohmann::json& value, std::string file, std::string where)
+    : value_(value), file_(std::move(file)), where_(std::move(where)) {}
+
+std::string JsonReader::PathOf(std::string_view key) const {
+  if (where_.empty()) return std::string(key);
+  if (!key.empty() && key.front() == '[') return where_ + std::string(key);
+  return where_ + "." + std::string(key);
+}
+
+void JsonReader::Fail(std::string_view key, std::string_view reason) const {
+  throw InputError(file_, PathOf(key), std::string(reason));
+}
+
+bool JsonReader::Has(std::string_view key) const {
+  return value_.is_object() && value_.contains(key);
+}
+
+void JsonReader::RejectUnknownKeys(std::initializer_list<std::string_view> allowed) const {
+  if (!value_.is_object()) throw InputError(file_, where_, "expected an object");
+  for (const auto& [key, unused] : value_.items()) {
+    bool known = false;
+    for (auto a : allowed) known = known || a == key;
+    if (!known) {
+      std::string valid;
+      for (auto a : allowed) valid += (valid.empty() ? "" : ", ") + std::string(a);
+      Fail(key, "unknown key (valid: " + valid + ")");
+    }
+  }
+}
+
+const nlohmann::json& JsonReader::Get(std::string_view key) const {
+  if (!value_.is_object()) throw InputError(file_, where_, "expected an object");
+  auto it = value_.find(key);
+  if (it == value_.end()) Fail(key, "missing required field");
+  return *it;
+}
+
+JsonReader JsonReader::Child(std::string_view key) const {
+  return JsonReader(Get(key), file_, PathOf(key));
+}
+
+JsonReader JsonReader::Element(size_t index) const {
+  if (!value_.is_array()) throw InputError(file_, where_, "expected an array");
+  if (index >= value_.size()) throw InputError(file_, where_, "index out of range");
+  return JsonReader(value_[index], file_, where_ + "[" + std::to_string(index) + "]");
+}
+
+std::string JsonReader::String(std::string_view key) const {
+  const auto& v = Get(key);
+  if (!v.is_string()) Fail(key, "expected a string");
+  return v.get<std::string>();
+}
+
+double JsonReader::Number(std::string_view key) const {
+  const auto& v = Get(key);
+  if (!v.is_number()) Fail(key, "expected a number");
+  return v.get<double>();
+}
+
+int64_t JsonReader::Integer(std::string_view key) const {
+  const auto& v = Get(key);
+  if (!v.is_number_integer()) Fail(key, "expected an integer");
+  return v.get<int64_t>();
+}
+
+bool JsonReader::Bool(std::string_view key) const {
+  const auto& v = Get(key);
+  if (!v.is_boolean()) Fail(key, "expected true or false");
+  return v.get<bool>();
+}
+
+std::string JsonReader::String(std::string_view key, std::string_view fallback) const {
+  return Has(key) ? String(key) : std::string(fallback);
+}
+double JsonReader::Number(std::string_view key, double fallback) const {
+  return Has(key) ? Number(key) : fallback;
+}
+int64_t JsonReader::Integer(std::string_view key, int64_t fallback) const {
+  return Has(key) ? Integer(key) : fallback;
+}
+bool JsonReader::Bool(std::string_view key, bool fallback) const {
+  return Has(key) ? Bool(key) : fallback;
+}
+
+std::vector<double> JsonReader::Numbers(std::string_view key, size_t n) const {
+  const auto& v = Get(key);
+  if (!v.is_array() || (n != 0 && v.size() != n)) {
+    Fail(key, n ? "expected an array of " + std::to_string(n) + " numbers" : "expected an array of numbers");
+  }
+  std::vector<double> out;
+  for (const auto& e : v) {
+    if (!e.is_number()) Fail(key, "expected numbers only");
+    out.push_back(e.get<double>());
+  }
+  return out;
+}
+
+uint64_t SubSeed(uint64_t seed, std::string_view stream) {
+  // FNV-1a over the stream name, mixed with the seed through SplitMix64's finalizer
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : stream) h = (h ^ c) * 1099511628211ull;
+  uint64_t z = seed + 0x9E3779B97F4A7C15ull * (h | 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+std::filesystem::path DataRoot() {
+  if (const char* env = std::getenv("HITF_DATA_DIR"); env && *env) {
+    std::filesystem::path root(env);
+    if (!std::filesystem::is_directory(root / "scenes")) {
+      throw InputError(root.string(), "HITF_DATA_DIR", "has no scenes/ folder");
+    }
+    return root;
+  }
+  std::filesystem::path root(HITF_SOURCE_ROOT);
+  if (!std::filesystem::is_directory(root / "scenes")) {
+    throw InputError(root.string(), "", "data folder scenes/ not found; set HITF_DATA_DIR");
+  }
+  return root;
+}
+
+std::string_view ToolVersion() { return HITF_VERSION; }
+std::string_view GitRevision() { return HITF_GIT_REVISION; }
+
+}  // namespace hitf

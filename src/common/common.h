@@ -1,0 +1,83 @@
+// hitf_common: small pieces every module shares — input errors that name the file, field and
+// reason; strict JSON reading; seed splitting; locating the shipped data (scenes/, assets/).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <initializer_list>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+namespace hitf {
+
+/// Bad user input (scene, profile, script, config, database, answer). The message has the form
+/// "FILE: FIELD: REASON" so a CLI can print it as one line and exit 2.
+class InputError : public std::runtime_error {
+ public:
+  InputError(std::string file, std::string field, std::string reason);
+  const std::string& file() const { return file_; }
+  const std::string& field() const { return field_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  std::string file_, field_, reason_;
+};
+
+/// Reads and parses a JSON file. Throws InputError naming the file (and the line for syntax
+/// errors) when it is missing, unreadable or malformed.
+nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+
+/// A JSON object being read strictly: every accessor names `file` and the dotted field path in
+/// its InputError, and `RejectUnknownKeys` refuses keys the reader does not know.
+class JsonReader {
+ public:
+  /// `where` is the dotted path of `value` inside the file ("" for the root).
+  JsonReader(const nlohmann::json& value, std::string file, std::string where = "");
+
+  const nlohmann::json& value() const { return value_; }
+  const std::string& file() const { return file_; }
+  bool Has(std::string_view key) const;
+  /// Throws unless the value is an object whose keys are all in `allowed`.
+  void RejectUnknownKeys(std::initializer_list<std::string_view> allowed) const;
+  /// A child reader for `key` (required) or an array element.
+  JsonReader Child(std::string_view key) const;
+  JsonReader Element(size_t index) const;
+  /// Required typed fields; throw InputError on absence or wrong type.
+  std::string String(std::string_view key) const;
+  double Number(std::string_view key) const;
+  int64_t Integer(std::string_view key) const;
+  bool Bool(std::string_view key) const;
+  /// Optional typed fields with a default.
+  std::string String(std::string_view key, std::string_view fallback) const;
+  double Number(std::string_view key, double fallback) const;
+  int64_t Integer(std::string_view key, int64_t fallback) const;
+  bool Bool(std::string_view key, bool fallback) const;
+  /// A required array of exactly `n` numbers (n = 0: any length) into `out`.
+  std::vector<double> Numbers(std::string_view key, size_t n = 0) const;
+  /// Throws an InputError for `key` with `reason` (for checks the caller does itself).
+  [[noreturn]] void Fail(std::string_view key, std::string_view reason) const;
+  /// The dotted path of `key` under this reader ("objects[3].color").
+  std::string PathOf(std::string_view key) const;
+
+ private:
+  const nlohmann::json& Get(std::string_view key) const;
+  const nlohmann::json& value_;
+  std::string file_, where_;
+};
+
+/// Derives an independent sub-seed for the named stream (module) from an episode seed, so each
+/// component owns its RNG and adding a consumer does not shift the others. Pure and stable.
+uint64_t SubSeed(uint64_t seed, std::string_view stream);
+
+/// The folder holding the shipped data (`scenes/`, `assets/`): $HITF_DATA_DIR if set, else the
+/// source tree the binary was built from. Throws InputError if neither has `scenes/`.
+std::filesystem::path DataRoot();
+
+/// Version of HITF-Sim and the git revision it was built from ("unknown" outside git).
+std::string_view ToolVersion();
+std::string_view GitRevision();
+
+}  // namespace hitf
