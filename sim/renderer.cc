@@ -37,6 +37,45 @@ GlBackend GlBackendFromEnvironment(GlBackend fallback) {
   }
 }
 
+
+namespace {
+
+// MuJoCo 2.2's depth buffer is non-linear in [0, 1]: depth = near / (1 - d (1 - near / far));
+// rows come bottom-up; 1.0 (nothing hit) becomes 0
+void LinearizeDepth(const std::vector<float>& buffer, const CameraIntrinsics& k, cv::Mat* out) {
+  const int w = k.width, h = k.height;
+  const double scale = 1.0 - k.znear_m / k.zfar_m;
+  out->create(h, w, CV_32FC1);
+  for (int r = 0; r < h; ++r) {
+    const float* src = buffer.data() + size_t(h - 1 - r) * w;
+    float* dst = out->ptr<float>(r);
+    for (int c = 0; c < w; ++c) dst[c] = src[c] >= 1.0f ? 0.0f : float(k.znear_m / (1.0 - src[c] * scale));
+  }
+}
+
+// each pixel's colour encodes (index into scn.geoms) + 1; map it to the World's label
+void DecodeLabels(const World& world, const mjvScene& scn, const std::vector<unsigned char>& buffer, int w, int h,
+                  cv::Mat* out) {
+  std::vector<int> segid_to_label(scn.ngeom + 1, 0);
+  for (int i = 0; i < scn.ngeom; ++i) {
+    const mjvGeom& g = scn.geoms[i];
+    if (g.objtype == mjOBJ_GEOM && g.segid >= 0 && g.segid < scn.ngeom) {
+      segid_to_label[g.segid + 1] = world.LabelOfGeom(g.objid);
+    }
+  }
+  out->create(h, w, CV_32SC1);
+  for (int r = 0; r < h; ++r) {
+    const unsigned char* src = buffer.data() + size_t(h - 1 - r) * w * 3;
+    int* dst = out->ptr<int>(r);
+    for (int c = 0; c < w; ++c) {
+      const int id = src[3 * c] | (src[3 * c + 1] << 8) | (src[3 * c + 2] << 16);
+      dst[c] = id < int(segid_to_label.size()) ? segid_to_label[id] : 0;
+    }
+  }
+}
+
+}  // namespace
+
 struct Renderer::State {
   GlBackend backend = GlBackend::kNone;
   std::string description;
@@ -135,54 +174,29 @@ Frame Renderer::Render(const World& world, std::string_view camera_name, const R
   st.rgb_buffer.resize(size_t(w) * h * 3);
   st.depth_buffer.resize(size_t(w) * h);
 
-  if (request.rgb || request.depth) {
-    scn->flags[mjRND_SEGMENT] = 0;
-    scn->flags[mjRND_IDCOLOR] = 0;
-    mjr_render(viewport, scn, con);
-    mjr_readPixels(request.rgb ? st.rgb_buffer.data() : nullptr, request.depth ? st.depth_buffer.data() : nullptr,
-                   viewport, con);
-    if (request.rgb) {
-      frame.rgb.create(h, w, CV_8UC3);
-      for (int r = 0; r < h; ++r) {  // GL rows are bottom-up
-        std::memcpy(frame.rgb.ptr(r), st.rgb_buffer.data() + size_t(h - 1 - r) * w * 3, size_t(w) * 3);
-      }
-    }
-    if (request.depth) {
-      // MuJoCo 2.2's depth buffer is non-linear in [0, 1]: depth = near / (1 - d (1 - near / far))
-      const double znear = frame.camera.intrinsics.znear_m, zfar = frame.camera.intrinsics.zfar_m;
-      const double k = 1.0 - znear / zfar;
-      frame.depth_m.create(h, w, CV_32FC1);
-      for (int r = 0; r < h; ++r) {
-        const float* src = st.depth_buffer.data() + size_t(h - 1 - r) * w;
-        float* dst = frame.depth_m.ptr<float>(r);
-        for (int c = 0; c < w; ++c) dst[c] = src[c] >= 1.0f ? 0.0f : float(znear / (1.0 - src[c] * k));
-      }
-    }
-  }
-
-  if (request.segmentation) {
+  // Pass 1, segmentation mode (flat id colours, every geom opaque): labels and depth. Depth comes
+  // from this pass so that transparent geoms (glass), which MuJoCo draws without depth writes,
+  // still have their surface in the depth image.
+  if (request.segmentation || request.depth) {
     scn->flags[mjRND_SEGMENT] = 1;
     scn->flags[mjRND_IDCOLOR] = 1;
     mjr_render(viewport, scn, con);
     scn->flags[mjRND_SEGMENT] = 0;
     scn->flags[mjRND_IDCOLOR] = 0;
-    mjr_readPixels(st.rgb_buffer.data(), nullptr, viewport, con);
-    // each pixel's colour encodes (index into scn->geoms) + 1; map it to a label
-    std::vector<int> geom_to_label(scn->ngeom + 1, 0);
-    for (int i = 0; i < scn->ngeom; ++i) {
-      const mjvGeom& g = scn->geoms[i];
-      if (g.objtype == mjOBJ_GEOM && g.segid >= 0 && g.segid < scn->ngeom) {
-        geom_to_label[g.segid + 1] = world.LabelOfGeom(g.objid);
-      }
+    mjr_readPixels(request.segmentation ? st.rgb_buffer.data() : nullptr,
+                   request.depth ? st.depth_buffer.data() : nullptr, viewport, con);
+    if (request.segmentation) DecodeLabels(world, *scn, st.rgb_buffer, w, h, &frame.labels);
+    if (request.depth) {
+      LinearizeDepth(st.depth_buffer, frame.camera.intrinsics, &frame.depth_m);
     }
-    frame.labels.create(h, w, CV_32SC1);
-    for (int r = 0; r < h; ++r) {
-      const unsigned char* src = st.rgb_buffer.data() + size_t(h - 1 - r) * w * 3;
-      int* dst = frame.labels.ptr<int>(r);
-      for (int c = 0; c < w; ++c) {
-        const int id = src[3 * c] | (src[3 * c + 1] << 8) | (src[3 * c + 2] << 16);
-        dst[c] = id < int(geom_to_label.size()) ? geom_to_label[id] : 0;
-      }
+  }
+  // Pass 2, normal shading: colour
+  if (request.rgb) {
+    mjr_render(viewport, scn, con);
+    mjr_readPixels(st.rgb_buffer.data(), nullptr, viewport, con);
+    frame.rgb.create(h, w, CV_8UC3);
+    for (int r = 0; r < h; ++r) {  // GL rows are bottom-up
+      std::memcpy(frame.rgb.ptr(r), st.rgb_buffer.data() + size_t(h - 1 - r) * w * 3, size_t(w) * 3);
     }
   }
   return frame;

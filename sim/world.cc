@@ -225,6 +225,10 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
   std::string xml = ReadText(manifest.mjcf_path);
   const size_t at_assets = xml.find(kAssetsMarker), at_objects = xml.find(kObjectsMarker);
   if (at_assets == std::string::npos || at_objects == std::string::npos) {
+    // an MJCF syntax or schema error is the more useful message when there is one
+    char error[1024] = "";
+    internal::ModelPtr raw(mj_loadXML(manifest.mjcf_path.string().c_str(), nullptr, error, sizeof(error)));
+    if (!raw) throw InputError(manifest.mjcf_path.string(), "", std::string("MJCF error: ") + error);
     throw InputError(manifest.mjcf_path.string(), at_assets == std::string::npos ? "asset" : "worldbody",
                      std::string("missing the marker comment ") +
                          (at_assets == std::string::npos ? kAssetsMarker : kObjectsMarker));

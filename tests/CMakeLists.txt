@@ -1,1 +1,33 @@
-# tests
+# GoogleTest suites mirroring the tree; every test runs in its own process through CTest.
+include(GoogleTest)
+
+add_library(hitf_test_main STATIC test_main.cc)
+target_link_libraries(hitf_test_main PUBLIC GTest::gtest mujoco::mujoco)
+
+function(hitf_test name)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${HITF_SOURCE_ROOT} ${HITF_SOURCE_ROOT}/src)
+  target_link_libraries(${name} PRIVATE hitf_test_main)
+  target_compile_definitions(${name} PRIVATE HITF_SOURCE_ROOT="${HITF_SOURCE_ROOT}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+hitf_test(hitf_common_tests common/common_test.cc)
+target_link_libraries(hitf_common_tests PRIVATE hitf_common)
+
+hitf_test(hitf_sim_tests
+  sim/object_library_test.cc
+  sim/scene_manifest_test.cc
+  sim/world_test.cc
+  sim/renderer_test.cc
+  sim/frame_io_test.cc)
+target_link_libraries(hitf_sim_tests PRIVATE hitf_sim mujoco::mujoco opencv_imgcodecs)
+
+# OSMesa gets its own binary: a process can use only one GL library (see sim/internal/gl_context.h)
+hitf_test(hitf_sim_osmesa_tests sim/renderer_osmesa_test.cc)
+target_link_libraries(hitf_sim_osmesa_tests PRIVATE hitf_sim mujoco::mujoco)
+
+hitf_test(hitf_app_tests app/cli_test.cc)
+target_link_libraries(hitf_app_tests PRIVATE hitf_common)
+target_compile_definitions(hitf_app_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
+add_dependencies(hitf_app_tests hitf)

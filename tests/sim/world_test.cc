@@ -1,0 +1,232 @@
+#include <cstring>
+
+#include <mujoco/mujoco.h>
+
+#include "tests/sim/sim_fixture.h"
+
+namespace hitf::sim {
+namespace {
+
+using testing::DefaultManifest;
+using testing::Library;
+using testing::Placements;
+
+std::vector<double> Qpos(const World& w) {
+  const mjModel* m = w.model();
+  const mjData* d = w.data();
+  return std::vector<double>(d->qpos, d->qpos + m->nq);
+}
+
+TEST(World, DefaultSceneBuildsWithItsObjectsRestingOnTheDesk) {
+  World world = World::Build(DefaultManifest(), Library());
+  EXPECT_EQ(world.ObjectNames().size(), DefaultManifest().objects.size());
+  EXPECT_TRUE(world.Step(500));
+  for (const auto& s : world.ObjectStates()) {
+    SCOPED_TRACE(s.name);
+    EXPECT_TRUE(s.on_desk);
+    EXPECT_TRUE(s.upright);
+    EXPECT_TRUE(s.region.has_value());
+    EXPECT_NEAR(s.position_world_m.z(), DefaultManifest().desk.top_z_m, 0.01);
+  }
+}
+
+// every library object, in batches that fit the desk, settles on the desk without warnings
+TEST(World, EveryLibraryObjectLoadsAndRestsStably) {
+  const auto& objects = Library().objects();
+  for (size_t start = 0; start < objects.size(); start += 8) {
+    std::vector<std::string> names;
+    for (size_t i = start; i < std::min(objects.size(), start + 8); ++i) names.push_back(objects[i].name);
+    WorldOptions opt;
+    opt.seed = 100 + start;
+    opt.objects = Placements(names);
+    World world = World::Build(DefaultManifest(), Library(), opt);
+    const auto before = world.ObjectStates();
+    EXPECT_TRUE(world.Step(1000));  // 2 s
+    const auto after = world.ObjectStates();
+    for (size_t i = 0; i < after.size(); ++i) {
+      SCOPED_TRACE(after[i].name);
+      EXPECT_TRUE(after[i].on_desk);
+      EXPECT_TRUE(after[i].upright);
+      EXPECT_LT((after[i].position_world_m - before[i].position_world_m).norm(), 0.01) << "object drifted";
+    }
+  }
+}
+
+TEST(World, SameSeedSameWorldAndSameStateAfterSteps) {
+  WorldOptions opt;
+  opt.seed = 42;
+  World a = World::Build(DefaultManifest(), Library(), opt);
+  World b = World::Build(DefaultManifest(), Library(), opt);
+  EXPECT_EQ(a.mjcf(), b.mjcf());
+  EXPECT_EQ(Qpos(a), Qpos(b));
+  // drive the arm so the comparison covers actuated dynamics too
+  for (World* w : {&a, &b}) {
+    for (int i = 0; i < w->model()->nu; ++i) w->data()->ctrl[i] += 0.2;
+    w->Step(400);
+  }
+  const auto qa = Qpos(a), qb = Qpos(b);
+  ASSERT_EQ(qa.size(), qb.size());
+  EXPECT_EQ(std::memcmp(qa.data(), qb.data(), qa.size() * sizeof(double)), 0);
+
+  opt.seed = 43;
+  World c = World::Build(DefaultManifest(), Library(), opt);
+  EXPECT_NE(a.mjcf(), c.mjcf()) << "a different seed must give a different layout";
+}
+
+TEST(World, FixedPosesAreHonouredAndGroundTruthReportsRegions) {
+  const auto coords = DefaultManifest().desk.LetterToCoord();
+  WorldOptions opt;
+  opt.objects = {{"cup_white_ceramic", Eigen::Vector2d(coords.at('A').head<2>()), 0.0},
+                 {"book_red_paper", Eigen::Vector2d(coords.at('I').head<2>()), 90.0},
+                 {"pen_blue_plastic", std::nullopt, std::nullopt}};
+  World world = World::Build(DefaultManifest(), Library(), opt);
+  EXPECT_EQ(world.ObjectStateOf("cup_white_ceramic").region, 'A');
+  const ObjectState book = world.ObjectStateOf("book_red_paper");
+  EXPECT_EQ(book.region, 'I');
+  EXPECT_NEAR(book.yaw_rad, M_PI / 2, 0.02);
+  world.SetObjectPose("cup_white_ceramic", coords.at('E').head<2>(), 0.3);
+  world.Step(100);
+  EXPECT_EQ(world.ObjectStateOf("cup_white_ceramic").region, 'E');
+  EXPECT_THROW(world.ObjectStateOf("mug_green_ceramic"), InputError);
+}
+
+TEST(World, ArmHoldsItsHomePoseAndTheUserMoves) {
+  World world = World::Build(DefaultManifest(), Library());
+  const mjModel* m = world.model();
+  const int j2 = mj_name2id(m, mjOBJ_JOINT, "arm/j2_shoulder");
+  ASSERT_GE(j2, 0);
+  world.Step(1000);
+  EXPECT_NEAR(world.data()->qpos[m->jnt_qposadr[j2]], DefaultManifest().arm_home_deg[1] * M_PI / 180, 0.02);
+  const int head = mj_name2id(m, mjOBJ_GEOM, "user_head");
+  const double seated_y = world.data()->geom_xpos[3 * head + 1];
+  world.SetUserPresent(false);
+  EXPECT_FALSE(world.user_present());
+  EXPECT_GT(std::abs(world.data()->geom_xpos[3 * head + 1] - seated_y), 1.0);
+}
+
+TEST(World, ArmReachesAboveEveryRegionWithTheGripperPointingDown) {
+  // damped least-squares IK on the six arm joints: the tool point 10 cm above each region
+  // centre, gripper axis straight down, joints within their limits
+  World world = World::Build(DefaultManifest(), Library());
+  const mjModel* m = world.model();
+  const int tcp = mj_name2id(m, mjOBJ_SITE, "arm/tcp");
+  ASSERT_GE(tcp, 0);
+  std::vector<int> joints;
+  for (const char* j : {"arm/j1_pan", "arm/j2_shoulder", "arm/j3_elbow", "arm/j4_wrist_pitch", "arm/j5_wrist_roll",
+                        "arm/j6_wrist_pitch2"}) {
+    joints.push_back(mj_name2id(m, mjOBJ_JOINT, j));
+  }
+  std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);
+  std::vector<mjtNum> jacp(3 * m->nv), jacr(3 * m->nv);
+  for (const auto& [letter, c] : DefaultManifest().desk.LetterToCoord()) {
+    SCOPED_TRACE(letter);
+    std::memcpy(d->qpos, world.data()->qpos, sizeof(mjtNum) * m->nq);
+    const Eigen::Vector3d target = c + Eigen::Vector3d(0, 0, 0.10);
+    // start from a gripper-down "ready" pose turned toward the target
+    const int base = mj_name2id(m, mjOBJ_BODY, "arm/base");
+    const Eigen::Vector3d to_target = target - Eigen::Vector3d(world.data()->xpos + 3 * base);
+    const double ready[6] = {std::atan2(-to_target.x(), to_target.y()), -0.5, -1.6, -1.04, 0, 0};
+    for (int k = 0; k < 6; ++k) d->qpos[m->jnt_qposadr[joints[k]]] = ready[k];
+    double pos_err = 1, axis_err = 1;
+    for (int it = 0; it < 500 && (pos_err > 1e-3 || axis_err > 1e-2); ++it) {
+      mj_kinematics(m, d.get());
+      mj_comPos(m, d.get());
+      const Eigen::Vector3d p(d->site_xpos + 3 * tcp);
+      const Eigen::Vector3d z(d->site_xmat[9 * tcp + 2], d->site_xmat[9 * tcp + 5], d->site_xmat[9 * tcp + 8]);
+      Eigen::Matrix<double, 6, 1> e;
+      e << target - p, z.cross(Eigen::Vector3d(0, 0, -1));
+      pos_err = (target - p).norm();
+      axis_err = e.tail<3>().norm();
+      mj_jacSite(m, d.get(), jacp.data(), jacr.data(), tcp);
+      Eigen::Matrix<double, 6, 6> J;
+      for (int k = 0; k < 6; ++k) {
+        const int dof = m->jnt_dofadr[joints[k]];
+        for (int r = 0; r < 3; ++r) {
+          J(r, k) = jacp[r * m->nv + dof];
+          J(3 + r, k) = jacr[r * m->nv + dof];
+        }
+      }
+      const Eigen::Matrix<double, 6, 1> dq =
+          J.transpose() * (J * J.transpose() + 1e-4 * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(e);
+      for (int k = 0; k < 6; ++k) {
+        double& q = d->qpos[m->jnt_qposadr[joints[k]]];
+        q = std::clamp(q + 0.5 * dq[k], m->jnt_range[2 * joints[k]], m->jnt_range[2 * joints[k] + 1]);
+      }
+    }
+    EXPECT_LT(pos_err, 0.005);
+    EXPECT_LT(axis_err, 0.05);
+  }
+}
+
+TEST(World, BadInputGivesClearErrors) {
+  WorldOptions opt;
+  opt.objects = Placements({"cup_white_ceramic", "cup_white_ceramic"});
+  EXPECT_THROW(World::Build(DefaultManifest(), Library(), opt), InputError);
+  opt.objects = Placements({"teapot"});
+  EXPECT_THROW(World::Build(DefaultManifest(), Library(), opt), InputError);
+  opt.objects = {{"cup_white_ceramic", Eigen::Vector2d(5.0, 0.0), std::nullopt}};
+  EXPECT_THROW(World::Build(DefaultManifest(), Library(), opt), InputError);
+
+  // a desk too small for the default set
+  SceneManifest tiny = DefaultManifest();
+  tiny.desk.size_xy_m = {0.3, 0.3};
+  try {
+    World::Build(tiny, Library());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("too crowded"), std::string::npos) << e.what();
+  }
+  opt.objects.clear();
+  opt.lighting = "disco";
+  EXPECT_THROW(World::Build(DefaultManifest(), Library(), opt), InputError);
+}
+
+TEST(World, MalformedOrIncompleteMjcfNamesTheProblem) {
+  const auto dir = testing::TempDir();
+  SceneManifest m = DefaultManifest();
+  // XML syntax error: MuJoCo's message with the line
+  testing::WriteFile(dir / "broken.xml", "<mujoco>\n<worldbody>\n<geom type=\"box\" size=\"1 1\n</mujoco>\n");
+  m.mjcf_path = dir / "broken.xml";
+  try {
+    World::Build(m, Library());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("MJCF error"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("broken.xml"), std::string::npos) << e.what();
+  }
+  // valid MJCF without the object markers
+  testing::WriteFile(dir / "nomarker.xml", "<mujoco><worldbody/></mujoco>");
+  m.mjcf_path = dir / "nomarker.xml";
+  EXPECT_THROW(World::Build(m, Library()), InputError);
+  // markers present, but the named elements the harness needs are missing
+  testing::WriteFile(dir / "bare.xml",
+                     "<mujoco><asset><!-- hitf:assets --></asset><worldbody><geom name=\"floor\" type=\"plane\" "
+                     "size=\"1 1 1\"/><!-- hitf:objects --></worldbody></mujoco>");
+  m.mjcf_path = dir / "bare.xml";
+  try {
+    World::Build(m, Library());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("arm/j1_pan"), std::string::npos) << e.what();
+  }
+  m.mjcf_path = dir / "missing.xml";
+  EXPECT_THROW(World::Build(m, Library()), InputError);
+}
+
+TEST(World, FaceAppearanceRepaintsTheTexture) {
+  World world = World::Build(DefaultManifest(), Library());
+  const uint64_t rev = world.face_texture_revision();
+  FaceAppearance a, b;
+  b.seed = 5;
+  b.glasses = true;
+  b.hair = "long";
+  b.skin = {0.45f, 0.3f, 0.2f};
+  const cv::Mat fa = PaintFace(a, 128), fb = PaintFace(b, 128);
+  EXPECT_GT(cv::norm(fa, fb, cv::NORM_L1) / fa.total(), 20.0);
+  EXPECT_EQ(cv::norm(fa, PaintFace(a, 128), cv::NORM_L1), 0.0) << "painting is deterministic";
+  world.SetFaceAppearance(b);
+  EXPECT_GT(world.face_texture_revision(), rev);
+}
+
+}  // namespace
+}  // namespace hitf::sim
