@@ -190,7 +190,10 @@ ObjectLibrary ObjectLibrary::Load(const std::filesystem::path& library_json,
       info.parts.push_back(part);
     }
     if (lo.z() < -1e-6) o.Fail("category", "parts of '" + info.category + "' reach below the desk surface (z < 0)");
-    for (int k = 0; k < 3; ++k) info.size_m[k] = hi[k] - lo[k];
+    for (int k = 0; k < 3; ++k) {
+      info.size_m[k] = hi[k] - lo[k];
+      info.bbox_center_m[k] = 0.5 * (hi[k] + lo[k]);
+    }
     lib.objects_.push_back(std::move(info));
   }
   return lib;

@@ -54,7 +54,9 @@ struct MaterialLook {
 };
 
 /// One primitive of an object, in the object frame (origin at the footprint centre on the desk,
-/// z up, metres). `size` holds MuJoCo half-sizes; `color` is resolved to a colour name.
+/// z up, metres). `size` holds MuJoCo half-sizes; `color` is resolved to a colour name. Parts are
+/// visual and carry the mass; contacts use one box proxy per object (its bounding box), which
+/// keeps physics fast and grasps predictable.
 struct ObjectPart {
   std::string geom_type;  // box | cylinder | capsule | sphere | ellipsoid
   std::array<double, 3> size{};
@@ -69,6 +71,7 @@ struct ObjectInfo {
   std::string name, category, color, accent_color, shape, material, function;
   double mass_kg = 0;
   std::array<double, 3> size_m{};  // full extents of the object's box at rest (x, y, z)
+  std::array<double, 3> bbox_center_m{};  // centre of that box in the object frame
   std::vector<ObjectPart> parts;
   /// Radius of the object's footprint circle on the desk (half the xy diagonal), metres.
   double FootprintRadius() const;

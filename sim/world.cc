@@ -75,7 +75,6 @@ std::string ObjectBodyXml(const ObjectInfo& info, const ObjectLibrary& lib, cons
   for (size_t i = 0; i < info.parts.size(); ++i) {
     const ObjectPart& p = info.parts[i];
     const double mass = info.mass_kg * PartVolume(p) / total_volume;
-    const double friction = lib.materials().at(p.material).friction;
     xml << "      <geom name=\"obj/" << info.name << "/" << i << "\" type=\"" << p.geom_type << "\" size=\"";
     const size_t n = p.geom_type == "box" || p.geom_type == "ellipsoid" ? 3 : p.geom_type == "sphere" ? 1 : 2;
     for (size_t k = 0; k < n; ++k) xml << (k ? " " : "") << Fmt(p.size[k]);
@@ -83,9 +82,15 @@ std::string ObjectBodyXml(const ObjectInfo& info, const ObjectLibrary& lib, cons
     if (p.euler_deg != std::array<double, 3>{0, 0, 0}) {
       xml << " euler=\"" << Fmt(p.euler_deg[0]) << " " << Fmt(p.euler_deg[1]) << " " << Fmt(p.euler_deg[2]) << "\"";
     }
-    xml << " mass=\"" << Fmt(mass) << "\" friction=\"" << Fmt(friction) << " 0.005 0.0001\" condim=\"4\""
-        << " material=\"" << MaterialName(info.name, p) << "\"/>\n";
+    xml << " mass=\"" << Fmt(mass) << "\" contype=\"0\" conaffinity=\"0\" material=\"" << MaterialName(info.name, p)
+        << "\"/>\n";
   }
+  // the contact proxy: the object's bounding box, invisible (group 3), massless
+  const double friction = lib.materials().at(info.material).friction;
+  xml << "      <geom name=\"obj/" << info.name << "/collision\" type=\"box\" size=\"" << Fmt(info.size_m[0] / 2) << " "
+      << Fmt(info.size_m[1] / 2) << " " << Fmt(info.size_m[2] / 2) << "\" pos=\"" << Fmt(info.bbox_center_m[0]) << " "
+      << Fmt(info.bbox_center_m[1]) << " " << Fmt(info.bbox_center_m[2]) << "\" density=\"0\" group=\"3\" rgba=\"0 0 0 0\""
+      << " friction=\"" << Fmt(friction) << " 0.005 0.0001\" condim=\"3\"/>\n";
   xml << "    </body>\n";
   return xml.str();
 }

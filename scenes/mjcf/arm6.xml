@@ -13,7 +13,7 @@
       <position ctrllimited="true" forcelimited="true"/>
       <default class="arm_finger">
         <joint type="slide" damping="2" armature="0.01" frictionloss="0"/>
-        <geom material="arm_dark" friction="1.5 0.01 0.0002" solref="0.005 1" solimp="0.95 0.99 0.001"/>
+        <geom material="arm_dark" friction="1.5 0.01 0.0002" solref="0.01 1" solimp="0.95 0.99 0.001"/>
       </default>
     </default>
   </default>

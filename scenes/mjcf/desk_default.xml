@@ -4,11 +4,11 @@
      materials at hitf:assets). World frame: z up, metres; the desk centre is at the origin in x, y. -->
 <mujoco model="desk_default">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002" gravity="0 0 -9.81"/>
-  <size nconmax="500" njmax="2000"/>
+  <option timestep="0.004" gravity="0 0 -9.81" cone="elliptic" tolerance="1e-6"/>
+  <size nconmax="300" njmax="600"/>
   <visual>
     <global offwidth="640" offheight="480" fovy="45"/>
-    <quality offsamples="0" shadowsize="2048"/>
+    <quality offsamples="0" shadowsize="1024"/>
     <headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1"/>
     <map znear="0.01" zfar="50"/>
   </visual>
@@ -18,9 +18,9 @@
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.85 0.88 0.92" rgb2="0.55 0.58 0.62" width="64" height="64"/>
     <texture name="floor_tex" type="2d" builtin="checker" rgb1="0.42 0.40 0.38" rgb2="0.36 0.34 0.32" width="256" height="256"/>
-    <material name="floor" texture="floor_tex" texrepeat="8 8" reflectance="0.05"/>
+    <material name="floor" texture="floor_tex" texrepeat="8 8"/>
     <texture name="wood_tex" type="2d" builtin="gradient" rgb1="0.72 0.55 0.36" rgb2="0.62 0.45 0.28" width="256" height="256"/>
-    <material name="desk_wood" texture="wood_tex" texrepeat="1 1" specular="0.25" shininess="0.3" reflectance="0.02"/>
+    <material name="desk_wood" texture="wood_tex" texrepeat="1 1" specular="0.25" shininess="0.3"/>
     <material name="desk_leg" rgba="0.25 0.22 0.20 1" specular="0.4"/>
     <material name="wall" rgba="0.86 0.85 0.80 1" specular="0.05"/>
     <material name="chair" rgba="0.20 0.22 0.28 1" specular="0.2"/>
@@ -34,7 +34,7 @@
   </asset>
 
   <worldbody>
-    <light name="ceiling" pos="0 0.1 2.6" dir="0 0 -1" directional="false" castshadow="true"
+    <light name="ceiling" pos="0 0.1 2.6" dir="0 0 -1" directional="false" castshadow="false"
            diffuse="0.75 0.75 0.72" specular="0.3 0.3 0.3" ambient="0.1 0.1 0.1" attenuation="1 0 0" cutoff="70" exponent="2"/>
     <light name="window" pos="-2.0 0.8 2.2" dir="0.7 -0.25 -0.65" directional="true" castshadow="false"
            diffuse="0.35 0.35 0.38" specular="0.1 0.1 0.1" ambient="0.05 0.05 0.05"/>
