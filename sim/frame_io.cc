@@ -1,3 +1,4 @@
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 
@@ -19,12 +20,15 @@ void WriteText(const std::filesystem::path& path, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
-// a stable, well-spread colour per label id (0 stays black)
+// a stable colour per label id: background black, the fixed classes (floor, desk, arm, user,
+// room) in muted greys and browns, objects at golden-ratio-spaced hues so neighbours differ
 cv::Vec3b LabelColor(int id) {
-  if (id == 0) return {0, 0, 0};
-  uint32_t h = uint32_t(id) * 2654435761u;
-  h ^= h >> 15;
-  return {uint8_t(64 + (h & 0xBF)), uint8_t(64 + ((h >> 8) & 0xBF)), uint8_t(64 + ((h >> 16) & 0xBF))};
+  static const cv::Vec3b kFixed[] = {{0, 0, 0}, {70, 70, 70}, {150, 130, 110}, {110, 110, 140}, {170, 150, 150}, {45, 45, 60}};
+  if (id >= 0 && id < 6) return kFixed[id];  // BGR
+  const double hue = std::fmod((id - 6) * 0.618033988749895, 1.0) * 180.0;  // OpenCV hue range
+  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue, 220, 240)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  return bgr.at<cv::Vec3b>(0, 0);
 }
 
 }  // namespace
@@ -64,9 +68,14 @@ void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels,
     WriteNpy(frame.depth_m, dir / "depth.npy");
   }
   if (!frame.labels.empty()) {
+    std::vector<cv::Vec3b> palette(labels.size() + 1);
+    for (size_t i = 0; i < palette.size(); ++i) palette[i] = LabelColor(int(i));
     cv::Mat color(frame.labels.size(), CV_8UC3);
     for (int r = 0; r < color.rows; ++r) {
-      for (int c = 0; c < color.cols; ++c) color.at<cv::Vec3b>(r, c) = LabelColor(frame.labels.at<int>(r, c));
+      for (int c = 0; c < color.cols; ++c) {
+        const int id = frame.labels.at<int>(r, c);
+        color.at<cv::Vec3b>(r, c) = palette[id >= 0 && id < int(labels.size()) ? id : labels.size()];
+      }
     }
     WriteImage(dir / "seg.png", color);
     nlohmann::json seg = nlohmann::json::object();
