@@ -4,6 +4,9 @@
 #include <sstream>
 
 namespace hitf {
+namespace internal {
+extern const char kGitRevision[];  // generated at build time (internal/git_revision.cmake)
+}  // namespace internal
 
 InputError::InputError(std::string file, std::string field, std::string reason)
     : std::runtime_error(file + ": " + (field.empty() ? "" : field + ": ") + reason),
@@ -150,6 +153,6 @@ std::filesystem::path DataRoot() {
 }
 
 std::string_view ToolVersion() { return HITF_VERSION; }
-std::string_view GitRevision() { return HITF_GIT_REVISION; }
+std::string_view GitRevision() { return internal::kGitRevision; }
 
 }  // namespace hitf
