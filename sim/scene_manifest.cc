@@ -163,9 +163,8 @@ SceneManifest SceneManifest::Resolve(std::string_view name_or_path) {
   if (!looks_like_path) {
     const auto file = DataRoot() / "scenes" / (arg + ".json");
     if (!std::filesystem::exists(file)) {
-      std::string valid;
-      for (const auto& n : ShippedSceneNames()) valid += (valid.empty() ? "" : ", ") + n;
-      throw InputError(arg, "--scene", "unknown scene (shipped scenes: " + valid + "; or give a .json/.xml path)");
+      throw InputError(arg, "--scene",
+                       "unknown scene (shipped scenes: " + JoinNames(ShippedSceneNames()) + "; or give a .json/.xml path)");
     }
     return FromJsonFile(file);
   }

@@ -392,10 +392,8 @@ void World::SetLighting(std::string_view preset) {
   const auto& presets = state_->manifest.lighting_presets;
   const auto it = presets.find(std::string(preset));
   if (it == presets.end()) {
-    std::string valid;
-    for (const auto& [n, unused] : presets) valid += (valid.empty() ? "" : ", ") + n;
     throw InputError(state_->manifest.manifest_path.string(), "lighting",
-                     "unknown lighting preset '" + std::string(preset) + "' (valid: " + valid + ")");
+                     "unknown lighting preset '" + std::string(preset) + "' (valid: " + JoinNames(KeysOf(presets)) + ")");
   }
   state_->lighting = it->second;
 }
@@ -435,10 +433,8 @@ std::vector<std::string> World::CameraNames() const {
 CameraModel World::Camera(std::string_view name) const {
   const auto it = state_->ids.cameras.find(std::string(name));
   if (it == state_->ids.cameras.end()) {
-    std::string valid;
-    for (const auto& n : CameraNames()) valid += (valid.empty() ? "" : ", ") + n;
     throw InputError(state_->manifest.manifest_path.string(), "camera",
-                     "unknown camera '" + std::string(name) + "' (valid: " + valid + ")");
+                     "unknown camera '" + std::string(name) + "' (valid: " + JoinNames(CameraNames()) + ")");
   }
   const mjModel* m = state_->model.get();
   const mjData* d = state_->data.get();

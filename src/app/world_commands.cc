@@ -64,20 +64,10 @@ int RenderCommand(int argc, char** argv, int first) {
     for (const auto& n : SplitCommas(*objs)) options.objects.push_back({n, std::nullopt, std::nullopt});
   }
   options.user_present = !args.Flag("no-user");
-  // validate the camera and lighting before paying for a GL context
-  if (!options.lighting.empty() && !manifest.lighting_presets.count(options.lighting)) {
-    std::string valid;
-    for (const auto& [n, unused] : manifest.lighting_presets) valid += (valid.empty() ? "" : ", ") + n;
-    throw UsageError("unknown lighting '" + options.lighting + "' (valid: " + valid + ")");
-  }
   const std::string camera = args.Require("camera");
-  if (!manifest.camera_sizes.count(camera)) {
-    std::string valid;
-    for (const auto& [n, unused] : manifest.camera_sizes) valid += (valid.empty() ? "" : ", ") + n;
-    throw UsageError("unknown camera '" + camera + "' (valid: " + valid + ")");
-  }
 
-  sim::World world = sim::World::Build(manifest, library, options);
+  sim::World world = sim::World::Build(manifest, library, options);  // checks objects and lighting
+  world.Camera(camera);  // checks the camera name before a GL context is opened
   auto renderer = sim::Renderer::Create(world, gl);
   if (renderer->backend() == sim::GlBackend::kNone) {
     throw std::runtime_error("no GL backend could start: " + renderer->description());
@@ -169,10 +159,8 @@ int ScenesCommand(int argc, char** argv, int first) {
     j["description"] = m.description;
     out.push_back(j);
     if (!args.Flag("json")) {
-      std::string cams, lights;
-      for (const auto& [c, unused] : m.camera_sizes) cams += (cams.empty() ? "" : ", ") + c;
-      for (const auto& [l, unused] : m.lighting_presets) lights += (lights.empty() ? "" : ", ") + l;
-      std::cout << m.name << ": " << m.description << "\n  cameras: " << cams << "; lighting: " << lights
+      std::cout << m.name << ": " << m.description << "\n  cameras: " << JoinNames(KeysOf(m.camera_sizes))
+                << "; lighting: " << JoinNames(KeysOf(m.lighting_presets))
                 << "; default objects: " << m.objects.size() << "\n";
     }
   }

@@ -53,9 +53,7 @@ void JsonReader::RejectUnknownKeys(std::initializer_list<std::string_view> allow
     bool known = false;
     for (auto a : allowed) known = known || a == key;
     if (!known) {
-      std::string valid;
-      for (auto a : allowed) valid += (valid.empty() ? "" : ", ") + std::string(a);
-      Fail(key, "unknown key (valid: " + valid + ")");
+      Fail(key, "unknown key (valid: " + JoinNames(std::vector<std::string>(allowed.begin(), allowed.end())) + ")");
     }
   }
 }
@@ -124,6 +122,12 @@ std::vector<double> JsonReader::Numbers(std::string_view key, size_t n) const {
     if (!e.is_number()) Fail(key, "expected numbers only");
     out.push_back(e.get<double>());
   }
+  return out;
+}
+
+std::string JoinNames(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
   return out;
 }
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -67,6 +68,16 @@ class JsonReader {
   const nlohmann::json& value_;
   std::string file_, where_;
 };
+
+/// Joins names with ", " (for "valid: a, b, c" in error messages).
+std::string JoinNames(const std::vector<std::string>& names);
+/// The keys of a map, in its order.
+template <typename Map>
+std::vector<std::string> KeysOf(const Map& map) {
+  std::vector<std::string> keys;
+  for (const auto& entry : map) keys.push_back(entry.first);
+  return keys;
+}
 
 /// Derives an independent sub-seed for the named stream (module) from an episode seed, so each
 /// component owns its RNG and adding a consumer does not shift the others. Pure and stable.

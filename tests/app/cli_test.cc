@@ -85,7 +85,7 @@ TEST(Cli, RenderBadInputExitsTwoNamingTheProblem) {
   const std::vector<BadCase> cases = {
       {"render --scene no_such_scene" + out, "unknown scene"},
       {"render --camera ceiling" + out, "unknown camera 'ceiling'"},
-      {"render --lighting disco" + out, "unknown lighting 'disco'"},
+      {"render --lighting disco" + out, "unknown lighting preset 'disco'"},
       {"render --scene " + (dir / "missing.json").string() + out, "no such file"},
       {"render --scene " + (dir / "broken.xml").string() + out, "MJCF error"},
       {"render --scene " + (dir / "broken.json").string() + out, "malformed JSON at line 2"},

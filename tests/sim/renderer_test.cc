@@ -69,12 +69,10 @@ TEST(Renderer, ProducesRgbDepthAndSegmentationOfTheRequestedSize) {
 
 // every library object, placed on the desk, shows up in the desk camera's segmentation
 TEST(Renderer, EveryLibraryObjectAppearsInTheSegmentation) {
-  const auto& objects = Library().objects();
-  for (size_t start = 0; start < objects.size(); start += 8) {
-    std::vector<std::string> names;
-    for (size_t i = start; i < std::min(objects.size(), start + 8); ++i) names.push_back(objects[i].name);
+  uint64_t seed = 200;
+  for (const auto& names : testing::LibraryBatches(8)) {
     WorldOptions opt;
-    opt.seed = 200 + start;
+    opt.seed = seed++;
     opt.objects = Placements(names);
     World world = World::Build(DefaultManifest(), Library(), opt);
     auto renderer = MakeRenderer(world);

@@ -44,6 +44,16 @@ inline std::string ReadFile(const std::filesystem::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
+/// The library's object names in batches of at most `n` (a desk holds about ten at once).
+inline std::vector<std::vector<std::string>> LibraryBatches(size_t n) {
+  std::vector<std::vector<std::string>> batches;
+  for (const auto& o : Library().objects()) {
+    if (batches.empty() || batches.back().size() == n) batches.emplace_back();
+    batches.back().push_back(o.name);
+  }
+  return batches;
+}
+
 /// Objects by name as placements with sampled poses.
 inline std::vector<ObjectPlacement> Placements(const std::vector<std::string>& names) {
   std::vector<ObjectPlacement> out;

@@ -32,12 +32,10 @@ TEST(World, DefaultSceneBuildsWithItsObjectsRestingOnTheDesk) {
 
 // every library object, in batches that fit the desk, settles on the desk without warnings
 TEST(World, EveryLibraryObjectLoadsAndRestsStably) {
-  const auto& objects = Library().objects();
-  for (size_t start = 0; start < objects.size(); start += 8) {
-    std::vector<std::string> names;
-    for (size_t i = start; i < std::min(objects.size(), start + 8); ++i) names.push_back(objects[i].name);
+  uint64_t seed = 100;
+  for (const auto& names : testing::LibraryBatches(8)) {
     WorldOptions opt;
-    opt.seed = 100 + start;
+    opt.seed = seed++;
     opt.objects = Placements(names);
     World world = World::Build(DefaultManifest(), Library(), opt);
     const auto before = world.ObjectStates();
