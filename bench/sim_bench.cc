@@ -37,7 +37,13 @@ BENCHMARK(BM_WorldBuild_DeskDefault)->Unit(benchmark::kMillisecond);
 // one 640x480 desk_rgbd frame per iteration with the requested parts; frames per second
 void RenderBench(benchmark::State& state, RenderRequest request) {
   World world = DefaultWorld();
-  auto renderer = Renderer::Create(world, GlBackendFromEnvironment(GlBackend::kAuto));
+  std::unique_ptr<Renderer> renderer;
+  try {
+    renderer = Renderer::Create(world, GlBackendFromEnvironment(GlBackend::kAuto));
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
   if (renderer->backend() == GlBackend::kNone) {
     state.SkipWithError(("no GL backend: " + renderer->description()).c_str());
     return;

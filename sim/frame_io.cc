@@ -14,11 +14,16 @@ void WriteImage(const std::filesystem::path& path, const cv::Mat& img) {
   if (!cv::imwrite(path.string(), img)) throw std::runtime_error("cannot write " + path.string());
 }
 
-void WriteText(const std::filesystem::path& path, const std::string& text) {
+}  // namespace
+
+void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
+  out.close();  // flushes: a full disk shows up here
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
+
+namespace {
 
 // a stable colour per label id: background black, the fixed classes (floor, desk, arm, user,
 // room) in muted greys and browns, objects at golden-ratio-spaced hues so neighbours differ
@@ -49,6 +54,7 @@ void WriteNpy(const cv::Mat& mat, const std::filesystem::path& path) {
   out.write(len_le, 2);
   out.write(header.data(), std::streamsize(header.size()));
   out.write(reinterpret_cast<const char*>(mat.data), std::streamsize(mat.total() * sizeof(float)));
+  out.close();
   if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
@@ -91,7 +97,7 @@ void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels,
       if (pixels[i]) seg["pixels"][labels[i]] = pixels[i];
     }
     seg["encoding"] = "seg.png colours are per label id; the ids themselves are in labels";
-    WriteText(dir / "seg.json", seg.dump(2) + "\n");
+    WriteTextFile(dir / "seg.json", seg.dump(2) + "\n");
   }
   const CameraIntrinsics& k = frame.camera.intrinsics;
   const Eigen::Matrix4d t = frame.camera.T_world_cam.matrix();
@@ -107,7 +113,7 @@ void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels,
   cam["sim_time_s"] = frame.sim_time_s;
   cam["conventions"] = "OpenCV camera frame (x right, y down, z forward); pixel centres at integer (u, v); "
                        "depth is metres along z, 0 = no return; T_world_cam maps camera to world coordinates";
-  WriteText(dir / "camera.json", cam.dump(2) + "\n");
+  WriteTextFile(dir / "camera.json", cam.dump(2) + "\n");
 }
 
 }  // namespace hitf::sim

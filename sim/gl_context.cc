@@ -35,13 +35,14 @@ std::string RendererString(GlGetStringFn get_string) {
 // ------------------------------------------------------------------------------------------ EGL
 class EglContext final : public GlContext {
  public:
+  // EGL hands every caller the same display handle per platform/device, so a display is never
+  // terminated here (that would invalidate other renderers' contexts); it lives as long as the
+  // process, as does the library (MuJoCo keeps pointers into it).
   ~EglContext() override {
-    if (display_ != EGL_NO_DISPLAY) {
+    if (display_ != EGL_NO_DISPLAY && context_ != EGL_NO_CONTEXT) {
       make_current_(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-      if (context_ != EGL_NO_CONTEXT) destroy_context_(display_, context_);
-      terminate_(display_);
+      destroy_context_(display_, context_);
     }
-    // the library stays loaded: MuJoCo keeps pointers into it
   }
 
   // Tries GPU devices, then Mesa's software device list, then the surfaceless platform.
@@ -78,7 +79,7 @@ class EglContext final : public GlContext {
 
   bool LoadEntryPoints(std::string* why) {
     if (!Sym(get_proc_, "eglGetProcAddress", why) || !Sym(initialize_, "eglInitialize", why) ||
-        !Sym(terminate_, "eglTerminate", why) || !Sym(choose_config_, "eglChooseConfig", why) ||
+!Sym(choose_config_, "eglChooseConfig", why) ||
         !Sym(bind_api_, "eglBindAPI", why) || !Sym(create_context_, "eglCreateContext", why) ||
         !Sym(destroy_context_, "eglDestroyContext", why) || !Sym(make_current_, "eglMakeCurrent", why) ||
         !Sym(query_string_, "eglQueryString", why) || !Sym(get_error_, "eglGetError", why)) {
@@ -108,19 +109,16 @@ class EglContext final : public GlContext {
     EGLint count = 0;
     if (!choose_config_(display, attribs, &config, 1, &count) || count < 1 || !bind_api_(EGL_OPENGL_API)) {
       *why += "[" + platform + ": no desktop-GL config] ";
-      terminate_(display);
       return false;
     }
     EGLContext context = create_context_(display, config, EGL_NO_CONTEXT, nullptr);
     if (context == EGL_NO_CONTEXT) {
       *why += "[" + platform + ": eglCreateContext failed] ";
-      terminate_(display);
       return false;
     }
     if (!make_current_(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context)) {
       *why += "[" + platform + ": surfaceless eglMakeCurrent failed] ";
       destroy_context_(display, context);
-      terminate_(display);
       return false;
     }
     display_ = display;
@@ -155,7 +153,6 @@ class EglContext final : public GlContext {
   std::string description_;
   PFNEGLGETPROCADDRESSPROC get_proc_ = nullptr;
   PFNEGLINITIALIZEPROC initialize_ = nullptr;
-  PFNEGLTERMINATEPROC terminate_ = nullptr;
   PFNEGLCHOOSECONFIGPROC choose_config_ = nullptr;
   PFNEGLBINDAPIPROC bind_api_ = nullptr;
   PFNEGLCREATECONTEXTPROC create_context_ = nullptr;

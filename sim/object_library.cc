@@ -89,7 +89,9 @@ size_t EditDistance(std::string_view a, std::string_view b) {
 
 }  // namespace
 
-double ObjectInfo::FootprintRadius() const { return 0.5 * std::hypot(size_m[0], size_m[1]); }
+double ObjectInfo::FootprintRadius() const {
+  return std::hypot(std::abs(bbox_center_m[0]) + size_m[0] / 2, std::abs(bbox_center_m[1]) + size_m[1] / 2);
+}
 
 std::map<std::string, std::string> ObjectInfo::Attributes() const {
   return {{"category", category}, {"color", color}, {"shape", shape}, {"material", material}, {"function", function}};
@@ -211,15 +213,19 @@ const ObjectInfo* ObjectLibrary::Find(std::string_view name) const {
   return nullptr;
 }
 
-const ObjectInfo& ObjectLibrary::Get(std::string_view name) const {
-  if (const ObjectInfo* o = Find(name)) return *o;
+std::vector<std::string> ObjectLibrary::ClosestNames(std::string_view name, size_t n) const {
   std::vector<std::pair<size_t, std::string>> close;
   for (const auto& o : objects_) close.emplace_back(EditDistance(name, o.name), o.name);
   std::sort(close.begin(), close.end());
-  std::string hint;
-  for (size_t i = 0; i < std::min<size_t>(3, close.size()); ++i) hint += (i ? ", " : "") + close[i].second;
-  throw InputError(source_.string(), "objects", "unknown object '" + std::string(name) + "' (closest: " + hint +
-                                                    "; `hitf objects` lists all)");
+  std::vector<std::string> out;
+  for (size_t i = 0; i < std::min(n, close.size()); ++i) out.push_back(close[i].second);
+  return out;
+}
+
+const ObjectInfo& ObjectLibrary::Get(std::string_view name) const {
+  if (const ObjectInfo* o = Find(name)) return *o;
+  throw InputError("object library", "object", "unknown object '" + std::string(name) + "' (closest: " +
+                                                   JoinNames(ClosestNames(name, 3)) + "; `hitf objects` lists all)");
 }
 
 }  // namespace hitf::sim

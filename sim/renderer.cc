@@ -14,7 +14,7 @@ GlBackend ParseGlBackend(std::string_view name) {
   if (name == "egl") return GlBackend::kEgl;
   if (name == "osmesa") return GlBackend::kOsmesa;
   if (name == "none") return GlBackend::kNone;
-  throw InputError("--gl", "gl", "unknown GL backend '" + std::string(name) + "' (valid: auto, egl, osmesa, none)");
+  throw InputError("--gl", "", "unknown GL backend '" + std::string(name) + "' (valid: auto, egl, osmesa, none)");
 }
 
 std::string_view GlBackendName(GlBackend backend) {
@@ -33,7 +33,7 @@ GlBackend GlBackendFromEnvironment(GlBackend fallback) {
   try {
     return ParseGlBackend(env);
   } catch (const InputError&) {
-    throw InputError("HITF_GL", "HITF_GL", "unknown GL backend '" + std::string(env) + "' (valid: auto, egl, osmesa, none)");
+    throw InputError("HITF_GL", "", "unknown GL backend '" + std::string(env) + "' (valid: auto, egl, osmesa, none)");
   }
 }
 

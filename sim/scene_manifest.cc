@@ -95,7 +95,8 @@ SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
     JsonReader c = cams.Child(name);
     c.RejectUnknownKeys({"width", "height"});
     const int64_t w = c.Integer("width"), h = c.Integer("height");
-    if (w < 16 || h < 16 || w > 4096 || h > 4096) c.Fail("width", "camera size must lie in [16, 4096] pixels");
+    if (w < 16 || w > 4096) c.Fail("width", "must lie in [16, 4096] pixels");
+    if (h < 16 || h > 4096) c.Fail("height", "must lie in [16, 4096] pixels");
     m.camera_sizes[name] = {int(w), int(h)};
   }
   if (m.camera_sizes.empty()) root.Fail("cameras", "at least one camera is needed");
@@ -113,6 +114,9 @@ SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
     lp.headlight_diffuse = p.Number("headlight_diffuse");
     auto tint = p.Numbers("tint", 3);
     lp.tint = {float(tint[0]), float(tint[1]), float(tint[2])};
+    for (float t : lp.tint) {
+      if (t < 0 || t > 1) p.Fail("tint", "components must lie in [0, 1]");
+    }
     if (lp.light_scale < 0 || lp.headlight_ambient < 0 || lp.headlight_diffuse < 0) {
       p.Fail("light_scale", "light levels must be non-negative");
     }

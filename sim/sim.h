@@ -73,7 +73,7 @@ struct ObjectInfo {
   std::array<double, 3> size_m{};  // full extents of the object's box at rest (x, y, z)
   std::array<double, 3> bbox_center_m{};  // centre of that box in the object frame
   std::vector<ObjectPart> parts;
-  /// Radius of the object's footprint circle on the desk (half the xy diagonal), metres.
+  /// Radius of the smallest circle about the object origin that holds its footprint, metres.
   double FootprintRadius() const;
   /// The attributes as key/value pairs (category, color, shape, material, function).
   std::map<std::string, std::string> Attributes() const;
@@ -94,6 +94,8 @@ class ObjectLibrary {
   const ObjectInfo* Find(std::string_view name) const;
   /// Throws InputError (listing close names) if there is no such object.
   const ObjectInfo& Get(std::string_view name) const;
+  /// The `n` library names closest to `name` by edit distance (for "did you mean" hints).
+  std::vector<std::string> ClosestNames(std::string_view name, size_t n) const;
   const std::map<std::string, Rgb>& colors() const { return colors_; }
   const std::map<std::string, MaterialLook>& materials() const { return materials_; }
   const std::filesystem::path& source() const { return source_; }
@@ -193,8 +195,9 @@ cv::Mat PaintFace(const FaceAppearance& face, int size_px);
 /// What to build: a manifest's objects (or a chosen subset/superset) at given or sampled poses.
 struct WorldOptions {
   uint64_t seed = 0;
-  /// Objects to place; empty means the manifest's default set. Poses left empty are sampled
-  /// collision-free on the desk from the seed.
+  /// Objects to place; empty means the manifest's default set. Fixed poses must keep the object's
+  /// contact box wholly on the desk and clear of the other fixed ones; poses left empty are
+  /// sampled from the seed with the boxes on the desk and at least 1 cm apart.
   std::vector<ObjectPlacement> objects;
   std::string lighting;        // empty: the manifest's default preset
   double settle_s = 0.3;       // physics time to let objects come to rest after building
@@ -208,7 +211,8 @@ struct ObjectState {
   Eigen::Quaterniond orientation_world = Eigen::Quaterniond::Identity();
   double yaw_rad = 0;
   std::optional<char> region;  // the desk region under the object, if it is on the desk top
-  bool on_desk = false;        // resting on the desk top (within 3 cm of its surface)
+  bool on_desk = false;        // origin over the desk top, between 2 cm below its surface and
+                               // the object's largest extent + 2 cm above (so stacked counts)
   bool upright = false;        // object z axis within 30 degrees of world z
 };
 
@@ -356,6 +360,9 @@ class Renderer {
 /// Throws std::runtime_error if a file cannot be written.
 void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels,
                      const std::filesystem::path& dir);
+
+/// Writes `text` to `path`, throwing std::runtime_error (naming the path) if any byte fails.
+void WriteTextFile(const std::filesystem::path& path, const std::string& text);
 
 /// Writes a float32 matrix as a NumPy .npy file (C order).
 void WriteNpy(const cv::Mat& mat_32f, const std::filesystem::path& path);

@@ -101,55 +101,94 @@ struct PlacedObject {
   double yaw;
 };
 
-// fixed poses first, then collision-free samples on the desk top from the layout RNG
-std::vector<PlacedObject> LayOut(const SceneManifest& manifest, const ObjectLibrary& lib,
-                                 const std::vector<ObjectPlacement>& wanted, uint64_t seed) {
-  const std::string where = manifest.manifest_path.string();
-  std::mt19937_64 rng(SubSeed(seed, "world.layout"));
-  std::vector<PlacedObject> placed(wanted.size());
-  std::vector<bool> done(wanted.size(), false);
-  constexpr double kClearance = 0.01;
-  const Desk& desk = manifest.desk;
-  for (size_t i = 0; i < wanted.size(); ++i) {
-    const ObjectInfo& info = lib.Get(wanted[i].name);
-    for (size_t j = 0; j < i; ++j) {
-      if (wanted[j].name == wanted[i].name) {
-        throw InputError(where, "objects", "object '" + wanted[i].name + "' is listed twice");
-      }
-    }
-    placed[i].info = &info;
-    placed[i].yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : 0.0;
-    if (wanted[i].xy_m) {
-      placed[i].xy = *wanted[i].xy_m;
-      if (!desk.Contains(placed[i].xy.x(), placed[i].xy.y())) {
-        throw InputError(where, "objects", "pose of '" + info.name + "' is off the desk top");
-      }
-      done[i] = true;
+// the four xy corners of an object's contact box at a pose (world frame)
+std::array<Eigen::Vector2d, 4> FootprintCorners(const ObjectInfo& info, const Eigen::Vector2d& xy, double yaw) {
+  const Eigen::Rotation2Dd r(yaw);
+  const Eigen::Vector2d c(info.bbox_center_m[0], info.bbox_center_m[1]);
+  const Eigen::Vector2d h(info.size_m[0] / 2, info.size_m[1] / 2);
+  std::array<Eigen::Vector2d, 4> out;
+  const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
+  for (int k = 0; k < 4; ++k) out[k] = xy + r * (c + Eigen::Vector2d(sx[k] * h.x(), sy[k] * h.y()));
+  return out;
+}
+
+// separating-axis test of two convex quadrilaterals, `clearance` apart at least
+bool FootprintsOverlap(const std::array<Eigen::Vector2d, 4>& a, const std::array<Eigen::Vector2d, 4>& b,
+                       double clearance) {
+  for (const auto* poly : {&a, &b}) {
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d edge = (*poly)[(k + 1) % 4] - (*poly)[k];
+      const Eigen::Vector2d axis = Eigen::Vector2d(-edge.y(), edge.x()).normalized();
+      double amin = 1e9, amax = -1e9, bmin = 1e9, bmax = -1e9;
+      for (const auto& p : a) amin = std::min(amin, axis.dot(p)), amax = std::max(amax, axis.dot(p));
+      for (const auto& p : b) bmin = std::min(bmin, axis.dot(p)), bmax = std::max(bmax, axis.dot(p));
+      if (amax + clearance <= bmin || bmax + clearance <= amin) return false;
     }
   }
+  return true;
+}
+
+bool FootprintOnDesk(const std::array<Eigen::Vector2d, 4>& corners, const Desk& desk) {
+  return std::all_of(corners.begin(), corners.end(), [&](const Eigen::Vector2d& p) { return desk.Contains(p.x(), p.y()); });
+}
+
+// fixed poses first (checked), then collision-free samples on the desk top from the layout RNG;
+// `where` names the source of `wanted` in errors
+std::vector<PlacedObject> LayOut(const Desk& desk, const ObjectLibrary& lib, const std::vector<ObjectPlacement>& wanted,
+                                 uint64_t seed, const std::string& where) {
+  std::mt19937_64 rng(SubSeed(seed, "world.layout"));
+  std::vector<PlacedObject> placed(wanted.size());
+  std::vector<std::array<Eigen::Vector2d, 4>> corners(wanted.size());
+  std::vector<bool> done(wanted.size(), false);
+  constexpr double kClearance = 0.01;
+  auto field = [](size_t i) { return "objects[" + std::to_string(i) + "]"; };
+  for (size_t i = 0; i < wanted.size(); ++i) {
+    const ObjectInfo* info = lib.Find(wanted[i].name);
+    if (!info) {
+      throw InputError(where, field(i), "unknown object '" + wanted[i].name + "' (closest: " +
+                                            JoinNames(lib.ClosestNames(wanted[i].name, 3)) + "; `hitf objects` lists all)");
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (wanted[j].name == wanted[i].name) throw InputError(where, field(i), "object '" + wanted[i].name + "' is listed twice");
+    }
+    placed[i].info = info;
+    placed[i].yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : 0.0;
+    if (!wanted[i].xy_m) continue;
+    placed[i].xy = *wanted[i].xy_m;
+    corners[i] = FootprintCorners(*info, placed[i].xy, placed[i].yaw);
+    if (!FootprintOnDesk(corners[i], desk)) {
+      throw InputError(where, field(i), "'" + info->name + "' at this pose does not lie wholly on the desk top");
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (done[j] && FootprintsOverlap(corners[i], corners[j], 0.0)) {
+        throw InputError(where, field(i), "'" + info->name + "' overlaps '" + placed[j].info->name + "' at their fixed poses");
+      }
+    }
+    done[i] = true;
+  }
+  const Eigen::Vector2d half = 0.5 * desk.size_xy_m;
+  std::uniform_real_distribution<double> ux(-half.x(), half.x()), uy(-half.y(), half.y()), uyaw(-M_PI, M_PI);
   for (size_t i = 0; i < wanted.size(); ++i) {
     if (done[i]) continue;
-    const double r = placed[i].info->FootprintRadius();
-    const Eigen::Vector2d half = 0.5 * desk.size_xy_m - Eigen::Vector2d::Constant(r + kClearance);
-    if (half.minCoeff() <= 0) throw InputError(where, "objects", "'" + placed[i].info->name + "' does not fit on the desk");
-    std::uniform_real_distribution<double> ux(-half.x(), half.x()), uy(-half.y(), half.y()), uyaw(-M_PI, M_PI);
     bool ok = false;
     for (int attempt = 0; attempt < 5000 && !ok; ++attempt) {
       const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
-      const double yaw = uyaw(rng);
-      ok = true;
+      const double sampled_yaw = uyaw(rng);
+      const double yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : sampled_yaw;
+      const auto c = FootprintCorners(*placed[i].info, xy, yaw);
+      ok = FootprintOnDesk(c, desk);
       for (size_t j = 0; j < wanted.size() && ok; ++j) {
-        if (j == i || !done[j]) continue;
-        ok = (xy - placed[j].xy).norm() >= r + placed[j].info->FootprintRadius() + kClearance;
+        if (j != i && done[j]) ok = !FootprintsOverlap(c, corners[j], kClearance);
       }
       if (ok) {
         placed[i].xy = xy;
-        placed[i].yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : yaw;
+        placed[i].yaw = yaw;
+        corners[i] = c;
       }
     }
     if (!ok) {
-      throw InputError(where, "objects", "cannot place '" + placed[i].info->name +
-                                             "' without overlapping others: the desk is too crowded");
+      throw InputError(where, field(i), "cannot place '" + placed[i].info->name +
+                                            "' without overlapping others: the desk is too crowded");
     }
     done[i] = true;
   }
@@ -162,6 +201,35 @@ int RequireId(const mjModel* m, int type, const std::string& name, const SceneMa
     throw InputError(manifest.mjcf_path.string(), name, "the scene MJCF has no element with this name");
   }
   return id;
+}
+
+// the manifest describes the MJCF: the desk top, the arm's home pose and gripper opening must agree
+void CheckManifestAgainstModel(const SceneManifest& manifest, const mjModel* m, const mjData* d, const SceneIds& ids) {
+  const std::string where = manifest.manifest_path.string();
+  const int g = ids.desk_top_geom;
+  const double* size = m->geom_size + 3 * g;
+  const double top = d->geom_xpos[3 * g + 2] + size[2];
+  const bool axis_aligned = std::abs(d->geom_xmat[9 * g] - 1) < 1e-6 && std::abs(d->geom_xmat[9 * g + 4] - 1) < 1e-6;
+  if (m->geom_type[g] != mjGEOM_BOX || !axis_aligned || std::abs(top - manifest.desk.top_z_m) > 0.002 ||
+      std::abs(2 * size[0] - manifest.desk.size_xy_m.x()) > 0.005 || std::abs(2 * size[1] - manifest.desk.size_xy_m.y()) > 0.005 ||
+      std::abs(d->geom_xpos[3 * g] - manifest.desk.center_xy_m.x()) > 0.005 ||
+      std::abs(d->geom_xpos[3 * g + 1] - manifest.desk.center_xy_m.y()) > 0.005) {
+    std::ostringstream mjcf;
+    mjcf << "does not match the MJCF's desk_top (an axis-aligned box " << 2 * size[0] << " x " << 2 * size[1]
+         << " m centred at " << d->geom_xpos[3 * g] << ", " << d->geom_xpos[3 * g + 1] << " with its top at z = " << top << ")";
+    throw InputError(where, "desk", mjcf.str());
+  }
+  for (int i = 0; i < 6; ++i) {
+    const int j = ids.arm_joints[i];
+    const double q = manifest.arm_home_deg[i] * kDeg;
+    if (m->jnt_limited[j] && (q < m->jnt_range[2 * j] || q > m->jnt_range[2 * j + 1])) {
+      throw InputError(where, "arm.home_deg[" + std::to_string(i) + "]", "outside the joint's range in the MJCF");
+    }
+  }
+  const int f = ids.finger_left_joint;
+  if (manifest.gripper_open_m < m->jnt_range[2 * f] || manifest.gripper_open_m > m->jnt_range[2 * f + 1]) {
+    throw InputError(where, "arm.gripper_open_m", "outside the finger joint's range in the MJCF");
+  }
 }
 
 }  // namespace
@@ -223,8 +291,10 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
   st->library = library;
   st->seed = options.seed;
 
-  const std::vector<ObjectPlacement>& wanted = options.objects.empty() ? manifest.objects : options.objects;
-  const std::vector<PlacedObject> placed = LayOut(manifest, library, wanted, options.seed);
+  const bool requested = !options.objects.empty();
+  const std::vector<PlacedObject> placed =
+      LayOut(manifest.desk, library, requested ? options.objects : manifest.objects, options.seed,
+             requested ? "requested objects" : manifest.manifest_path.string());
 
   // compose the MJCF: the scene file with object assets and bodies spliced in at its markers
   std::string xml = ReadText(manifest.mjcf_path);
@@ -244,13 +314,16 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
     assets += ObjectAssetsXml(*p.info, library);
     bodies += ObjectBodyXml(*p.info, library, {p.xy.x(), p.xy.y(), manifest.desk.top_z_m + 0.0005}, p.yaw);
   }
-  // splice the later marker first so the earlier offset stays valid
+  // splice onto the markers' own lines, so MuJoCo's line numbers still match the scene file;
+  // the later marker goes first so the earlier offset stays valid
+  std::replace(assets.begin(), assets.end(), '\n', ' ');
+  std::replace(bodies.begin(), bodies.end(), '\n', ' ');
   if (at_objects > at_assets) {
-    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, "\n" + bodies);
-    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, "\n" + assets);
+    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, bodies);
+    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, assets);
   } else {
-    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, "\n" + assets);
-    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, "\n" + bodies);
+    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, assets);
+    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, bodies);
   }
   st->mjcf = xml;
 
@@ -303,7 +376,11 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
   world.SetUserPresent(options.user_present);
   world.SetFaceAppearance(FaceAppearance{});
   mj_forward(m, d);
-  world.Step(int(std::lround(options.settle_s / m->opt.timestep)));
+  CheckManifestAgainstModel(manifest, m, d, world.state_->ids);
+  if (!world.Step(int(std::lround(options.settle_s / m->opt.timestep)))) {
+    throw std::runtime_error("MuJoCo reported a warning while the scene settled (unstable or overfull contacts) in " +
+                             manifest.mjcf_path.string());
+  }
   return world;
 }
 

@@ -1,6 +1,7 @@
 <!-- HITF-Sim 6-DoF arm with a two-finger parallel gripper.
      Layout: pan (z) - shoulder (x) - elbow (x) - wrist pitch (x) - wrist roll (z) - wrist pitch 2 (x),
-     then a palm with two fingers on slide joints coupled by an equality constraint.
+     then a palm with two fingers on slide joints coupled by an equality constraint; the gap
+     between the finger pads is twice the finger joint position, 0 (closed) to 10 cm.
      In the zero configuration the arm points straight up. Lengths: upper arm 0.45 m, forearm 0.40 m,
      wrist 0.06 + 0.06 m, palm to fingertip 0.13 m. Position actuators with force limits; joint
      limits via autolimits. Arm geoms collide with the desk and objects but not with each other
@@ -52,11 +53,11 @@
                     <body name="arm/palm" pos="0 0 0.05">
                       <geom name="arm/palm" type="box" size="0.055 0.025 0.02" material="arm_dark" mass="0.3"/>
                       <site name="arm/tcp" pos="0 0 0.11" size="0.008" group="4"/>
-                      <body name="arm/finger_left" pos="0.01 0 0.02" childclass="arm_finger">
+                      <body name="arm/finger_left" pos="0.003 0 0.02" childclass="arm_finger">
                         <joint name="arm/finger_left" axis="1 0 0" range="0 0.05"/>
                         <geom name="arm/finger_left" type="box" size="0.007 0.012 0.045" pos="0.004 0 0.045" mass="0.05"/>
                       </body>
-                      <body name="arm/finger_right" pos="-0.01 0 0.02" childclass="arm_finger">
+                      <body name="arm/finger_right" pos="-0.003 0 0.02" childclass="arm_finger">
                         <joint name="arm/finger_right" axis="-1 0 0" range="0 0.05"/>
                         <geom name="arm/finger_right" type="box" size="0.007 0.012 0.045" pos="-0.004 0 0.045" mass="0.05"/>
                       </body>

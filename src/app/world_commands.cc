@@ -99,7 +99,7 @@ int RenderCommand(int argc, char** argv, int first) {
                                {"on_desk", s.on_desk},
                                {"upright", s.upright}});
   }
-  std::ofstream(std::filesystem::path(out) / "render.json") << info.dump(2) << "\n";
+  sim::WriteTextFile(std::filesystem::path(out) / "render.json", info.dump(2) + "\n");
   std::cout << "wrote " << out << "/{rgb.png,depth.png,depth.npy,seg.png,seg.json,camera.json,render.json}"
             << " (" << camera << ", " << frame.camera.intrinsics.width << "x" << frame.camera.intrinsics.height << ", "
             << world.lighting().name << ", seed " << options.seed << ")\n";

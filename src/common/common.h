@@ -37,6 +37,8 @@ class JsonReader {
  public:
   /// `where` is the dotted path of `value` inside the file ("" for the root).
   JsonReader(const nlohmann::json& value, std::string file, std::string where = "");
+  /// The reader keeps a reference: it must not outlive `value`, so temporaries are refused.
+  JsonReader(nlohmann::json&&, std::string, std::string = "") = delete;
 
   const nlohmann::json& value() const { return value_; }
   const std::string& file() const { return file_; }

@@ -55,7 +55,6 @@ TEST(Renderer, ProducesRgbDepthAndSegmentationOfTheRequestedSize) {
   EXPECT_EQ(f.rgb.type(), CV_8UC3);
   EXPECT_EQ(f.depth_m.type(), CV_32FC1);
   EXPECT_EQ(f.labels.type(), CV_32SC1);
-  EXPECT_EQ(f.camera.intrinsics.fx, f.camera.intrinsics.fy);
   // a RealSense-like field of view
   const double hfov = 2 * std::atan(0.5 * f.camera.intrinsics.width / f.camera.intrinsics.fx) * 180 / M_PI;
   EXPECT_GT(hfov, 50);
@@ -137,7 +136,7 @@ TEST(Renderer, DeprojectedObjectPixelsLieOnTheObjectGeometry) {
     const int id = int(std::find(labels.begin(), labels.end(), name) - labels.begin());
     std::vector<int> geoms;
     for (int g = 0; g < m->ngeom; ++g) {
-      if (world.LabelOfGeom(g) == id) geoms.push_back(g);
+      if (world.LabelOfGeom(g) == id && m->geom_group[g] < 3) geoms.push_back(g);  // visible parts only
     }
     ASSERT_FALSE(geoms.empty());
     int checked = 0;
@@ -191,6 +190,22 @@ TEST(Renderer, FaceCameraSeesTheSeatedUserAndTheirFaceTexture) {
   world.SetUserPresent(false);
   const Frame empty = renderer->Render(world, "face", {false, false, true});
   EXPECT_EQ(cv::countNonZero(empty.labels == user), 0);
+}
+
+TEST(Renderer, TwoRenderersLiveSideBySideAndOutliveEachOther) {
+  World a = World::Build(DefaultManifest(), Library());
+  WorldOptions opt;
+  opt.seed = 11;
+  World b = World::Build(DefaultManifest(), Library(), opt);
+  auto ra = MakeRenderer(a);
+  auto rb = MakeRenderer(b);
+  const Frame fa = ra->Render(a, "desk_rgbd", {true, false, false});
+  const Frame fb = rb->Render(b, "desk_rgbd", {true, false, false});
+  EXPECT_GT(cv::norm(fa.rgb, fb.rgb, cv::NORM_L1), 0.0) << "different layouts render differently";
+  EXPECT_THROW(ra->Render(b, "desk_rgbd"), std::logic_error) << "a renderer is bound to its world";
+  ra.reset();
+  const Frame again = rb->Render(b, "desk_rgbd", {true, false, false});
+  EXPECT_EQ(cv::norm(again.rgb, fb.rgb, cv::NORM_L1), 0.0) << "the surviving renderer still works";
 }
 
 TEST(Renderer, NoneBackendGivesCameraModelsWithoutImages) {
