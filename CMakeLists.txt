@@ -3,7 +3,7 @@ project(hitf_sim VERSION 0.1.0 LANGUAGES C CXX)
 
 # HITF-Sim: a headless MuJoCo harness for identity-conditioned desk tidying.
 # One library target per module; modules depend downward only:
-#   hitf_common  <- hitf_sim  <- (later modules)  <- hitf (CLI)
+#   hitf_common  <- hitf_sim, hitf_memory  <- (later modules)  <- hitf (CLI)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -26,6 +26,8 @@ find_package(mujoco 2.2 REQUIRED CONFIG)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(SQLite3 3.40 REQUIRED)
 
 # Paths the binaries use to find shipped data when run from the build tree.
 set(HITF_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
@@ -34,6 +36,7 @@ add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
 
 add_subdirectory(src/common)
 add_subdirectory(sim)
+add_subdirectory(src/memory)
 add_subdirectory(src/app)
 
 if(HITF_BUILD_TESTS)

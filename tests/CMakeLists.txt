@@ -27,7 +27,10 @@ target_link_libraries(hitf_sim_tests PRIVATE hitf_sim mujoco::mujoco opencv_imgc
 hitf_test(hitf_sim_osmesa_tests sim/renderer_osmesa_test.cc)
 target_link_libraries(hitf_sim_osmesa_tests PRIVATE hitf_sim mujoco::mujoco)
 
+hitf_test(hitf_memory_tests memory/exchange_cache_test.cc memory/store_test.cc memory/crash_test.cc)
+target_link_libraries(hitf_memory_tests PRIVATE hitf_memory SQLite::SQLite3 Threads::Threads)
+
 hitf_test(hitf_app_tests app/cli_test.cc)
-target_link_libraries(hitf_app_tests PRIVATE hitf_common)
+target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory)
 target_compile_definitions(hitf_app_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_app_tests hitf)

@@ -21,6 +21,7 @@ constexpr Subcommand kSubcommands[] = {
     {"render", "render a camera of a scene to RGB, depth, segmentation and camera files", RenderCommand},
     {"objects", "list the object library with its attributes", ObjectsCommand},
     {"scenes", "list the shipped scenes", ScenesCommand},
+    {"db", "inspect and manage the per-user store (users, history, freq, forget, export)", DbCommand},
 };
 
 void PrintHelp() {

@@ -10,17 +10,18 @@
 #include <gtest/gtest.h>
 
 #include "common/common.h"
+#include "memory/memory.h"
 
 namespace hitf {
 namespace {
 
-struct Result {
+struct RunResult {
   int exit_code = -1;
   std::string output;  // stdout and stderr together
 };
 
-Result RunHitf(const std::string& args) {
-  Result r;
+RunResult RunHitf(const std::string& args) {
+  RunResult r;
   const std::string cmd = std::string(HITF_BINARY) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -40,11 +41,11 @@ std::filesystem::path TempDir() {
 }
 
 TEST(Cli, HelpWorksForTheToolAndEverySubcommand) {
-  const Result top = RunHitf("--help");
+  const RunResult top = RunHitf("--help");
   EXPECT_EQ(top.exit_code, 0);
-  for (const char* sub : {"render", "objects", "scenes"}) {
+  for (const char* sub : {"render", "objects", "scenes", "db"}) {
     EXPECT_NE(top.output.find(sub), std::string::npos) << sub;
-    const Result r = RunHitf(std::string(sub) + " --help");
+    const RunResult r = RunHitf(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_NE(r.output.find("usage: hitf " + std::string(sub)), std::string::npos) << r.output;
   }
@@ -53,7 +54,7 @@ TEST(Cli, HelpWorksForTheToolAndEverySubcommand) {
 
 TEST(Cli, RenderWritesEveryFile) {
   const auto out = TempDir() / "render";
-  const Result r = RunHitf("render --scene desk_default --camera desk_rgbd --lighting dim --seed 3 --out " + out.string());
+  const RunResult r = RunHitf("render --scene desk_default --camera desk_rgbd --lighting dim --seed 3 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"rgb.png", "depth.png", "depth.npy", "seg.png", "seg.json", "camera.json", "render.json"}) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
@@ -97,7 +98,7 @@ TEST(Cli, RenderBadInputExitsTwoNamingTheProblem) {
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.args);
-    const Result r = RunHitf(c.args);
+    const RunResult r = RunHitf(c.args);
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
     EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 3) << "errors are short: " << r.output;
@@ -106,7 +107,7 @@ TEST(Cli, RenderBadInputExitsTwoNamingTheProblem) {
 }
 
 TEST(Cli, ObjectsAndScenesList) {
-  const Result objects = RunHitf("objects --json");
+  const RunResult objects = RunHitf("objects --json");
   ASSERT_EQ(objects.exit_code, 0) << objects.output;
   const auto list = nlohmann::json::parse(objects.output);
   EXPECT_GE(list.size(), 40u);
@@ -115,13 +116,85 @@ TEST(Cli, ObjectsAndScenesList) {
       EXPECT_TRUE(o.contains(key)) << key;
     }
   }
-  const Result table = RunHitf("objects");
+  const RunResult table = RunHitf("objects");
   EXPECT_EQ(table.exit_code, 0);
   EXPECT_NE(table.output.find("perfume_pink_glass"), std::string::npos);
-  const Result scenes = RunHitf("scenes --json");
+  const RunResult scenes = RunHitf("scenes --json");
   ASSERT_EQ(scenes.exit_code, 0) << scenes.output;
   EXPECT_EQ(nlohmann::json::parse(scenes.output)[0]["name"], "desk_default");
   EXPECT_EQ(nlohmann::json::parse(scenes.output)[0]["letter_to_coord"].size(), 9u);
+}
+
+std::string Bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(Cli, DbInspectsAndForgetsUsers) {
+  const auto dir = TempDir();
+  const std::string db = (dir / "h.db").string();
+  const RunResult init = RunHitf("db --db " + db + " init");
+  ASSERT_EQ(init.exit_code, 0) << init.output;
+  {
+    memory::Store s = memory::Store::Open(db);
+    s.AddUser({"alice", "Alice"});
+    for (const char* regions : {"AB", "AB", "CB"}) {
+      memory::Record r;
+      r.user_id = "alice";
+      r.timestamp_unix_s = 1.7e9;
+      for (int i = 0; i < 2; ++i) r.items.push_back({"obj" + std::to_string(i), {{"color", "red"}}, 0, 0, 0.75, regions[i]});
+      s.AddRecord(r);
+    }
+  }
+  const RunResult users = RunHitf("db --db " + db + " users --json");
+  ASSERT_EQ(users.exit_code, 0) << users.output;
+  EXPECT_EQ(nlohmann::json::parse(users.output)[0]["user_id"], "alice");
+  const RunResult freq = RunHitf("db --db " + db + " freq alice --json");
+  ASSERT_EQ(freq.exit_code, 0) << freq.output;
+  const auto f = nlohmann::json::parse(freq.output);
+  EXPECT_EQ(f["obj0"]["argmax"], "A");
+  EXPECT_EQ(f["obj1"]["argmax"], "B");
+  EXPECT_EQ(f["obj1"]["regions"][0]["count"], 3);
+  EXPECT_EQ(RunHitf("db --db " + db + " history alice").exit_code, 0);
+  const RunResult exported = RunHitf("db --db " + db + " export alice --json");
+  ASSERT_EQ(exported.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(exported.output)["records"].size(), 3u);
+  const RunResult stats = RunHitf("db --db " + db + " stats --json");
+  EXPECT_EQ(nlohmann::json::parse(stats.output)["items"], 6);
+
+  // bad input: exit 2, one line, and the file is untouched
+  const std::string before = Bytes(db);
+  for (const auto& [args, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"history bob", "no user 'bob'"},
+           {"forget bob", "no user 'bob'"},
+           {"freq", "freq needs exactly one USER"},
+           {"dance", "unknown action 'dance'"}}) {
+    const RunResult r = RunHitf("db --db " + db + " " + args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+  }
+  EXPECT_EQ(Bytes(db), before);
+
+  const RunResult forget = RunHitf("db --db " + db + " forget alice");
+  ASSERT_EQ(forget.exit_code, 0) << forget.output;
+  EXPECT_EQ(nlohmann::json::parse(RunHitf("db --db " + db + " users --json").output).size(), 0u);
+}
+
+TEST(Cli, DbRefusesBadFilesWithoutChangingThem) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "text.db") << "not a database at all";
+  const std::string text_before = Bytes(dir / "text.db");
+  for (const char* action : {"users", "forget alice", "init"}) {
+    const RunResult r = RunHitf("db --db " + (dir / "text.db").string() + " " + action);
+    EXPECT_EQ(r.exit_code, 2) << action << ": " << r.output;
+    EXPECT_NE(r.output.find("not a database"), std::string::npos) << r.output;
+  }
+  EXPECT_EQ(Bytes(dir / "text.db"), text_before);
+
+  const RunResult missing = RunHitf("db --db " + (dir / "absent.db").string() + " users");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.output.find("no such database"), std::string::npos) << missing.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "absent.db"));
 }
 
 }  // namespace

@@ -6,5 +6,6 @@ namespace hitf::app {
 int RenderCommand(int argc, char** argv, int first);
 int ObjectsCommand(int argc, char** argv, int first);
 int ScenesCommand(int argc, char** argv, int first);
+int DbCommand(int argc, char** argv, int first);
 
 }  // namespace hitf::app

@@ -1,0 +1,577 @@
+#include <algorithm>
+#include <cstring>
+#include <ctime>
+#include <iomanip>
+#include <sstream>
+
+#include "memory/internal/sqlite.h"
+#include "memory/memory.h"
+
+namespace hitf::memory {
+namespace {
+
+using internal::Connection;
+using internal::SqliteError;
+using internal::Statement;
+
+// Forward migrations: kMigrations[i] takes schema version i to i + 1.
+const char* const kMigrations[] = {
+    // v1: Users -> Records -> Items, Templates
+    R"sql(
+CREATE TABLE users (
+  user_id TEXT PRIMARY KEY NOT NULL CHECK (length(user_id) > 0),
+  display_name TEXT NOT NULL,
+  created_unix_s INTEGER NOT NULL,
+  consent_history INTEGER NOT NULL DEFAULT 1 CHECK (consent_history IN (0, 1)),
+  consent_biometric INTEGER NOT NULL DEFAULT 0 CHECK (consent_biometric IN (0, 1))
+) STRICT;
+CREATE TABLE records (
+  record_id INTEGER PRIMARY KEY,
+  user_id TEXT NOT NULL REFERENCES users(user_id) ON DELETE CASCADE,
+  timestamp_unix_s REAL NOT NULL,
+  action_type TEXT NOT NULL CHECK (action_type IN ('scene_snapshot', 'placement', 'robot_action', 'rating')),
+  episode TEXT NOT NULL DEFAULT '',
+  task TEXT NOT NULL DEFAULT '',
+  target TEXT NOT NULL DEFAULT '',
+  status TEXT NOT NULL DEFAULT '',
+  latency_s REAL,
+  item_count INTEGER NOT NULL CHECK (item_count >= 0)
+) STRICT;
+CREATE INDEX records_by_user ON records(user_id, action_type, record_id, timestamp_unix_s);
+CREATE TABLE items (
+  item_id INTEGER PRIMARY KEY,
+  record_id INTEGER NOT NULL REFERENCES records(record_id) ON DELETE CASCADE,
+  object_name TEXT NOT NULL,
+  tags_json TEXT NOT NULL CHECK (json_valid(tags_json)),
+  x_m REAL NOT NULL,
+  y_m REAL NOT NULL,
+  z_m REAL NOT NULL,
+  region TEXT CHECK (region IS NULL OR length(region) = 1),
+  bbox_json TEXT CHECK (bbox_json IS NULL OR json_valid(bbox_json))
+) STRICT;
+CREATE INDEX items_by_record ON items(record_id, object_name, region);
+CREATE TABLE templates (
+  template_id INTEGER PRIMARY KEY,
+  user_id TEXT NOT NULL REFERENCES users(user_id) ON DELETE CASCADE,
+  embedding BLOB NOT NULL,
+  model TEXT NOT NULL,
+  created_unix_s INTEGER NOT NULL
+) STRICT;
+CREATE INDEX templates_by_user ON templates(user_id, created_unix_s);
+-- consent is enforced by the database too: no template without biometric consent, and
+-- withdrawing consent deletes the templates
+CREATE TRIGGER templates_need_consent BEFORE INSERT ON templates
+  WHEN (SELECT consent_biometric FROM users WHERE user_id = NEW.user_id) IS NOT 1
+  BEGIN SELECT RAISE(ABORT, 'no biometric consent'); END;
+CREATE TRIGGER templates_follow_consent AFTER UPDATE OF consent_biometric ON users
+  WHEN NEW.consent_biometric = 0
+  BEGIN DELETE FROM templates WHERE user_id = NEW.user_id; END;
+-- history is append-only: records and items are facts; they go only with their user (forget)
+CREATE TRIGGER records_append_only BEFORE DELETE ON records
+  WHEN EXISTS (SELECT 1 FROM users WHERE user_id = OLD.user_id)
+  BEGIN SELECT RAISE(ABORT, 'records are append-only (forget the user to delete them)'); END;
+CREATE TRIGGER items_append_only BEFORE DELETE ON items
+  WHEN EXISTS (SELECT 1 FROM records WHERE record_id = OLD.record_id)
+  BEGIN SELECT RAISE(ABORT, 'items are append-only (forget the user to delete them)'); END;
+CREATE TRIGGER records_immutable BEFORE UPDATE ON records
+  BEGIN SELECT RAISE(ABORT, 'records are immutable'); END;
+CREATE TRIGGER items_immutable BEFORE UPDATE ON items
+  BEGIN SELECT RAISE(ABORT, 'items are immutable'); END;
+-- freq(i, r) per user, updated by Store::AddRecord in the snapshot's own transaction (exact,
+-- because history is append-only); it goes with its user
+CREATE TABLE region_counts (
+  user_id TEXT NOT NULL REFERENCES users(user_id) ON DELETE CASCADE,
+  object_name TEXT NOT NULL,
+  region TEXT NOT NULL,
+  count INTEGER NOT NULL,
+  last_record_id INTEGER NOT NULL,
+  last_seen_unix_s REAL NOT NULL,
+  PRIMARY KEY (user_id, object_name, region)
+) STRICT, WITHOUT ROWID;
+)sql",
+};
+static_assert(std::size(kMigrations) == Store::kSchemaVersion, "one migration per schema version");
+
+int64_t NowUnix() { return int64_t(std::time(nullptr)); }
+
+// the stored tags object; the store writes an object of strings, so anything else means the
+// file was damaged in a way the page checks could not see
+std::map<std::string, std::string> TagsFromJson(const std::string& text, const std::filesystem::path& db) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    return j.get<std::map<std::string, std::string>>();
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(db.string(), "items.tags_json", "database is corrupt: a stored tags value is not a JSON object of strings");
+  }
+}
+
+std::string IsoTime(double unix_s) {
+  const std::time_t t = std::time_t(unix_s);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  std::ostringstream s;
+  s << std::put_time(&tm, "%Y-%m-%dT%H:%M:%SZ");
+  return s.str();
+}
+
+// BEGIN IMMEDIATE ... COMMIT (prepared once per connection), rolled back if not committed
+class Transaction {
+ public:
+  Transaction(Statement& begin, Statement& commit, Statement& rollback)
+      : commit_(commit), rollback_(rollback) {
+    begin.Reset().Run();
+  }
+  ~Transaction() {
+    if (!done_) {
+      try {
+        rollback_.Reset().Run();
+      } catch (const SqliteError&) {
+      }
+    }
+  }
+  void Commit() {
+    commit_.Reset().Run();
+    done_ = true;
+  }
+
+ private:
+  Statement& commit_;
+  Statement& rollback_;
+  bool done_ = false;
+};
+
+}  // namespace
+
+std::string_view ActionTypeName(ActionType type) {
+  switch (type) {
+    case ActionType::kSceneSnapshot: return "scene_snapshot";
+    case ActionType::kPlacement: return "placement";
+    case ActionType::kRobotAction: return "robot_action";
+    case ActionType::kRating: return "rating";
+  }
+  return "scene_snapshot";
+}
+
+ActionType ParseActionType(std::string_view name) {
+  for (ActionType t : {ActionType::kSceneSnapshot, ActionType::kPlacement, ActionType::kRobotAction, ActionType::kRating}) {
+    if (ActionTypeName(t) == name) return t;
+  }
+  throw InputError("action_type", "", "unknown action type '" + std::string(name) +
+                                          "' (valid: scene_snapshot, placement, robot_action, rating)");
+}
+
+struct Store::Impl {
+  std::filesystem::path path;
+  bool read_only = false;
+  Connection db;
+  std::map<std::string, std::unique_ptr<Statement>, std::less<>> statements;
+
+  // a cached prepared statement, reset for use
+  Statement& Sql(std::string_view sql) {
+    auto it = statements.find(sql);
+    if (it == statements.end()) it = statements.emplace(std::string(sql), std::make_unique<Statement>(db.get(), sql)).first;
+    return it->second->Reset();
+  }
+  Transaction Begin() { return Transaction(Sql("BEGIN IMMEDIATE"), Sql("COMMIT"), Sql("ROLLBACK")); }
+  [[noreturn]] void Fail(const std::string& field, const std::string& reason) const {
+    throw InputError(path.string(), field, reason);
+  }
+  void RequireWritable() const {
+    if (read_only) throw std::logic_error("store " + path.string() + " was opened read-only");
+  }
+  void RequireUser(std::string_view user_id) {
+    Statement& s = Sql("SELECT 1 FROM users WHERE user_id = ?");
+    s.Bind(1, user_id);
+    if (!s.Step()) Fail("user", "no user '" + std::string(user_id) + "'");
+  }
+  std::vector<Item> ItemsOf(int64_t record_id) {
+    Statement& s = Sql(
+        "SELECT object_name, tags_json, x_m, y_m, z_m, region, bbox_json FROM items WHERE record_id = ? ORDER BY item_id");
+    s.Bind(1, record_id);
+    std::vector<Item> items;
+    while (s.Step()) {
+      Item it;
+      it.object_name = s.Text(0);
+      it.tags = TagsFromJson(s.Text(1), path);
+      it.x_m = s.Real(2);
+      it.y_m = s.Real(3);
+      it.z_m = s.Real(4);
+      if (!s.IsNull(5)) it.region = s.Text(5).at(0);
+      if (!s.IsNull(6)) it.bbox_px = nlohmann::json::parse(s.Text(6)).get<std::array<double, 4>>();
+      items.push_back(std::move(it));
+    }
+    return items;
+  }
+};
+
+Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Store::Store(Store&&) noexcept = default;
+Store& Store::operator=(Store&&) noexcept = default;
+Store::~Store() = default;
+const std::filesystem::path& Store::path() const { return impl_->path; }
+
+Store Store::Open(const std::filesystem::path& path, const StoreOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->read_only = options.read_only;
+  const std::string where = path.string();
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(path, ec);
+  if (exists && std::filesystem::is_directory(path, ec)) throw InputError(where, "", "is a directory, not a database");
+  if (!exists && (options.read_only || !options.create)) {
+    throw InputError(where, "", "no such database (create one with `hitf db --db " + where + " init`)");
+  }
+  try {
+    impl->db.Open(where, options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0)));
+    sqlite3_busy_timeout(impl->db.get(), 5000);
+    // the first read of the header: "file is not a database" shows up here
+    Statement& version_stmt = impl->Sql("PRAGMA user_version");
+    version_stmt.Step();
+    const int64_t version = version_stmt.Int(0);
+    version_stmt.Reset();
+    if (options.verify) {
+      Statement& check = impl->Sql("PRAGMA quick_check");
+      if (check.Step() && check.Text(0) != "ok") impl->Fail("", "database is corrupt: " + check.Text(0));
+      check.Reset();
+    }
+    if (version > kSchemaVersion) {
+      impl->Fail("user_version", "schema version " + std::to_string(version) + " is newer than this build knows (" +
+                                     std::to_string(kSchemaVersion) + "); use a newer hitf");
+    }
+    if (version == 0) {
+      Statement& tables = impl->Sql("SELECT count(*) FROM sqlite_master WHERE type = 'table'");
+      tables.Step();
+      if (tables.Int(0) > 0) impl->Fail("", "an SQLite database, but not a HITF store (user_version 0 and other tables)");
+      tables.Reset();
+    }
+    impl->db.Exec("PRAGMA foreign_keys = ON");
+    impl->db.Exec("PRAGMA cache_size = -16384");  // 16 MiB page cache: a 100 k-item store stays in memory
+    impl->db.Exec("PRAGMA temp_store = MEMORY");  // GROUP BY sorts in memory
+    impl->db.Exec("PRAGMA mmap_size = 268435456");
+    if (!options.read_only) {
+      impl->db.Exec("PRAGMA journal_mode = WAL");
+      impl->db.Exec("PRAGMA synchronous = NORMAL");
+      impl->db.Exec("PRAGMA wal_autocheckpoint = 8000");  // fewer, larger checkpoints (32 MiB of WAL)
+    }
+    if (version < kSchemaVersion) {
+      if (options.read_only) {
+        impl->Fail("user_version", version == 0 ? "not initialised (run `hitf db --db " + where + " init`)"
+                                                : "schema version " + std::to_string(version) + " needs a migration; open it read-write");
+      }
+      for (int64_t v = version; v < kSchemaVersion; ++v) {
+        Transaction tx = impl->Begin();
+        impl->db.Exec(kMigrations[v]);
+        impl->db.Exec("PRAGMA user_version = " + std::to_string(v + 1));
+        tx.Commit();
+      }
+    }
+  } catch (const SqliteError& e) {
+    throw InputError(where, "", std::string("cannot use the database: ") + e.what());
+  }
+  return Store(std::move(impl));
+}
+
+void Store::AddUser(User user) {
+  impl_->RequireWritable();
+  if (user.user_id.empty()) impl_->Fail("user_id", "must not be empty");
+  if (FindUser(user.user_id)) impl_->Fail("user", "user '" + user.user_id + "' already exists");
+  if (user.created_unix_s == 0) user.created_unix_s = NowUnix();
+  impl_->Sql("INSERT INTO users (user_id, display_name, created_unix_s, consent_history, consent_biometric) VALUES (?, ?, ?, ?, ?)")
+      .Bind(1, user.user_id)
+      .Bind(2, user.display_name)
+      .Bind(3, user.created_unix_s)
+      .Bind(4, int64_t(user.consent_history))
+      .Bind(5, int64_t(user.consent_biometric))
+      .Run();
+}
+
+bool Store::EnsureUser(const std::string& user_id, const std::string& display_name) {
+  if (FindUser(user_id)) return false;
+  AddUser({user_id, display_name, 0, true, false});
+  return true;
+}
+
+std::optional<User> Store::FindUser(std::string_view user_id) const {
+  Statement& s = impl_->Sql(
+      "SELECT user_id, display_name, created_unix_s, consent_history, consent_biometric FROM users WHERE user_id = ?");
+  s.Bind(1, user_id);
+  if (!s.Step()) return std::nullopt;
+  return User{s.Text(0), s.Text(1), s.Int(2), s.Int(3) != 0, s.Int(4) != 0};
+}
+
+User Store::GetUser(std::string_view user_id) const {
+  auto u = FindUser(user_id);
+  if (!u) impl_->Fail("user", "no user '" + std::string(user_id) + "'");
+  return *u;
+}
+
+std::vector<User> Store::Users() const {
+  Statement& s = impl_->Sql(
+      "SELECT user_id, display_name, created_unix_s, consent_history, consent_biometric FROM users ORDER BY user_id");
+  std::vector<User> out;
+  while (s.Step()) out.push_back({s.Text(0), s.Text(1), s.Int(2), s.Int(3) != 0, s.Int(4) != 0});
+  return out;
+}
+
+void Store::SetConsent(std::string_view user_id, bool history, bool biometric) {
+  impl_->RequireWritable();
+  impl_->RequireUser(user_id);
+  impl_->Sql("UPDATE users SET consent_history = ?, consent_biometric = ? WHERE user_id = ?")
+      .Bind(1, int64_t(history))
+      .Bind(2, int64_t(biometric))
+      .Bind(3, user_id)
+      .Run();
+}
+
+std::optional<int64_t> Store::AddRecord(const Record& record) {
+  impl_->RequireWritable();
+  const User user = GetUser(record.user_id);
+  if (!user.consent_history) return std::nullopt;
+  Transaction tx = impl_->Begin();
+  Statement& r = impl_->Sql(
+      "INSERT INTO records (user_id, timestamp_unix_s, action_type, episode, task, target, status, latency_s, item_count)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  r.Bind(1, record.user_id)
+      .Bind(2, record.timestamp_unix_s)
+      .Bind(3, ActionTypeName(record.action_type))
+      .Bind(4, record.episode)
+      .Bind(5, record.task)
+      .Bind(6, record.target)
+      .Bind(7, record.status)
+      .Bind(9, int64_t(record.items.size()));
+  if (record.latency_s) r.Bind(8, *record.latency_s);
+  r.Run();
+  const int64_t id = sqlite3_last_insert_rowid(impl_->db.get());
+  for (const Item& item : record.items) {
+    Statement& s = impl_->Sql(
+        "INSERT INTO items (record_id, object_name, tags_json, x_m, y_m, z_m, region, bbox_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+    s.Bind(1, id).Bind(2, item.object_name).Bind(3, nlohmann::json(item.tags).dump());
+    s.Bind(4, item.x_m).Bind(5, item.y_m).Bind(6, item.z_m);
+    if (item.region) s.Bind(7, std::string_view(&item.region, 1));
+    if (item.bbox_px) s.Bind(8, nlohmann::json(*item.bbox_px).dump());
+    s.Run();
+  }
+  if (record.action_type == ActionType::kSceneSnapshot) {
+    impl_->Sql(
+             "INSERT INTO region_counts (user_id, object_name, region, count, last_record_id, last_seen_unix_s)"
+             " SELECT ?1, object_name, region, count(*), ?2, ?3 FROM items WHERE record_id = ?2 AND region IS NOT NULL"
+             " GROUP BY object_name, region"
+             " ON CONFLICT (user_id, object_name, region) DO UPDATE SET count = count + excluded.count,"
+             " last_record_id = max(last_record_id, excluded.last_record_id),"
+             " last_seen_unix_s = max(last_seen_unix_s, excluded.last_seen_unix_s)")
+        .Bind(1, record.user_id)
+        .Bind(2, id)
+        .Bind(3, record.timestamp_unix_s)
+        .Run();
+  }
+  tx.Commit();
+  return id;
+}
+
+std::vector<Record> Store::History(std::string_view user_id, ActionType type, size_t limit) const {
+  impl_->RequireUser(user_id);
+  Statement& s = impl_->Sql(
+      "SELECT record_id, user_id, timestamp_unix_s, action_type, episode, task, target, status, latency_s FROM records"
+      " WHERE user_id = ? AND action_type = ? ORDER BY record_id DESC LIMIT ?");
+  s.Bind(1, user_id).Bind(2, ActionTypeName(type)).Bind(3, limit ? int64_t(limit) : int64_t(-1));
+  std::vector<Record> out;
+  while (s.Step()) {
+    Record r;
+    r.record_id = s.Int(0);
+    r.user_id = s.Text(1);
+    r.timestamp_unix_s = s.Real(2);
+    r.action_type = ParseActionType(s.Text(3));
+    r.episode = s.Text(4);
+    r.task = s.Text(5);
+    r.target = s.Text(6);
+    r.status = s.Text(7);
+    if (!s.IsNull(8)) r.latency_s = s.Real(8);
+    out.push_back(std::move(r));
+  }
+  std::reverse(out.begin(), out.end());
+  for (Record& r : out) r.items = impl_->ItemsOf(r.record_id);
+  return out;
+}
+
+RegionFrequency Store::Frequency(std::string_view user_id) const {
+  impl_->RequireUser(user_id);
+  Statement& s = impl_->Sql(
+      "SELECT object_name, region, count, last_record_id, last_seen_unix_s FROM region_counts WHERE user_id = ?");
+  s.Bind(1, user_id);
+  RegionFrequency freq;
+  while (s.Step()) {
+    freq[s.Text(0)].push_back({s.Text(1).at(0), int(s.Int(2)), s.Real(4), s.Int(3)});
+  }
+  for (auto& [name, regions] : freq) {
+    std::sort(regions.begin(), regions.end(), [](const RegionCount& a, const RegionCount& b) {
+      if (a.count != b.count) return a.count > b.count;
+      if (a.last_record_id != b.last_record_id) return a.last_record_id > b.last_record_id;
+      return a.region < b.region;
+    });
+  }
+  return freq;
+}
+
+int64_t Store::LatestSnapshotId(std::string_view user_id) const {
+  Statement& s = impl_->Sql(
+      "SELECT coalesce(max(record_id), 0) FROM records WHERE user_id = ? AND action_type = 'scene_snapshot'");
+  s.Bind(1, user_id);
+  s.Step();
+  return s.Int(0);
+}
+
+HistorySummary Store::Summarize(std::string_view user_id, const SummaryLimits& limits) const {
+  const RegionFrequency freq = Frequency(user_id);
+  // per object: sightings, and tags and time of the latest sighting (SQLite takes the bare
+  // columns from the row holding max(record_id))
+  Statement& s = impl_->Sql(
+      "SELECT i.object_name, count(*), max(r.record_id), r.timestamp_unix_s, i.tags_json"
+      " FROM records r JOIN items i ON i.record_id = r.record_id"
+      " WHERE r.user_id = ? AND r.action_type = 'scene_snapshot'"
+      " GROUP BY i.object_name ORDER BY max(r.record_id) DESC, i.object_name");
+  s.Bind(1, user_id);
+  HistorySummary out;
+  std::vector<ObjectSummary> all;
+  while (s.Step()) {
+    ObjectSummary o;
+    o.object_name = s.Text(0);
+    o.sightings = int(s.Int(1));
+    o.last_seen_unix_s = s.Real(3);
+    o.tags = TagsFromJson(s.Text(4), impl_->path);
+    if (auto it = freq.find(o.object_name); it != freq.end() && !it->second.empty()) {
+      o.modal_region = it->second.front().region;
+      o.modal_count = it->second.front().count;
+    }
+    all.push_back(std::move(o));
+  }
+  for (const ObjectSummary& o : all) {
+    std::string line = "- " + o.object_name;
+    if (!o.tags.empty()) {
+      line += " (";
+      bool first = true;
+      for (const auto& [k, v] : o.tags) line += (first ? "" : ", ") + k + "=" + v, first = false;
+      line += ")";
+    }
+    if (o.modal_region) {
+      line += ": usually in region " + std::string(1, o.modal_region) + " (" + std::to_string(o.modal_count) + " of " +
+              std::to_string(o.sightings) + " sightings)";
+    } else {
+      line += ": seen " + std::to_string(o.sightings) + " times, never in a desk region";
+    }
+    line += ", last seen " + IsoTime(o.last_seen_unix_s) + "\n";
+    if (out.objects.size() >= limits.max_objects || out.text.size() + line.size() > limits.max_chars) break;
+    out.text += line;
+    out.objects.push_back(o);
+  }
+  out.omitted_objects = all.size() - out.objects.size();
+  if (out.omitted_objects) {
+    const std::string more = "(+" + std::to_string(out.omitted_objects) + " more objects)\n";
+    if (out.text.size() + more.size() <= limits.max_chars) out.text += more;
+  }
+  return out;
+}
+
+std::optional<int64_t> Store::AddTemplate(std::string_view user_id, const std::vector<float>& embedding,
+                                          std::string_view model) {
+  impl_->RequireWritable();
+  const User user = GetUser(user_id);
+  if (!user.consent_biometric) return std::nullopt;
+  if (embedding.empty()) impl_->Fail("embedding", "must not be empty");
+  impl_->Sql("INSERT INTO templates (user_id, embedding, model, created_unix_s) VALUES (?, ?, ?, ?)")
+      .Bind(1, user_id)
+      .BindBlob(2, embedding.data(), embedding.size() * sizeof(float))
+      .Bind(3, model)
+      .Bind(4, NowUnix())
+      .Run();
+  return sqlite3_last_insert_rowid(impl_->db.get());
+}
+
+std::vector<Template> Store::Templates(std::string_view user_id) const {
+  impl_->RequireUser(user_id);
+  Statement& s = impl_->Sql(
+      "SELECT template_id, user_id, embedding, model, created_unix_s FROM templates WHERE user_id = ? ORDER BY template_id");
+  s.Bind(1, user_id);
+  std::vector<Template> out;
+  while (s.Step()) {
+    Template t;
+    t.template_id = s.Int(0);
+    t.user_id = s.Text(1);
+    const auto blob = s.Blob(2);
+    t.embedding.resize(blob.size() / sizeof(float));
+    std::memcpy(t.embedding.data(), blob.data(), t.embedding.size() * sizeof(float));
+    t.model = s.Text(3);
+    t.created_unix_s = s.Int(4);
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+int64_t Store::PurgeTemplatesOlderThan(int64_t max_age_s, int64_t now_unix_s) {
+  impl_->RequireWritable();
+  impl_->Sql("DELETE FROM templates WHERE created_unix_s < ?").Bind(1, now_unix_s - max_age_s).Run();
+  return sqlite3_changes(impl_->db.get());
+}
+
+bool Store::Forget(std::string_view user_id) {
+  impl_->RequireWritable();
+  Transaction tx = impl_->Begin();
+  impl_->Sql("DELETE FROM users WHERE user_id = ?").Bind(1, user_id).Run();  // cascades
+  const bool existed = sqlite3_changes(impl_->db.get()) > 0;
+  tx.Commit();
+  return existed;
+}
+
+nlohmann::json Store::ExportUser(std::string_view user_id) const {
+  const User u = GetUser(user_id);
+  nlohmann::json j;
+  j["user"] = {{"user_id", u.user_id},
+               {"display_name", u.display_name},
+               {"created_unix_s", u.created_unix_s},
+               {"consent_history", u.consent_history},
+               {"consent_biometric", u.consent_biometric}};
+  j["records"] = nlohmann::json::array();
+  for (ActionType t : {ActionType::kSceneSnapshot, ActionType::kPlacement, ActionType::kRobotAction, ActionType::kRating}) {
+    for (const Record& r : History(user_id, t)) {
+      nlohmann::json jr = {{"record_id", r.record_id}, {"timestamp_unix_s", r.timestamp_unix_s},
+                           {"action_type", ActionTypeName(r.action_type)}, {"episode", r.episode},
+                           {"task", r.task}, {"target", r.target}, {"status", r.status}};
+      jr["latency_s"] = r.latency_s ? nlohmann::json(*r.latency_s) : nlohmann::json();
+      jr["items"] = nlohmann::json::array();
+      for (const Item& it : r.items) {
+        jr["items"].push_back({{"object_name", it.object_name},
+                               {"tags", it.tags},
+                               {"position_m", {it.x_m, it.y_m, it.z_m}},
+                               {"region", it.region ? std::string(1, it.region) : std::string()},
+                               {"bbox_px", it.bbox_px ? nlohmann::json(*it.bbox_px) : nlohmann::json()}});
+      }
+      j["records"].push_back(jr);
+    }
+  }
+  std::sort(j["records"].begin(), j["records"].end(),
+            [](const nlohmann::json& a, const nlohmann::json& b) { return a["record_id"] < b["record_id"]; });
+  j["templates"] = nlohmann::json::array();
+  for (const Template& t : Templates(user_id)) {
+    j["templates"].push_back({{"template_id", t.template_id}, {"model", t.model}, {"dimensions", t.embedding.size()},
+                              {"created_unix_s", t.created_unix_s}});
+  }
+  return j;
+}
+
+StoreStats Store::Stats() const {
+  StoreStats st;
+  auto count = [&](const char* sql) {
+    Statement& s = impl_->Sql(sql);
+    s.Step();
+    return s.Int(0);
+  };
+  st.users = count("SELECT count(*) FROM users");
+  st.records = count("SELECT count(*) FROM records");
+  st.items = count("SELECT count(*) FROM items");
+  st.templates = count("SELECT count(*) FROM templates");
+  st.schema_version = int(count("PRAGMA user_version"));
+  std::error_code ec;
+  st.file_bytes = int64_t(std::filesystem::file_size(impl_->path, ec));
+  return st;
+}
+
+}  // namespace hitf::memory
