@@ -31,6 +31,6 @@ hitf_test(hitf_memory_tests memory/exchange_cache_test.cc memory/store_test.cc m
 target_link_libraries(hitf_memory_tests PRIVATE hitf_memory SQLite::SQLite3 Threads::Threads)
 
 hitf_test(hitf_app_tests app/cli_test.cc)
-target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory)
+target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory SQLite::SQLite3)
 target_compile_definitions(hitf_app_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_app_tests hitf)

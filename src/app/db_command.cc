@@ -1,6 +1,7 @@
 // hitf db: inspect and manage the persistent per-user store.
 #include <iomanip>
 #include <iostream>
+#include <optional>
 
 #include "app/internal/args.h"
 #include "app/internal/commands.h"
@@ -57,10 +58,18 @@ int DbCommand(int argc, char** argv, int first) {
   const std::filesystem::path db = args.Require("db");
   const bool json = args.Flag("json");
 
+  // every action but init first opens the file read-only: a bad file or an unknown user is then
+  // reported before anything could change the file
   memory::StoreOptions options;
-  options.read_only = !(action == "init" || action == "forget");
+  options.read_only = action != "init";
   options.create = action == "init";
-  memory::Store store = memory::Store::Open(db, options);
+  std::optional<memory::Store> opened = memory::Store::Open(db, options);
+  if (needs_user) opened->GetUser(pos[1]);
+  if (action == "forget") {
+    opened.reset();
+    opened = memory::Store::Open(db, {false, false, false});
+  }
+  memory::Store& store = *opened;
 
   if (action == "init") {
     std::cout << "initialised " << db.string() << " (schema version " << memory::Store::kSchemaVersion << ")\n";
@@ -84,7 +93,9 @@ int DbCommand(int argc, char** argv, int first) {
   } else if (action == "history") {
     const auto records = store.History(pos[1]);
     if (json) {
-      std::cout << store.ExportUser(pos[1])["records"].dump(2) << "\n";
+      nlohmann::json out = nlohmann::json::array();
+      for (const auto& r : records) out.push_back(memory::RecordJson(r));
+      std::cout << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     } else {
       for (const auto& r : records) {
         std::cout << "record " << r.record_id << " episode '" << r.episode << "', " << r.items.size() << " items:\n";
@@ -107,11 +118,10 @@ int DbCommand(int argc, char** argv, int first) {
       }
     }
   } else if (action == "forget") {
-    store.GetUser(pos[1]);  // an unknown user is an error, and nothing changes
     store.Forget(pos[1]);
     std::cout << "forgot user '" << pos[1] << "' with all their records, items and templates\n";
   } else if (action == "export") {
-    std::cout << store.ExportUser(pos[1]).dump(2) << "\n";
+    std::cout << store.ExportUser(pos[1]).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   } else {  // stats
     const auto st = store.Stats();
     if (json) {

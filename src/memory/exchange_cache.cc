@@ -209,26 +209,27 @@ void ExchangeCache::ResetTask() {
   if (any) changed_.notify_all();
 }
 
+namespace {
+// every key is a node {"_value": v, child segments...}; nodes holding only a value collapse to it
+void Collapse(nlohmann::json& node) {
+  if (!node.is_object()) return;
+  for (auto& [k, child] : node.items()) {
+    if (k != "_value") Collapse(child);
+  }
+  if (node.size() == 1 && node.contains("_value")) node = nlohmann::json(node["_value"]);
+}
+}  // namespace
+
 nlohmann::json ExchangeCache::DumpJson() const {
   std::lock_guard<std::mutex> lock(mutex_);
   nlohmann::json root = nlohmann::json::object();
   for (const auto& [k, e] : entries_) {
-    // a key that is also a prefix of others keeps its value under "_value"
     nlohmann::json* node = &root;
     std::stringstream path(k.substr(1));
-    std::vector<std::string> segments;
-    for (std::string s; std::getline(path, s, '/');) segments.push_back(s);
-    for (size_t i = 0; i < segments.size(); ++i) {
-      nlohmann::json& child = (*node)[segments[i]];
-      if (i + 1 == segments.size()) {
-        if (child.is_object() && !child.empty()) child["_value"] = e.value;
-        else child = e.value;
-      } else {
-        if (!child.is_object()) child = child.is_null() ? nlohmann::json::object() : nlohmann::json{{"_value", child}};
-        node = &child;
-      }
-    }
+    for (std::string segment; std::getline(path, segment, '/');) node = &(*node)[segment];
+    (*node)["_value"] = e.value;
   }
+  Collapse(root);
   return root;
 }
 

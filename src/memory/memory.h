@@ -32,7 +32,7 @@ namespace hitf::memory {
 namespace keys {
 inline constexpr char kSceneInitial[] = "/hitf/scene/initial";      // O_initial snapshot
 inline constexpr char kSceneEvent[] = "/hitf/scene/event";          // latest O_new / O_moved / I_changed
-inline constexpr char kActiveUser[] = "/hitf/identity/active_user";  // confirmed user id
+inline constexpr char kActiveUser[] = "/identity/active_user";  // confirmed user id (survives task resets)
 inline constexpr char kRecommend[] = "/recommend";                  // trigger: 1 = decide now
 inline constexpr char kRecommendedPositionFlag[] = "/recommended_position_flag";  // 1 = answer ready
 inline constexpr char kPlacementPrompt[] = "/placement_prompt";
@@ -77,7 +77,8 @@ class ExchangeCache {
   /// Blocks until version() > `since` or `timeout` passes; returns version().
   uint64_t WaitForChange(uint64_t since, std::chrono::milliseconds timeout) const;
 
-  /// Task reset: erases the task namespace ("/hitf/..." and the four control keys); other keys stay.
+  /// Task reset: erases the task namespace ("/hitf/..." and the four control keys); other keys,
+  /// such as the confirmed user (keys::kActiveUser) and configuration, stay.
   void ResetTask();
   /// The whole cache as nested JSON objects (one level per path segment) / as YAML.
   nlohmann::json DumpJson() const;
@@ -214,7 +215,13 @@ struct StoreOptions {
   bool read_only = false;  // read-only: the file is never modified (and must exist)
   bool create = true;      // create the file when absent (ignored when read_only)
   bool verify = true;      // run PRAGMA quick_check on open (catches corrupt and truncated files)
+  /// Maximum identity-template age in seconds (0: no limit). Older templates are never returned,
+  /// and a writable open deletes them.
+  int64_t max_template_age_s = 0;
 };
+
+/// A record (with its items) as JSON, the form `hitf db` prints and exports.
+nlohmann::json RecordJson(const Record& record);
 
 /// The persistent per-user store: SQLite with foreign keys on, WAL, synchronous=NORMAL, schema
 /// version in user_version with forward migrations. History is append-only (records and items

@@ -26,7 +26,7 @@ CREATE TABLE users (
   consent_biometric INTEGER NOT NULL DEFAULT 0 CHECK (consent_biometric IN (0, 1))
 ) STRICT;
 CREATE TABLE records (
-  record_id INTEGER PRIMARY KEY,
+  record_id INTEGER PRIMARY KEY AUTOINCREMENT,  -- ids are never reused, even after forget
   user_id TEXT NOT NULL REFERENCES users(user_id) ON DELETE CASCADE,
   timestamp_unix_s REAL NOT NULL,
   action_type TEXT NOT NULL CHECK (action_type IN ('scene_snapshot', 'placement', 'robot_action', 'rating')),
@@ -94,6 +94,32 @@ static_assert(std::size(kMigrations) == Store::kSchemaVersion, "one migration pe
 
 int64_t NowUnix() { return int64_t(std::time(nullptr)); }
 
+[[noreturn]] void Corrupt(const std::filesystem::path& db, const std::string& field, const std::string& what) {
+  throw InputError(db.string(), field, "database is corrupt: " + what);
+}
+
+char RegionFromText(const std::string& text, const std::filesystem::path& db) {
+  if (text.size() != 1) Corrupt(db, "region", "a stored region is not one letter");
+  return text[0];
+}
+
+std::array<double, 4> BboxFromJson(const std::string& text, const std::filesystem::path& db) {
+  try {
+    return nlohmann::json::parse(text).get<std::array<double, 4>>();
+  } catch (const nlohmann::json::exception&) {
+    Corrupt(db, "items.bbox_json", "a stored box is not four numbers");
+  }
+}
+
+// tags as stored JSON; names and values must be valid UTF-8 (they are read back verbatim)
+std::string TagsToJson(const std::map<std::string, std::string>& tags, const std::filesystem::path& db) {
+  try {
+    return nlohmann::json(tags).dump();
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(db.string(), "items.tags", "tag names and values must be valid UTF-8");
+  }
+}
+
 // the stored tags object; the store writes an object of strings, so anything else means the
 // file was damaged in a way the page checks could not see
 std::map<std::string, std::string> TagsFromJson(const std::string& text, const std::filesystem::path& db) {
@@ -101,7 +127,7 @@ std::map<std::string, std::string> TagsFromJson(const std::string& text, const s
     const nlohmann::json j = nlohmann::json::parse(text);
     return j.get<std::map<std::string, std::string>>();
   } catch (const nlohmann::json::exception&) {
-    throw InputError(db.string(), "items.tags_json", "database is corrupt: a stored tags value is not a JSON object of strings");
+    Corrupt(db, "items.tags_json", "a stored tags value is not a JSON object of strings");
   }
 }
 
@@ -121,6 +147,8 @@ class Transaction {
       : commit_(commit), rollback_(rollback) {
     begin.Reset().Run();
   }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
   ~Transaction() {
     if (!done_) {
       try {
@@ -142,6 +170,22 @@ class Transaction {
 
 }  // namespace
 
+nlohmann::json RecordJson(const Record& r) {
+  nlohmann::json jr = {{"record_id", r.record_id}, {"user_id", r.user_id}, {"timestamp_unix_s", r.timestamp_unix_s},
+                       {"action_type", ActionTypeName(r.action_type)}, {"episode", r.episode},
+                       {"task", r.task}, {"target", r.target}, {"status", r.status}};
+  jr["latency_s"] = r.latency_s ? nlohmann::json(*r.latency_s) : nlohmann::json();
+  jr["items"] = nlohmann::json::array();
+  for (const Item& it : r.items) {
+    jr["items"].push_back({{"object_name", it.object_name},
+                           {"tags", it.tags},
+                           {"position_m", {it.x_m, it.y_m, it.z_m}},
+                           {"region", it.region ? std::string(1, it.region) : std::string()},
+                           {"bbox_px", it.bbox_px ? nlohmann::json(*it.bbox_px) : nlohmann::json()}});
+  }
+  return jr;
+}
+
 std::string_view ActionTypeName(ActionType type) {
   switch (type) {
     case ActionType::kSceneSnapshot: return "scene_snapshot";
@@ -160,19 +204,36 @@ ActionType ParseActionType(std::string_view name) {
                                           "' (valid: scene_snapshot, placement, robot_action, rating)");
 }
 
+// a cached statement in use; reset when it goes out of scope, so that no statement is left
+// mid-way and the connection's read snapshot is released after every call
+class ScopedStatement {
+ public:
+  explicit ScopedStatement(Statement& s) : s_(s) {}
+  ~ScopedStatement() { s_.Reset(); }
+  ScopedStatement(const ScopedStatement&) = delete;
+  ScopedStatement& operator=(const ScopedStatement&) = delete;
+  Statement* operator->() { return &s_; }
+  Statement& operator*() { return s_; }
+
+ private:
+  Statement& s_;
+};
+
 struct Store::Impl {
   std::filesystem::path path;
   bool read_only = false;
+  int64_t max_template_age_s = 0;
   Connection db;
   std::map<std::string, std::unique_ptr<Statement>, std::less<>> statements;
 
-  // a cached prepared statement, reset for use
-  Statement& Sql(std::string_view sql) {
+  // a cached prepared statement
+  Statement& Prepared(std::string_view sql) {
     auto it = statements.find(sql);
     if (it == statements.end()) it = statements.emplace(std::string(sql), std::make_unique<Statement>(db.get(), sql)).first;
     return it->second->Reset();
   }
-  Transaction Begin() { return Transaction(Sql("BEGIN IMMEDIATE"), Sql("COMMIT"), Sql("ROLLBACK")); }
+  ScopedStatement Sql(std::string_view sql) { return ScopedStatement(Prepared(sql)); }
+  Transaction Begin() { return Transaction(Prepared("BEGIN IMMEDIATE"), Prepared("COMMIT"), Prepared("ROLLBACK")); }
   [[noreturn]] void Fail(const std::string& field, const std::string& reason) const {
     throw InputError(path.string(), field, reason);
   }
@@ -180,13 +241,15 @@ struct Store::Impl {
     if (read_only) throw std::logic_error("store " + path.string() + " was opened read-only");
   }
   void RequireUser(std::string_view user_id) {
-    Statement& s = Sql("SELECT 1 FROM users WHERE user_id = ?");
+    auto s_use = Sql("SELECT 1 FROM users WHERE user_id = ?");
+    Statement& s = *s_use;
     s.Bind(1, user_id);
     if (!s.Step()) Fail("user", "no user '" + std::string(user_id) + "'");
   }
   std::vector<Item> ItemsOf(int64_t record_id) {
-    Statement& s = Sql(
+    auto s_use = Sql(
         "SELECT object_name, tags_json, x_m, y_m, z_m, region, bbox_json FROM items WHERE record_id = ? ORDER BY item_id");
+    Statement& s = *s_use;
     s.Bind(1, record_id);
     std::vector<Item> items;
     while (s.Step()) {
@@ -196,8 +259,8 @@ struct Store::Impl {
       it.x_m = s.Real(2);
       it.y_m = s.Real(3);
       it.z_m = s.Real(4);
-      if (!s.IsNull(5)) it.region = s.Text(5).at(0);
-      if (!s.IsNull(6)) it.bbox_px = nlohmann::json::parse(s.Text(6)).get<std::array<double, 4>>();
+      if (!s.IsNull(5)) it.region = RegionFromText(s.Text(5), path);
+      if (!s.IsNull(6)) it.bbox_px = BboxFromJson(s.Text(6), path);
       items.push_back(std::move(it));
     }
     return items;
@@ -214,6 +277,7 @@ Store Store::Open(const std::filesystem::path& path, const StoreOptions& options
   auto impl = std::make_unique<Impl>();
   impl->path = path;
   impl->read_only = options.read_only;
+  impl->max_template_age_s = options.max_template_age_s;
   const std::string where = path.string();
   std::error_code ec;
   const bool exists = std::filesystem::exists(path, ec);
@@ -224,25 +288,23 @@ Store Store::Open(const std::filesystem::path& path, const StoreOptions& options
   try {
     impl->db.Open(where, options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0)));
     sqlite3_busy_timeout(impl->db.get(), 5000);
+    // one query, read and released (a statement left mid-way would hold a read transaction)
+    auto scalar = [&](std::string_view sql) {
+      auto q = impl->Sql(sql);
+      return q->Step() ? std::optional<std::string>(q->Text(0)) : std::nullopt;
+    };
     // the first read of the header: "file is not a database" shows up here
-    Statement& version_stmt = impl->Sql("PRAGMA user_version");
-    version_stmt.Step();
-    const int64_t version = version_stmt.Int(0);
-    version_stmt.Reset();
+    const int64_t version = std::stoll(scalar("PRAGMA user_version").value_or("0"));
     if (options.verify) {
-      Statement& check = impl->Sql("PRAGMA quick_check");
-      if (check.Step() && check.Text(0) != "ok") impl->Fail("", "database is corrupt: " + check.Text(0));
-      check.Reset();
+      const std::string check = scalar("PRAGMA quick_check").value_or("ok");
+      if (check != "ok") impl->Fail("", "database is corrupt: " + check);
     }
     if (version > kSchemaVersion) {
       impl->Fail("user_version", "schema version " + std::to_string(version) + " is newer than this build knows (" +
                                      std::to_string(kSchemaVersion) + "); use a newer hitf");
     }
-    if (version == 0) {
-      Statement& tables = impl->Sql("SELECT count(*) FROM sqlite_master WHERE type = 'table'");
-      tables.Step();
-      if (tables.Int(0) > 0) impl->Fail("", "an SQLite database, but not a HITF store (user_version 0 and other tables)");
-      tables.Reset();
+    if (version == 0 && scalar("SELECT count(*) FROM sqlite_master WHERE type = 'table'").value_or("0") != "0") {
+      impl->Fail("", "an SQLite database, but not a HITF store (user_version 0 and other tables)");
     }
     impl->db.Exec("PRAGMA foreign_keys = ON");
     impl->db.Exec("PRAGMA cache_size = -16384");  // 16 MiB page cache: a 100 k-item store stays in memory
@@ -258,17 +320,22 @@ Store Store::Open(const std::filesystem::path& path, const StoreOptions& options
         impl->Fail("user_version", version == 0 ? "not initialised (run `hitf db --db " + where + " init`)"
                                                 : "schema version " + std::to_string(version) + " needs a migration; open it read-write");
       }
-      for (int64_t v = version; v < kSchemaVersion; ++v) {
-        Transaction tx = impl->Begin();
+      Transaction tx = impl->Begin();
+      // another process may have migrated meanwhile
+      for (int64_t v = std::stoll(scalar("PRAGMA user_version").value_or("0")); v < kSchemaVersion; ++v) {
         impl->db.Exec(kMigrations[v]);
         impl->db.Exec("PRAGMA user_version = " + std::to_string(v + 1));
-        tx.Commit();
       }
+      tx.Commit();
     }
   } catch (const SqliteError& e) {
     throw InputError(where, "", std::string("cannot use the database: ") + e.what());
   }
-  return Store(std::move(impl));
+  Store store(std::move(impl));
+  if (!options.read_only && options.max_template_age_s > 0) {
+    store.PurgeTemplatesOlderThan(options.max_template_age_s, NowUnix());
+  }
+  return store;
 }
 
 void Store::AddUser(User user) {
@@ -277,7 +344,7 @@ void Store::AddUser(User user) {
   if (FindUser(user.user_id)) impl_->Fail("user", "user '" + user.user_id + "' already exists");
   if (user.created_unix_s == 0) user.created_unix_s = NowUnix();
   impl_->Sql("INSERT INTO users (user_id, display_name, created_unix_s, consent_history, consent_biometric) VALUES (?, ?, ?, ?, ?)")
-      .Bind(1, user.user_id)
+      ->Bind(1, user.user_id)
       .Bind(2, user.display_name)
       .Bind(3, user.created_unix_s)
       .Bind(4, int64_t(user.consent_history))
@@ -292,8 +359,9 @@ bool Store::EnsureUser(const std::string& user_id, const std::string& display_na
 }
 
 std::optional<User> Store::FindUser(std::string_view user_id) const {
-  Statement& s = impl_->Sql(
+  auto s_use = impl_->Sql(
       "SELECT user_id, display_name, created_unix_s, consent_history, consent_biometric FROM users WHERE user_id = ?");
+  Statement& s = *s_use;
   s.Bind(1, user_id);
   if (!s.Step()) return std::nullopt;
   return User{s.Text(0), s.Text(1), s.Int(2), s.Int(3) != 0, s.Int(4) != 0};
@@ -306,8 +374,9 @@ User Store::GetUser(std::string_view user_id) const {
 }
 
 std::vector<User> Store::Users() const {
-  Statement& s = impl_->Sql(
+  auto s_use = impl_->Sql(
       "SELECT user_id, display_name, created_unix_s, consent_history, consent_biometric FROM users ORDER BY user_id");
+  Statement& s = *s_use;
   std::vector<User> out;
   while (s.Step()) out.push_back({s.Text(0), s.Text(1), s.Int(2), s.Int(3) != 0, s.Int(4) != 0});
   return out;
@@ -317,7 +386,7 @@ void Store::SetConsent(std::string_view user_id, bool history, bool biometric) {
   impl_->RequireWritable();
   impl_->RequireUser(user_id);
   impl_->Sql("UPDATE users SET consent_history = ?, consent_biometric = ? WHERE user_id = ?")
-      .Bind(1, int64_t(history))
+      ->Bind(1, int64_t(history))
       .Bind(2, int64_t(biometric))
       .Bind(3, user_id)
       .Run();
@@ -328,9 +397,10 @@ std::optional<int64_t> Store::AddRecord(const Record& record) {
   const User user = GetUser(record.user_id);
   if (!user.consent_history) return std::nullopt;
   Transaction tx = impl_->Begin();
-  Statement& r = impl_->Sql(
+  auto r_use = impl_->Sql(
       "INSERT INTO records (user_id, timestamp_unix_s, action_type, episode, task, target, status, latency_s, item_count)"
       " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  Statement& r = *r_use;
   r.Bind(1, record.user_id)
       .Bind(2, record.timestamp_unix_s)
       .Bind(3, ActionTypeName(record.action_type))
@@ -343,9 +413,10 @@ std::optional<int64_t> Store::AddRecord(const Record& record) {
   r.Run();
   const int64_t id = sqlite3_last_insert_rowid(impl_->db.get());
   for (const Item& item : record.items) {
-    Statement& s = impl_->Sql(
+    auto s_use = impl_->Sql(
         "INSERT INTO items (record_id, object_name, tags_json, x_m, y_m, z_m, region, bbox_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
-    s.Bind(1, id).Bind(2, item.object_name).Bind(3, nlohmann::json(item.tags).dump());
+    Statement& s = *s_use;
+    s.Bind(1, id).Bind(2, item.object_name).Bind(3, TagsToJson(item.tags, impl_->path));
     s.Bind(4, item.x_m).Bind(5, item.y_m).Bind(6, item.z_m);
     if (item.region) s.Bind(7, std::string_view(&item.region, 1));
     if (item.bbox_px) s.Bind(8, nlohmann::json(*item.bbox_px).dump());
@@ -359,7 +430,7 @@ std::optional<int64_t> Store::AddRecord(const Record& record) {
              " ON CONFLICT (user_id, object_name, region) DO UPDATE SET count = count + excluded.count,"
              " last_record_id = max(last_record_id, excluded.last_record_id),"
              " last_seen_unix_s = max(last_seen_unix_s, excluded.last_seen_unix_s)")
-        .Bind(1, record.user_id)
+        ->Bind(1, record.user_id)
         .Bind(2, id)
         .Bind(3, record.timestamp_unix_s)
         .Run();
@@ -370,9 +441,10 @@ std::optional<int64_t> Store::AddRecord(const Record& record) {
 
 std::vector<Record> Store::History(std::string_view user_id, ActionType type, size_t limit) const {
   impl_->RequireUser(user_id);
-  Statement& s = impl_->Sql(
+  auto s_use = impl_->Sql(
       "SELECT record_id, user_id, timestamp_unix_s, action_type, episode, task, target, status, latency_s FROM records"
       " WHERE user_id = ? AND action_type = ? ORDER BY record_id DESC LIMIT ?");
+  Statement& s = *s_use;
   s.Bind(1, user_id).Bind(2, ActionTypeName(type)).Bind(3, limit ? int64_t(limit) : int64_t(-1));
   std::vector<Record> out;
   while (s.Step()) {
@@ -395,12 +467,13 @@ std::vector<Record> Store::History(std::string_view user_id, ActionType type, si
 
 RegionFrequency Store::Frequency(std::string_view user_id) const {
   impl_->RequireUser(user_id);
-  Statement& s = impl_->Sql(
+  auto s_use = impl_->Sql(
       "SELECT object_name, region, count, last_record_id, last_seen_unix_s FROM region_counts WHERE user_id = ?");
+  Statement& s = *s_use;
   s.Bind(1, user_id);
   RegionFrequency freq;
   while (s.Step()) {
-    freq[s.Text(0)].push_back({s.Text(1).at(0), int(s.Int(2)), s.Real(4), s.Int(3)});
+    freq[s.Text(0)].push_back({RegionFromText(s.Text(1), impl_->path), int(s.Int(2)), s.Real(4), s.Int(3)});
   }
   for (auto& [name, regions] : freq) {
     std::sort(regions.begin(), regions.end(), [](const RegionCount& a, const RegionCount& b) {
@@ -413,8 +486,9 @@ RegionFrequency Store::Frequency(std::string_view user_id) const {
 }
 
 int64_t Store::LatestSnapshotId(std::string_view user_id) const {
-  Statement& s = impl_->Sql(
+  auto s_use = impl_->Sql(
       "SELECT coalesce(max(record_id), 0) FROM records WHERE user_id = ? AND action_type = 'scene_snapshot'");
+  Statement& s = *s_use;
   s.Bind(1, user_id);
   s.Step();
   return s.Int(0);
@@ -424,11 +498,12 @@ HistorySummary Store::Summarize(std::string_view user_id, const SummaryLimits& l
   const RegionFrequency freq = Frequency(user_id);
   // per object: sightings, and tags and time of the latest sighting (SQLite takes the bare
   // columns from the row holding max(record_id))
-  Statement& s = impl_->Sql(
+  auto s_use = impl_->Sql(
       "SELECT i.object_name, count(*), max(r.record_id), r.timestamp_unix_s, i.tags_json"
       " FROM records r JOIN items i ON i.record_id = r.record_id"
       " WHERE r.user_id = ? AND r.action_type = 'scene_snapshot'"
       " GROUP BY i.object_name ORDER BY max(r.record_id) DESC, i.object_name");
+  Statement& s = *s_use;
   s.Bind(1, user_id);
   HistorySummary out;
   std::vector<ObjectSummary> all;
@@ -478,7 +553,7 @@ std::optional<int64_t> Store::AddTemplate(std::string_view user_id, const std::v
   if (!user.consent_biometric) return std::nullopt;
   if (embedding.empty()) impl_->Fail("embedding", "must not be empty");
   impl_->Sql("INSERT INTO templates (user_id, embedding, model, created_unix_s) VALUES (?, ?, ?, ?)")
-      .Bind(1, user_id)
+      ->Bind(1, user_id)
       .BindBlob(2, embedding.data(), embedding.size() * sizeof(float))
       .Bind(3, model)
       .Bind(4, NowUnix())
@@ -488,9 +563,11 @@ std::optional<int64_t> Store::AddTemplate(std::string_view user_id, const std::v
 
 std::vector<Template> Store::Templates(std::string_view user_id) const {
   impl_->RequireUser(user_id);
-  Statement& s = impl_->Sql(
-      "SELECT template_id, user_id, embedding, model, created_unix_s FROM templates WHERE user_id = ? ORDER BY template_id");
-  s.Bind(1, user_id);
+  auto s_use = impl_->Sql(
+      "SELECT template_id, user_id, embedding, model, created_unix_s FROM templates WHERE user_id = ?"
+      " AND created_unix_s >= ? ORDER BY template_id");
+  Statement& s = *s_use;
+  s.Bind(1, user_id).Bind(2, impl_->max_template_age_s > 0 ? NowUnix() - impl_->max_template_age_s : int64_t(INT64_MIN));
   std::vector<Template> out;
   while (s.Step()) {
     Template t;
@@ -508,14 +585,14 @@ std::vector<Template> Store::Templates(std::string_view user_id) const {
 
 int64_t Store::PurgeTemplatesOlderThan(int64_t max_age_s, int64_t now_unix_s) {
   impl_->RequireWritable();
-  impl_->Sql("DELETE FROM templates WHERE created_unix_s < ?").Bind(1, now_unix_s - max_age_s).Run();
+  impl_->Sql("DELETE FROM templates WHERE created_unix_s < ?")->Bind(1, now_unix_s - max_age_s).Run();
   return sqlite3_changes(impl_->db.get());
 }
 
 bool Store::Forget(std::string_view user_id) {
   impl_->RequireWritable();
   Transaction tx = impl_->Begin();
-  impl_->Sql("DELETE FROM users WHERE user_id = ?").Bind(1, user_id).Run();  // cascades
+  impl_->Sql("DELETE FROM users WHERE user_id = ?")->Bind(1, user_id).Run();  // cascades
   const bool existed = sqlite3_changes(impl_->db.get()) > 0;
   tx.Commit();
   return existed;
@@ -531,21 +608,7 @@ nlohmann::json Store::ExportUser(std::string_view user_id) const {
                {"consent_biometric", u.consent_biometric}};
   j["records"] = nlohmann::json::array();
   for (ActionType t : {ActionType::kSceneSnapshot, ActionType::kPlacement, ActionType::kRobotAction, ActionType::kRating}) {
-    for (const Record& r : History(user_id, t)) {
-      nlohmann::json jr = {{"record_id", r.record_id}, {"timestamp_unix_s", r.timestamp_unix_s},
-                           {"action_type", ActionTypeName(r.action_type)}, {"episode", r.episode},
-                           {"task", r.task}, {"target", r.target}, {"status", r.status}};
-      jr["latency_s"] = r.latency_s ? nlohmann::json(*r.latency_s) : nlohmann::json();
-      jr["items"] = nlohmann::json::array();
-      for (const Item& it : r.items) {
-        jr["items"].push_back({{"object_name", it.object_name},
-                               {"tags", it.tags},
-                               {"position_m", {it.x_m, it.y_m, it.z_m}},
-                               {"region", it.region ? std::string(1, it.region) : std::string()},
-                               {"bbox_px", it.bbox_px ? nlohmann::json(*it.bbox_px) : nlohmann::json()}});
-      }
-      j["records"].push_back(jr);
-    }
+    for (const Record& r : History(user_id, t)) j["records"].push_back(RecordJson(r));
   }
   std::sort(j["records"].begin(), j["records"].end(),
             [](const nlohmann::json& a, const nlohmann::json& b) { return a["record_id"] < b["record_id"]; });
@@ -560,7 +623,8 @@ nlohmann::json Store::ExportUser(std::string_view user_id) const {
 StoreStats Store::Stats() const {
   StoreStats st;
   auto count = [&](const char* sql) {
-    Statement& s = impl_->Sql(sql);
+    auto s_use = impl_->Sql(sql);
+    Statement& s = *s_use;
     s.Step();
     return s.Int(0);
   };

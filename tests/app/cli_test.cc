@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include "common/common.h"
 #include "memory/memory.h"
@@ -155,10 +156,25 @@ TEST(Cli, DbInspectsAndForgetsUsers) {
   EXPECT_EQ(f["obj0"]["argmax"], "A");
   EXPECT_EQ(f["obj1"]["argmax"], "B");
   EXPECT_EQ(f["obj1"]["regions"][0]["count"], 3);
-  EXPECT_EQ(RunHitf("db --db " + db + " history alice").exit_code, 0);
+  {
+    memory::Store s = memory::Store::Open(db);
+    memory::Record rating;
+    rating.user_id = "alice";
+    rating.action_type = memory::ActionType::kRating;
+    rating.status = "4";
+    s.AddRecord(rating);
+  }
+  const RunResult history = RunHitf("db --db " + db + " history alice --json");
+  ASSERT_EQ(history.exit_code, 0) << history.output;
+  const auto h = nlohmann::json::parse(history.output);
+  ASSERT_EQ(h.size(), 3u) << "history lists the scene snapshots only";
+  for (const auto& r : h) EXPECT_EQ(r["action_type"], "scene_snapshot");
+  EXPECT_EQ(h[2]["items"][0]["region"], "C");
+  const RunResult text = RunHitf("db --db " + db + " history alice");
+  EXPECT_NE(text.output.find("3 snapshots"), std::string::npos) << text.output;
   const RunResult exported = RunHitf("db --db " + db + " export alice --json");
   ASSERT_EQ(exported.exit_code, 0);
-  EXPECT_EQ(nlohmann::json::parse(exported.output)["records"].size(), 3u);
+  EXPECT_EQ(nlohmann::json::parse(exported.output)["records"].size(), 4u) << "export holds every record";
   const RunResult stats = RunHitf("db --db " + db + " stats --json");
   EXPECT_EQ(nlohmann::json::parse(stats.output)["items"], 6);
 
@@ -172,6 +188,7 @@ TEST(Cli, DbInspectsAndForgetsUsers) {
     const RunResult r = RunHitf("db --db " + db + " " + args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.output;
     EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
   }
   EXPECT_EQ(Bytes(db), before);
 
@@ -190,6 +207,27 @@ TEST(Cli, DbRefusesBadFilesWithoutChangingThem) {
     EXPECT_NE(r.output.find("not a database"), std::string::npos) << r.output;
   }
   EXPECT_EQ(Bytes(dir / "text.db"), text_before);
+
+  // a store written by a newer build
+  ASSERT_EQ(RunHitf("db --db " + (dir / "newer.db").string() + " init").exit_code, 0);
+  sqlite3* h = nullptr;
+  sqlite3_open((dir / "newer.db").string().c_str(), &h);
+  sqlite3_exec(h, "PRAGMA user_version = 42", nullptr, nullptr, nullptr);
+  sqlite3_close(h);
+  const std::string newer_before = Bytes(dir / "newer.db");
+  for (const char* action : {"stats", "forget alice", "init"}) {
+    const RunResult r = RunHitf("db --db " + (dir / "newer.db").string() + " " + action);
+    EXPECT_EQ(r.exit_code, 2) << action << ": " << r.output;
+    EXPECT_NE(r.output.find("schema version 42 is newer"), std::string::npos) << r.output;
+  }
+  EXPECT_EQ(Bytes(dir / "newer.db"), newer_before);
+
+  // an empty file is not a store: forget refuses it and leaves it empty
+  std::ofstream(dir / "empty.db").close();
+  const RunResult empty = RunHitf("db --db " + (dir / "empty.db").string() + " forget alice");
+  EXPECT_EQ(empty.exit_code, 2) << empty.output;
+  EXPECT_NE(empty.output.find("not initialised"), std::string::npos) << empty.output;
+  EXPECT_EQ(std::filesystem::file_size(dir / "empty.db"), 0u);
 
   const RunResult missing = RunHitf("db --db " + (dir / "absent.db").string() + " users");
   EXPECT_EQ(missing.exit_code, 2);

@@ -115,5 +115,21 @@ TEST(StoreConcurrency, ReaderKeepsReadingWhileAWriterWrites) {
   EXPECT_GT(reads, 5);
 }
 
+TEST(StoreConcurrency, APolicyOnAReaderConnectionSeesNewSnapshots) {
+  const auto db = TempDir() / "policy.db";
+  Store writer = Store::Open(db);
+  writer.AddUser({"alice", "Alice"});
+  writer.AddRecord(Snapshot("alice", 1, "A"));
+  Store reader = Store::Open(db, {true, false, false});
+  HistoryPolicy policy(reader);
+  EXPECT_EQ(policy.TargetRegion("alice", "obj0"), 'A');
+  // the reader holds no snapshot between calls: the writer can commit, and the policy sees it
+  for (int k = 0; k < 3; ++k) writer.AddRecord(Snapshot("alice", 1, "G"));
+  EXPECT_EQ(policy.TargetRegion("alice", "obj0"), 'G');
+  EXPECT_EQ(policy.recomputations(), 2);
+  // and the writer can still open write transactions while the reader's policy is alive
+  EXPECT_NO_THROW(writer.AddRecord(Snapshot("alice", 1, "G")));
+}
+
 }  // namespace
 }  // namespace hitf::memory

@@ -111,8 +111,9 @@ TEST(ExchangeCache, TaskResetClearsOnlyTheTaskNamespace) {
   c.Set(keys::kPlacementPrompt, "...");
   c.Set(keys::kRecommendedPosition, {{"x", 0.1}});
   c.Set("/config/llm_model", "m");
+  c.Set(keys::kActiveUser, "alice");
   c.ResetTask();
-  EXPECT_EQ(c.List("/"), (std::vector<std::string>{"/config/llm_model"}));
+  EXPECT_EQ(c.List("/"), (std::vector<std::string>{"/config/llm_model", "/identity/active_user"}));
 }
 
 TEST(ExchangeCache, LatestValueOnlyAndDumps) {
@@ -129,6 +130,13 @@ TEST(ExchangeCache, LatestValueOnlyAndDumps) {
   EXPECT_NE(yaml.find("\"event\": \"O_moved\""), std::string::npos) << yaml;
   EXPECT_NE(yaml.find("- \"two\""), std::string::npos) << yaml;
   EXPECT_EQ(ExchangeCache().DumpYaml(), "{}\n");
+  // a key holding an object and a key below it stay apart
+  ExchangeCache nested;
+  nested.Set("/a", {{"x", 1}});
+  nested.Set("/a/x", 2);
+  const auto d = nested.DumpJson();
+  EXPECT_EQ(d["a"]["_value"]["x"], 1);
+  EXPECT_EQ(d["a"]["x"], 2);
 }
 
 TEST(ObjectMemory, ALabelIsNewOncePerEpisode) {

@@ -179,6 +179,11 @@ TEST(Store, FrequencyArgmaxBreaksTiesByMostRecent) {
   EXPECT_EQ(f.at("obj1")[0].region, 'B');
   EXPECT_EQ(f.at("obj1")[0].count, 3);
 
+  // the other direction: C first, then A; the tie now goes to A
+  s.AddUser({"carol", "Carol"});
+  for (const char* regions : {"C", "C", "A", "A"}) s.AddRecord(Snapshot("carol", 1, regions));
+  EXPECT_EQ(s.Frequency("carol").at("obj0")[0].region, 'A');
+
   HistoryPolicy policy(s);
   EXPECT_EQ(policy.TargetRegion("alice", "obj0"), 'C');
   EXPECT_EQ(policy.TargetRegion("alice", "obj1"), 'B');
@@ -200,21 +205,65 @@ TEST(Store, FrequencyArgmaxBreaksTiesByMostRecent) {
 TEST(Store, SummaryIsBoundedInObjectsAndCharacters) {
   Store s = Store::Open(TempDir() / "h.db");
   s.AddUser({"alice", "Alice"});
+  // 40 objects seen 30 times each; object i always in region "ABCDEFGHI"[i % 9]
   for (int k = 0; k < 30; ++k) s.AddRecord(Snapshot("alice", 40, "ABCDEFGHI", "object_with_a_long_name_", 1.7e9 + k));
   const HistorySummary full = s.Summarize("alice", {100, 100000});
-  EXPECT_EQ(full.objects.size(), 40u);
+  ASSERT_EQ(full.objects.size(), 40u);
   EXPECT_EQ(full.omitted_objects, 0u);
-  EXPECT_EQ(full.objects[0].sightings, 30);
+  for (const ObjectSummary& o : full.objects) {
+    const int i = std::stoi(o.object_name.substr(o.object_name.rfind('_') + 1));
+    EXPECT_EQ(o.sightings, 30);
+    EXPECT_EQ(o.modal_region, "ABCDEFGHI"[i % 9]) << o.object_name;
+    EXPECT_EQ(o.modal_count, 30);
+    EXPECT_EQ(o.tags.at("material"), "glass");
+  }
   EXPECT_NE(full.text.find("usually in region"), std::string::npos);
+
+  // a later snapshot that sees object 7 alone puts it first (most recent first)
+  Record late = Snapshot("alice", 8, "ABCDEFGHI", "object_with_a_long_name_", 1.8e9);
+  late.items.erase(late.items.begin(), late.items.begin() + 7);
+  s.AddRecord(late);
+  const HistorySummary recent = s.Summarize("alice", {100, 100000});
+  EXPECT_EQ(recent.objects[0].object_name, "object_with_a_long_name_7");
+  EXPECT_EQ(recent.objects[0].sightings, 31);
+  EXPECT_DOUBLE_EQ(recent.objects[0].last_seen_unix_s, 1.8e9);
+
   const HistorySummary few = s.Summarize("alice", {5, 100000});
   EXPECT_EQ(few.objects.size(), 5u);
   EXPECT_EQ(few.omitted_objects, 35u);
   EXPECT_NE(few.text.find("(+35 more objects)"), std::string::npos);
   for (size_t cap : {0, 50, 300, 1000}) {
-    const HistorySummary s_cap = s.Summarize("alice", {100, cap});
-    EXPECT_LE(s_cap.text.size(), cap);
-    EXPECT_EQ(s_cap.objects.size() + s_cap.omitted_objects, 40u);
+    const HistorySummary capped = s.Summarize("alice", {100, cap});
+    EXPECT_LE(capped.text.size(), cap);
+    EXPECT_EQ(capped.objects.size() + capped.omitted_objects, 40u);
   }
+}
+
+TEST(Store, RecordIdsAreNeverReusedAndOldTemplatesExpire) {
+  const auto db = TempDir() / "h.db";
+  int64_t last = 0;
+  {
+    Store s = Store::Open(db);
+    s.AddUser({"alice", "Alice", 0, true, true});
+    last = *s.AddRecord(Snapshot("alice", 1));
+    s.Forget("alice");
+    s.AddUser({"alice", "Alice", 0, true, true});
+    EXPECT_GT(*s.AddRecord(Snapshot("alice", 1)), last) << "a forgotten user's ids are not handed out again";
+    s.AddTemplate("alice", {1, 2}, "m");
+  }
+  StoreOptions aged;
+  aged.max_template_age_s = 3600;
+  {
+    Store s = Store::Open(db, aged);
+    EXPECT_EQ(s.Templates("alice").size(), 1u) << "a fresh template is within the age";
+  }
+  // make the template two hours old below the API (templates are not history: they may change)
+  RawSql(db, "UPDATE templates SET created_unix_s = created_unix_s - 7200");
+  StoreOptions ro = aged;
+  ro.read_only = true;
+  EXPECT_TRUE(Store::Open(db, ro).Templates("alice").empty()) << "expired templates are never returned";
+  EXPECT_EQ(Store::Open(db).Stats().templates, 1) << "a read-only open deleted nothing";
+  EXPECT_EQ(Store::Open(db, aged).Stats().templates, 0) << "a writable open deletes expired templates";
 }
 
 TEST(Store, NamesWithQuotesAndSqlAreStoredVerbatim) {
@@ -254,7 +303,15 @@ TEST(Store, BadFilesGiveClearErrorsAndStayUnchanged) {
     for (int k = 0; k < 200; ++k) s.AddRecord(Snapshot("alice", 10));
   }
   std::filesystem::resize_file(dir / "full.db", std::filesystem::file_size(dir / "full.db") / 2);
-  EXPECT_THROW(Store::Open(dir / "full.db"), InputError);
+  const std::string truncated = FileBytes(dir / "full.db");
+  try {
+    Store::Open(dir / "full.db");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("full.db"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("malformed"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(FileBytes(dir / "full.db"), truncated);
 
   // a page header overwritten
   {
@@ -268,7 +325,14 @@ TEST(Store, BadFilesGiveClearErrorsAndStayUnchanged) {
     const std::string junk(3000, '\x5a');
     f.write(junk.data(), std::streamsize(junk.size()));
   }
-  EXPECT_THROW(Store::Open(dir / "garbled.db"), InputError);
+  const std::string garbled = FileBytes(dir / "garbled.db");
+  try {
+    Store::Open(dir / "garbled.db");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("garbled.db"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(FileBytes(dir / "garbled.db"), garbled);
 
   // a database from a newer build
   {
