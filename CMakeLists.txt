@@ -37,6 +37,7 @@ add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
 add_subdirectory(src/common)
 add_subdirectory(sim)
 add_subdirectory(src/memory)
+add_subdirectory(src/reasoning)
 add_subdirectory(src/app)
 
 if(HITF_BUILD_TESTS)

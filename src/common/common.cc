@@ -1,5 +1,6 @@
 #include "common/common.h"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -123,6 +124,21 @@ std::vector<double> JsonReader::Numbers(std::string_view key, size_t n) const {
     out.push_back(e.get<double>());
   }
   return out;
+}
+
+size_t EditDistance(std::string_view a, std::string_view b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t prev = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t cur = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, prev + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      prev = cur;
+    }
+  }
+  return row[b.size()];
 }
 
 std::string JoinNames(const std::vector<std::string>& names) {

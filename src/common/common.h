@@ -71,6 +71,9 @@ class JsonReader {
   std::string file_, where_;
 };
 
+/// Levenshtein distance between two byte strings (for "did you mean" hints and fuzzy matching).
+size_t EditDistance(std::string_view a, std::string_view b);
+
 /// Joins names with ", " (for "valid: a, b, c" in error messages).
 std::string JoinNames(const std::vector<std::string>& names);
 /// The keys of a map, in its order.

@@ -1,0 +1,95 @@
+#include <fstream>
+#include <sstream>
+
+#include "reasoning/reasoning.h"
+
+namespace hitf::reasoning {
+namespace {
+
+constexpr const char* kPlaceholders[] = {"{history_summary}", "{current_objects_summary}", "{new_object_name}",
+                                         "{new_object_tags}"};
+
+std::string TagsText(const std::map<std::string, std::string>& tags) {
+  if (tags.empty()) return "(none)";
+  std::string out;
+  for (const auto& [k, v] : tags) out += (out.empty() ? "" : ", ") + k + "=" + v;
+  return out;
+}
+
+// one pass over the template: each placeholder is replaced once and values are never rescanned,
+// so an object name that looks like a placeholder stays as it is
+std::string Substitute(const std::string& text, const std::map<std::string, std::string>& values) {
+  std::string out;
+  for (size_t i = 0; i < text.size();) {
+    bool replaced = false;
+    if (text[i] == '{') {
+      for (const auto& [key, value] : values) {
+        if (text.compare(i, key.size(), key) == 0) {
+          out += value;
+          i += key.size();
+          replaced = true;
+          break;
+        }
+      }
+    }
+    if (!replaced) out.push_back(text[i++]);
+  }
+  return out;
+}
+
+}  // namespace
+
+AblationConfig ParseAblationConfig(std::string_view name) {
+  std::string upper(name);
+  for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));
+  if (upper == "S1") return AblationConfig::kS1;
+  if (upper == "S2") return AblationConfig::kS2;
+  if (upper == "S3") return AblationConfig::kS3;
+  throw InputError("--config", "", "unknown ablation config '" + std::string(name) + "' (valid: S1, S2, S3)");
+}
+
+std::string_view AblationConfigName(AblationConfig config) {
+  switch (config) {
+    case AblationConfig::kS1: return "S1";
+    case AblationConfig::kS2: return "S2";
+    case AblationConfig::kS3: return "S3";
+  }
+  return "S1";
+}
+
+PromptTemplate PromptTemplate::Load(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open prompt template");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  PromptTemplate t;
+  t.text_ = buffer.str();
+  for (const char* p : kPlaceholders) {
+    if (t.text_.find(p) == std::string::npos) throw InputError(path.string(), p, "placeholder missing from the template");
+  }
+  return t;
+}
+
+PromptTemplate PromptTemplate::LoadDefault() { return Load(DataRoot() / "assets" / "prompts" / "placement.txt"); }
+
+std::string PromptTemplate::Build(AblationConfig config, const std::string& history_summary,
+                                  const std::vector<ObjectView>& current_objects, const ObjectView& new_object) const {
+  const bool tags = config != AblationConfig::kS1;
+  std::string objects;
+  for (const auto& o : current_objects) {
+    objects += "- " + o.name;
+    if (!o.location.empty()) objects += " at " + o.location;
+    if (tags) objects += " (tags: " + TagsText(o.tags) + ")";
+    objects += "\n";
+  }
+  if (objects.empty()) objects = "(the desk is empty)\n";
+  objects.pop_back();
+  std::string history = config == AblationConfig::kS3 && !history_summary.empty() ? history_summary : "(no history available)";
+  while (!history.empty() && history.back() == '\n') history.pop_back();
+  return Substitute(text_, {{"{history_summary}", history},
+                            {"{current_objects_summary}", objects},
+                            {"{new_object_name}", new_object.name},
+                            {"{new_object_tags}", tags ? TagsText(new_object.tags) : "(not available)"}});
+}
+
+}  // namespace hitf::reasoning
