@@ -28,6 +28,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SQLite3 3.40 REQUIRED)
+find_package(CURL 7.88 REQUIRED)
 
 # Paths the binaries use to find shipped data when run from the build tree.
 set(HITF_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})

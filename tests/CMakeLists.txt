@@ -30,8 +30,9 @@ target_link_libraries(hitf_sim_osmesa_tests PRIVATE hitf_sim mujoco::mujoco)
 hitf_test(hitf_memory_tests memory/exchange_cache_test.cc memory/store_test.cc memory/crash_test.cc)
 target_link_libraries(hitf_memory_tests PRIVATE hitf_memory SQLite::SQLite3 Threads::Threads)
 
-hitf_test(hitf_reasoning_tests reasoning/answer_parser_test.cc reasoning/prompt_test.cc)
-target_link_libraries(hitf_reasoning_tests PRIVATE hitf_reasoning)
+hitf_test(hitf_reasoning_tests reasoning/answer_parser_test.cc reasoning/prompt_test.cc reasoning/openai_client_test.cc)
+find_library(CPP_HTTPLIB_LIBRARY cpp-httplib REQUIRED)  # Debian builds cpp-httplib as a library
+target_link_libraries(hitf_reasoning_tests PRIVATE hitf_reasoning ${CPP_HTTPLIB_LIBRARY} Threads::Threads)
 
 hitf_test(hitf_app_tests app/cli_test.cc)
 target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory SQLite::SQLite3)

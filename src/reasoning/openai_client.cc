@@ -1,0 +1,188 @@
+// The only file that includes curl.
+#include <curl/curl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <random>
+#include <thread>
+
+#include "reasoning/reasoning.h"
+
+namespace hitf::reasoning {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Transfer {
+  std::string body;
+  size_t limit = 0;
+  bool too_large = false;
+  std::optional<double> retry_after_s;
+};
+
+size_t OnBody(char* data, size_t size, size_t count, void* user) {
+  auto* t = static_cast<Transfer*>(user);
+  const size_t n = size * count;
+  if (t->body.size() + n > t->limit) {
+    t->too_large = true;
+    return 0;  // aborts the transfer
+  }
+  t->body.append(data, n);
+  return n;
+}
+
+size_t OnHeader(char* data, size_t size, size_t count, void* user) {
+  auto* t = static_cast<Transfer*>(user);
+  const std::string line(data, size * count);
+  const std::string key = "retry-after:";
+  if (line.size() > key.size()) {
+    std::string head = line.substr(0, key.size());
+    for (char& c : head) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (head == key) {
+      char* end = nullptr;
+      const double v = std::strtod(line.c_str() + key.size(), &end);
+      if (end != line.c_str() + key.size() && v >= 0) t->retry_after_s = v;  // seconds (HTTP-date is not used by LLM servers)
+    }
+  }
+  return size * count;
+}
+
+struct Attempt {
+  std::optional<std::string> text;
+  LlmError error;
+  bool retryable = false;
+  std::optional<double> retry_after_s;
+};
+
+}  // namespace
+
+std::string_view LlmErrorKindName(LlmErrorKind kind) {
+  switch (kind) {
+    case LlmErrorKind::kTimeout: return "timeout";
+    case LlmErrorKind::kBudgetExceeded: return "budget_exceeded";
+    case LlmErrorKind::kHttpStatus: return "http_status";
+    case LlmErrorKind::kTransport: return "transport";
+    case LlmErrorKind::kMalformedResponse: return "malformed_response";
+    case LlmErrorKind::kResponseTooLarge: return "response_too_large";
+  }
+  return "transport";
+}
+
+std::optional<std::string> ApiKeyFromEnvironment() {
+  for (const char* name : {"HITF_LLM_API_KEY", "OPENAI_API_KEY"}) {
+    if (const char* v = std::getenv(name); v && *v) return std::string(v);
+  }
+  return std::nullopt;
+}
+
+OpenAiClient::OpenAiClient(LlmConfig config, std::optional<std::string> api_key)
+    : config_(std::move(config)), api_key_(std::move(api_key)), rng_state_(SubSeed(config_.jitter_seed, "llm.jitter")) {}
+
+OpenAiClient::~OpenAiClient() = default;
+
+LlmResult OpenAiClient::Complete(const std::string& prompt) {
+  const auto start = Clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  const nlohmann::json request = {{"model", config_.model},
+                                  {"temperature", config_.temperature},
+                                  {"max_tokens", config_.max_tokens},
+                                  {"messages", {{{"role", "user"}, {"content", prompt}}}}};
+  const std::string payload = request.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  const std::string url = config_.base_url + "/chat/completions";
+  std::mt19937_64 rng(rng_state_);
+
+  LlmResult result;
+  for (int attempt = 1; attempt <= config_.max_attempts; ++attempt) {
+    const double remaining = config_.total_budget_s - elapsed();
+    if (remaining <= 0.01) {
+      result.error = {LlmErrorKind::kBudgetExceeded, "the total time budget ran out before attempt " + std::to_string(attempt), 0};
+      break;
+    }
+    result.attempts = attempt;
+    Attempt a;
+    {
+      std::unique_ptr<CURL, void (*)(CURL*)> curl(curl_easy_init(), curl_easy_cleanup);
+      std::unique_ptr<curl_slist, void (*)(curl_slist*)> headers(nullptr, curl_slist_free_all);
+      if (!curl) {
+        result.error = {LlmErrorKind::kTransport, "curl_easy_init failed", 0};
+        break;
+      }
+      curl_slist* h = curl_slist_append(nullptr, "Content-Type: application/json");
+      if (api_key_) h = curl_slist_append(h, ("Authorization: Bearer " + *api_key_).c_str());
+      headers.reset(h);
+      Transfer t;
+      t.limit = config_.max_response_bytes;
+      const long attempt_ms = long(1000 * std::min(config_.request_timeout_s, remaining));
+      curl_easy_setopt(curl.get(), CURLOPT_URL, url.c_str());
+      curl_easy_setopt(curl.get(), CURLOPT_HTTPHEADER, headers.get());
+      curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDS, payload.c_str());
+      curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDSIZE, long(payload.size()));
+      curl_easy_setopt(curl.get(), CURLOPT_CONNECTTIMEOUT_MS, long(1000 * config_.connect_timeout_s));
+      curl_easy_setopt(curl.get(), CURLOPT_TIMEOUT_MS, std::max(1L, attempt_ms));
+      curl_easy_setopt(curl.get(), CURLOPT_NOSIGNAL, 1L);
+      curl_easy_setopt(curl.get(), CURLOPT_SSL_VERIFYPEER, 1L);
+      curl_easy_setopt(curl.get(), CURLOPT_SSL_VERIFYHOST, 2L);
+      curl_easy_setopt(curl.get(), CURLOPT_WRITEFUNCTION, OnBody);
+      curl_easy_setopt(curl.get(), CURLOPT_WRITEDATA, &t);
+      curl_easy_setopt(curl.get(), CURLOPT_HEADERFUNCTION, OnHeader);
+      curl_easy_setopt(curl.get(), CURLOPT_HEADERDATA, &t);
+      const CURLcode rc = curl_easy_perform(curl.get());
+      long status = 0;
+      curl_easy_getinfo(curl.get(), CURLINFO_RESPONSE_CODE, &status);
+      a.retry_after_s = t.retry_after_s;
+      if (t.too_large) {
+        a.error = {LlmErrorKind::kResponseTooLarge, "the reply exceeds " + std::to_string(config_.max_response_bytes) + " bytes", int(status)};
+      } else if (rc == CURLE_OPERATION_TIMEDOUT) {
+        a.error = {LlmErrorKind::kTimeout, "no complete reply within " + std::to_string(attempt_ms) + " ms", int(status)};
+        a.retryable = true;
+      } else if (rc != CURLE_OK) {
+        a.error = {LlmErrorKind::kTransport, curl_easy_strerror(rc), 0};
+        a.retryable = true;
+      } else if (status == 429 || status >= 500) {
+        a.error = {LlmErrorKind::kHttpStatus, "HTTP " + std::to_string(status), int(status)};
+        a.retryable = true;
+      } else if (status != 200) {
+        a.error = {LlmErrorKind::kHttpStatus, "HTTP " + std::to_string(status), int(status)};
+      } else {
+        const nlohmann::json reply = nlohmann::json::parse(t.body, nullptr, /*allow_exceptions=*/false);
+        const nlohmann::json* content = nullptr;
+        if (reply.is_object() && reply.contains("choices") && reply["choices"].is_array() && !reply["choices"].empty()) {
+          const auto& first = reply["choices"][0];
+          if (first.is_object() && first.contains("message") && first["message"].is_object() &&
+              first["message"].contains("content") && first["message"]["content"].is_string()) {
+            content = &first["message"]["content"];
+          }
+        }
+        if (content) {
+          a.text = content->get<std::string>();
+        } else {
+          a.error = {LlmErrorKind::kMalformedResponse, "the reply is not a chat completion with choices[0].message.content", 200};
+        }
+      }
+    }
+    if (a.text) {
+      rng_state_ = rng();
+      result.reply = LlmReply{*a.text, attempt, elapsed()};
+      result.elapsed_s = result.reply->elapsed_s;
+      return result;
+    }
+    result.error = a.error;
+    if (!a.retryable || attempt == config_.max_attempts) break;
+    // wait: Retry-After if the server gave one, else full-jitter exponential backoff
+    const double cap = std::min(config_.backoff_max_s, config_.backoff_initial_s * double(1ull << std::min(attempt - 1, 20)));
+    double wait = a.retry_after_s ? *a.retry_after_s : std::uniform_real_distribution<double>(0, cap)(rng);
+    const double left = config_.total_budget_s - elapsed();
+    if (wait >= left) {
+      result.error.detail += "; no time left in the budget to retry";
+      result.error.kind = result.error.kind == LlmErrorKind::kTimeout ? LlmErrorKind::kTimeout : LlmErrorKind::kBudgetExceeded;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+  }
+  rng_state_ = rng();
+  result.elapsed_s = elapsed();
+  return result;
+}
+
+}  // namespace hitf::reasoning

@@ -1,0 +1,227 @@
+// The chat client against an OpenAI-compatible server on loopback.
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <mutex>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+
+#include "reasoning/reasoning.h"
+
+namespace hitf::reasoning {
+namespace {
+
+constexpr char kKey[] = "sk-test-SECRET-0123456789";
+
+std::string Completion(const std::string& content) {
+  return nlohmann::json{{"id", "x"}, {"object", "chat.completion"},
+                        {"choices", {{{"index", 0}, {"message", {{"role", "assistant"}, {"content", content}}}}}}}
+      .dump();
+}
+
+// a loopback server whose behaviour each test sets; it counts requests and keeps what it saw
+class FakeLlmServer {
+ public:
+  using Handler = std::function<void(int request_number, const httplib::Request&, httplib::Response&)>;
+  explicit FakeLlmServer(Handler handler) : handler_(std::move(handler)) {
+    server_.Post("/v1/chat/completions", [this](const httplib::Request& req, httplib::Response& res) {
+      const int n = ++requests_;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        last_auth_ = req.get_header_value("Authorization");
+        last_body_ = req.body;
+      }
+      handler_(n, req, res);
+    });
+    port_ = server_.bind_to_any_port("127.0.0.1");  // listening from here on; accepts queue
+    thread_ = std::thread([this] { server_.listen_after_bind(); });
+  }
+  ~FakeLlmServer() {
+    server_.stop();
+    thread_.join();
+  }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_) + "/v1"; }
+  int requests() const { return requests_; }
+  std::string last_auth() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_auth_;
+  }
+  std::string last_body() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_body_;
+  }
+
+ private:
+  Handler handler_;
+  httplib::Server server_;
+  int port_ = 0;
+  std::thread thread_;
+  std::atomic<int> requests_{0};
+  std::mutex mutex_;
+  std::string last_auth_, last_body_;
+};
+
+LlmConfig FastConfig(const std::string& url) {
+  LlmConfig c;
+  c.base_url = url;
+  c.model = "test-model";
+  c.request_timeout_s = 1.0;
+  c.total_budget_s = 3.0;
+  c.backoff_initial_s = 0.05;
+  c.backoff_max_s = 0.2;
+  return c;
+}
+
+void ExpectNoKey(const LlmResult& r) { EXPECT_EQ(r.error.detail.find(kKey), std::string::npos) << r.error.detail; }
+
+TEST(OpenAiClient, SendsTheChatRequestWithTheKeyAndReturnsTheContent) {
+  FakeLlmServer server([](int, const httplib::Request&, httplib::Response& res) {
+    res.set_content(Completion("1. Analysis: a\n2. Recommendation: place next to mug\n3. Rationale: b"), "application/json");
+  });
+  OpenAiClient client(FastConfig(server.url()), std::string(kKey));
+  const LlmResult r = client.Complete("the prompt");
+  ASSERT_TRUE(r.ok()) << LlmErrorKindName(r.error.kind) << " " << r.error.detail;
+  EXPECT_NE(r.reply->text.find("place next to mug"), std::string::npos);
+  EXPECT_EQ(r.reply->attempts, 1);
+  EXPECT_EQ(server.last_auth(), std::string("Bearer ") + kKey);
+  const auto body = nlohmann::json::parse(server.last_body());
+  EXPECT_EQ(body["model"], "test-model");
+  EXPECT_EQ(body["messages"][0]["content"], "the prompt");
+  EXPECT_EQ(body["temperature"], 0.0);
+}
+
+TEST(OpenAiClient, HonoursRetryAfterOn429ThenSucceeds) {
+  FakeLlmServer server([](int n, const httplib::Request&, httplib::Response& res) {
+    if (n == 1) {
+      res.status = 429;
+      res.set_header("Retry-After", "1");
+      return;
+    }
+    res.set_content(Completion("ok"), "application/json");
+  });
+  OpenAiClient client(FastConfig(server.url()), std::string(kKey));
+  const LlmResult r = client.Complete("p");
+  ASSERT_TRUE(r.ok()) << r.error.detail;
+  EXPECT_EQ(r.reply->attempts, 2);
+  EXPECT_GE(r.reply->elapsed_s, 0.95) << "waited as Retry-After asked";
+  EXPECT_EQ(server.requests(), 2);
+}
+
+TEST(OpenAiClient, RetriesA500ThenSucceeds) {
+  FakeLlmServer server([](int n, const httplib::Request&, httplib::Response& res) {
+    if (n < 3) {
+      res.status = 500;
+      res.set_content("{\"error\": \"boom\"}", "application/json");
+      return;
+    }
+    res.set_content(Completion("ok"), "application/json");
+  });
+  OpenAiClient client(FastConfig(server.url()), std::string(kKey));
+  const LlmResult r = client.Complete("p");
+  ASSERT_TRUE(r.ok()) << r.error.detail;
+  EXPECT_EQ(r.reply->attempts, 3);
+}
+
+TEST(OpenAiClient, ClientErrorsAreNotRetried) {
+  FakeLlmServer server([](int, const httplib::Request&, httplib::Response& res) { res.status = 401; });
+  OpenAiClient client(FastConfig(server.url()), std::string(kKey));
+  const LlmResult r = client.Complete("p");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error.kind, LlmErrorKind::kHttpStatus);
+  EXPECT_EQ(r.error.http_status, 401);
+  EXPECT_EQ(server.requests(), 1);
+  ExpectNoKey(r);
+}
+
+TEST(OpenAiClient, ATimeoutEndsWithinTheBudget) {
+  FakeLlmServer server([](int, const httplib::Request&, httplib::Response& res) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    res.set_content(Completion("late"), "application/json");
+  });
+  LlmConfig c = FastConfig(server.url());
+  c.request_timeout_s = 0.3;
+  c.total_budget_s = 1.0;
+  OpenAiClient client(c, std::string(kKey));
+  const LlmResult r = client.Complete("p");
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(r.error.kind == LlmErrorKind::kTimeout || r.error.kind == LlmErrorKind::kBudgetExceeded)
+      << LlmErrorKindName(r.error.kind);
+  EXPECT_LT(r.elapsed_s, c.total_budget_s + 0.3);
+  EXPECT_GE(r.attempts, 2) << "timeouts are retried while the budget lasts";
+  ExpectNoKey(r);
+}
+
+TEST(OpenAiClient, ASlowDripPastTheBudgetIsCutOff) {
+  FakeLlmServer server([](int, const httplib::Request&, httplib::Response& res) {
+    res.set_chunked_content_provider("application/json", [](size_t, httplib::DataSink& sink) {
+      for (int i = 0; i < 40; ++i) {
+        if (!sink.write(" ", 1)) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+      sink.done();
+      return true;
+    });
+  });
+  LlmConfig c = FastConfig(server.url());
+  c.request_timeout_s = 5;
+  c.total_budget_s = 1.0;
+  OpenAiClient client(c, std::string(kKey));
+  const LlmResult r = client.Complete("p");
+  ASSERT_FALSE(r.ok());
+  EXPECT_LT(r.elapsed_s, c.total_budget_s + 0.3);
+}
+
+TEST(OpenAiClient, MalformedAndHugeRepliesAreTypedErrors) {
+  FakeLlmServer malformed([](int, const httplib::Request&, httplib::Response& res) {
+    res.set_content("{\"choices\": [{\"message\": {\"content\": 42}}]", "application/json");
+  });
+  OpenAiClient c1(FastConfig(malformed.url()), std::string(kKey));
+  const LlmResult m = c1.Complete("p");
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.error.kind, LlmErrorKind::kMalformedResponse);
+  EXPECT_EQ(malformed.requests(), 1);
+
+  FakeLlmServer huge([](int, const httplib::Request&, httplib::Response& res) {
+    res.set_content(Completion(std::string(3 << 20, 'x')), "application/json");
+  });
+  OpenAiClient c2(FastConfig(huge.url()), std::string(kKey));
+  const LlmResult h = c2.Complete("p");
+  ASSERT_FALSE(h.ok());
+  EXPECT_EQ(h.error.kind, LlmErrorKind::kResponseTooLarge);
+
+  // a valid completion whose answer breaks the contract: the client delivers it, the parser refuses it
+  FakeLlmServer chatty([](int, const httplib::Request&, httplib::Response& res) {
+    res.set_content(Completion("I cannot help with that."), "application/json");
+  });
+  OpenAiClient c3(FastConfig(chatty.url()), std::string(kKey));
+  const LlmResult v = c3.Complete("p");
+  ASSERT_TRUE(v.ok());
+  EXPECT_FALSE(ParseAnswer(v.reply->text, {"mug_green_ceramic"}).ok());
+}
+
+TEST(OpenAiClient, NoServerIsATransportErrorWithinTheBudget) {
+  LlmConfig c = FastConfig("http://127.0.0.1:9/v1");  // the discard port: nothing listens
+  c.total_budget_s = 0.8;
+  OpenAiClient client(c, std::string(kKey));
+  const LlmResult r = client.Complete("p");
+  ASSERT_FALSE(r.ok());
+  EXPECT_LT(r.elapsed_s, c.total_budget_s + 0.3);
+  ExpectNoKey(r);
+}
+
+TEST(OpenAiClient, TheKeyComesFromTheEnvironment) {
+  unsetenv("HITF_LLM_API_KEY");
+  unsetenv("OPENAI_API_KEY");
+  EXPECT_FALSE(ApiKeyFromEnvironment().has_value());
+  setenv("OPENAI_API_KEY", "from-openai", 1);
+  EXPECT_EQ(ApiKeyFromEnvironment(), "from-openai");
+  setenv("HITF_LLM_API_KEY", "from-hitf", 1);
+  EXPECT_EQ(ApiKeyFromEnvironment(), "from-hitf") << "HITF_LLM_API_KEY wins";
+  unsetenv("HITF_LLM_API_KEY");
+  unsetenv("OPENAI_API_KEY");
+}
+
+}  // namespace
+}  // namespace hitf::reasoning
