@@ -27,7 +27,8 @@ target_link_libraries(hitf_sim_tests PRIVATE hitf_sim mujoco::mujoco opencv_imgc
 hitf_test(hitf_sim_osmesa_tests sim/renderer_osmesa_test.cc)
 target_link_libraries(hitf_sim_osmesa_tests PRIVATE hitf_sim mujoco::mujoco)
 
-hitf_test(hitf_memory_tests memory/exchange_cache_test.cc memory/store_test.cc memory/crash_test.cc)
+hitf_test(hitf_memory_tests memory/exchange_cache_test.cc memory/store_test.cc memory/crash_test.cc
+  memory/response_cache_test.cc)
 target_link_libraries(hitf_memory_tests PRIVATE hitf_memory SQLite::SQLite3 Threads::Threads)
 
 hitf_test(hitf_reasoning_tests reasoning/answer_parser_test.cc reasoning/prompt_test.cc reasoning/openai_client_test.cc)

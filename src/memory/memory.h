@@ -288,6 +288,49 @@ class Store {
 };
 
 // ---------------------------------------------------------------------------------------------
+// The LLM response cache
+
+/// How a response cache is used: off (never read or written), read (answers from the cache, no
+/// new entries), readwrite (answers from the cache; new replies are stored).
+enum class CacheMode { kOff, kRead, kReadWrite };
+/// "off" | "read" | "readwrite"; throws InputError otherwise.
+CacheMode ParseCacheMode(std::string_view name);
+
+/// What identifies a reply: the endpoint, the model, the request parameters (canonical JSON) and
+/// the prompt. Two requests hit the same entry only if all four are equal, byte for byte.
+struct CacheKey {
+  std::string endpoint, model, parameters_json, prompt;
+};
+
+/// A persistent cache of LLM replies (SQLite, its own file), so reruns of an ablation are
+/// deterministic and free. Entries are looked up by a 64-bit hash of the key and then compared
+/// in full, so a hash collision can never return another prompt's reply. Bad files are refused
+/// like the Store's (InputError naming the file). One thread at a time.
+class ResponseCache {
+ public:
+  static constexpr int kSchemaVersion = 1;
+  /// Opens (creating when the mode writes) the cache file; kOff opens nothing.
+  static ResponseCache Open(const std::filesystem::path& path, CacheMode mode);
+  ResponseCache(ResponseCache&&) noexcept;
+  ResponseCache& operator=(ResponseCache&&) noexcept;
+  ~ResponseCache();
+
+  CacheMode mode() const;
+  /// The stored reply; std::nullopt on a miss or when the mode is kOff.
+  std::optional<std::string> Find(const CacheKey& key);
+  /// Stores a reply (kReadWrite only; a no-op otherwise); an existing entry is replaced.
+  void Put(const CacheKey& key, const std::string& reply);
+  int64_t hits() const;
+  int64_t misses() const;
+  int64_t size() const;
+
+ private:
+  struct Impl;
+  explicit ResponseCache(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// ---------------------------------------------------------------------------------------------
 // The history-driven placement policy
 
 /// For a user, r_i* = argmax_r freq(i, r) per item, ties broken by the most recent sighting (then

@@ -4,14 +4,14 @@
 #include <iomanip>
 #include <sstream>
 
-#include "memory/internal/sqlite.h"
+#include "memory/internal/database.h"
 #include "memory/memory.h"
 
 namespace hitf::memory {
 namespace {
 
-using internal::Connection;
 using internal::SqliteError;
+using internal::Transaction;
 using internal::Statement;
 
 // Forward migrations: kMigrations[i] takes schema version i to i + 1.
@@ -140,34 +140,6 @@ std::string IsoTime(double unix_s) {
   return s.str();
 }
 
-// BEGIN IMMEDIATE ... COMMIT (prepared once per connection), rolled back if not committed
-class Transaction {
- public:
-  Transaction(Statement& begin, Statement& commit, Statement& rollback)
-      : commit_(commit), rollback_(rollback) {
-    begin.Reset().Run();
-  }
-  Transaction(const Transaction&) = delete;
-  Transaction& operator=(const Transaction&) = delete;
-  ~Transaction() {
-    if (!done_) {
-      try {
-        rollback_.Reset().Run();
-      } catch (const SqliteError&) {
-      }
-    }
-  }
-  void Commit() {
-    commit_.Reset().Run();
-    done_ = true;
-  }
-
- private:
-  Statement& commit_;
-  Statement& rollback_;
-  bool done_ = false;
-};
-
 }  // namespace
 
 nlohmann::json RecordJson(const Record& r) {
@@ -204,36 +176,12 @@ ActionType ParseActionType(std::string_view name) {
                                           "' (valid: scene_snapshot, placement, robot_action, rating)");
 }
 
-// a cached statement in use; reset when it goes out of scope, so that no statement is left
-// mid-way and the connection's read snapshot is released after every call
-class ScopedStatement {
- public:
-  explicit ScopedStatement(Statement& s) : s_(s) {}
-  ~ScopedStatement() { s_.Reset(); }
-  ScopedStatement(const ScopedStatement&) = delete;
-  ScopedStatement& operator=(const ScopedStatement&) = delete;
-  Statement* operator->() { return &s_; }
-  Statement& operator*() { return s_; }
-
- private:
-  Statement& s_;
-};
-
 struct Store::Impl {
   std::filesystem::path path;
   bool read_only = false;
   int64_t max_template_age_s = 0;
-  Connection db;
-  std::map<std::string, std::unique_ptr<Statement>, std::less<>> statements;
-
-  // a cached prepared statement
-  Statement& Prepared(std::string_view sql) {
-    auto it = statements.find(sql);
-    if (it == statements.end()) it = statements.emplace(std::string(sql), std::make_unique<Statement>(db.get(), sql)).first;
-    return it->second->Reset();
-  }
-  ScopedStatement Sql(std::string_view sql) { return ScopedStatement(Prepared(sql)); }
-  Transaction Begin() { return Transaction(Prepared("BEGIN IMMEDIATE"), Prepared("COMMIT"), Prepared("ROLLBACK")); }
+  internal::Database db;
+  internal::ScopedStatement Sql(std::string_view sql) { return db.Sql(sql); }
   [[noreturn]] void Fail(const std::string& field, const std::string& reason) const {
     throw InputError(path.string(), field, reason);
   }
@@ -278,59 +226,9 @@ Store Store::Open(const std::filesystem::path& path, const StoreOptions& options
   impl->path = path;
   impl->read_only = options.read_only;
   impl->max_template_age_s = options.max_template_age_s;
-  const std::string where = path.string();
-  std::error_code ec;
-  const bool exists = std::filesystem::exists(path, ec);
-  if (exists && std::filesystem::is_directory(path, ec)) throw InputError(where, "", "is a directory, not a database");
-  if (!exists && (options.read_only || !options.create)) {
-    throw InputError(where, "", "no such database (create one with `hitf db --db " + where + " init`)");
-  }
-  try {
-    impl->db.Open(where, options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0)));
-    sqlite3_busy_timeout(impl->db.get(), 5000);
-    // one query, read and released (a statement left mid-way would hold a read transaction)
-    auto scalar = [&](std::string_view sql) {
-      auto q = impl->Sql(sql);
-      return q->Step() ? std::optional<std::string>(q->Text(0)) : std::nullopt;
-    };
-    // the first read of the header: "file is not a database" shows up here
-    const int64_t version = std::stoll(scalar("PRAGMA user_version").value_or("0"));
-    if (options.verify) {
-      const std::string check = scalar("PRAGMA quick_check").value_or("ok");
-      if (check != "ok") impl->Fail("", "database is corrupt: " + check);
-    }
-    if (version > kSchemaVersion) {
-      impl->Fail("user_version", "schema version " + std::to_string(version) + " is newer than this build knows (" +
-                                     std::to_string(kSchemaVersion) + "); use a newer hitf");
-    }
-    if (version == 0 && scalar("SELECT count(*) FROM sqlite_master WHERE type = 'table'").value_or("0") != "0") {
-      impl->Fail("", "an SQLite database, but not a HITF store (user_version 0 and other tables)");
-    }
-    impl->db.Exec("PRAGMA foreign_keys = ON");
-    impl->db.Exec("PRAGMA cache_size = -16384");  // 16 MiB page cache: a 100 k-item store stays in memory
-    impl->db.Exec("PRAGMA temp_store = MEMORY");  // GROUP BY sorts in memory
-    impl->db.Exec("PRAGMA mmap_size = 268435456");
-    if (!options.read_only) {
-      impl->db.Exec("PRAGMA journal_mode = WAL");
-      impl->db.Exec("PRAGMA synchronous = NORMAL");
-      impl->db.Exec("PRAGMA wal_autocheckpoint = 8000");  // fewer, larger checkpoints (32 MiB of WAL)
-    }
-    if (version < kSchemaVersion) {
-      if (options.read_only) {
-        impl->Fail("user_version", version == 0 ? "not initialised (run `hitf db --db " + where + " init`)"
-                                                : "schema version " + std::to_string(version) + " needs a migration; open it read-write");
-      }
-      Transaction tx = impl->Begin();
-      // another process may have migrated meanwhile
-      for (int64_t v = std::stoll(scalar("PRAGMA user_version").value_or("0")); v < kSchemaVersion; ++v) {
-        impl->db.Exec(kMigrations[v]);
-        impl->db.Exec("PRAGMA user_version = " + std::to_string(v + 1));
-      }
-      tx.Commit();
-    }
-  } catch (const SqliteError& e) {
-    throw InputError(where, "", std::string("cannot use the database: ") + e.what());
-  }
+  impl->db.Open({path, options.read_only, options.create, options.verify,
+                  std::vector<const char*>(std::begin(kMigrations), std::end(kMigrations)), "HITF store",
+                  "create one with `hitf db --db " + path.string() + " init`", 0x48495446 /* "HITF" */});
   Store store(std::move(impl));
   if (!options.read_only && options.max_template_age_s > 0) {
     store.PurgeTemplatesOlderThan(options.max_template_age_s, NowUnix());
@@ -396,7 +294,7 @@ std::optional<int64_t> Store::AddRecord(const Record& record) {
   impl_->RequireWritable();
   const User user = GetUser(record.user_id);
   if (!user.consent_history) return std::nullopt;
-  Transaction tx = impl_->Begin();
+  Transaction tx = impl_->db.Begin();
   auto r_use = impl_->Sql(
       "INSERT INTO records (user_id, timestamp_unix_s, action_type, episode, task, target, status, latency_s, item_count)"
       " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
@@ -411,7 +309,7 @@ std::optional<int64_t> Store::AddRecord(const Record& record) {
       .Bind(9, int64_t(record.items.size()));
   if (record.latency_s) r.Bind(8, *record.latency_s);
   r.Run();
-  const int64_t id = sqlite3_last_insert_rowid(impl_->db.get());
+  const int64_t id = sqlite3_last_insert_rowid(impl_->db.handle());
   for (const Item& item : record.items) {
     auto s_use = impl_->Sql(
         "INSERT INTO items (record_id, object_name, tags_json, x_m, y_m, z_m, region, bbox_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
@@ -558,7 +456,7 @@ std::optional<int64_t> Store::AddTemplate(std::string_view user_id, const std::v
       .Bind(3, model)
       .Bind(4, NowUnix())
       .Run();
-  return sqlite3_last_insert_rowid(impl_->db.get());
+  return sqlite3_last_insert_rowid(impl_->db.handle());
 }
 
 std::vector<Template> Store::Templates(std::string_view user_id) const {
@@ -586,14 +484,14 @@ std::vector<Template> Store::Templates(std::string_view user_id) const {
 int64_t Store::PurgeTemplatesOlderThan(int64_t max_age_s, int64_t now_unix_s) {
   impl_->RequireWritable();
   impl_->Sql("DELETE FROM templates WHERE created_unix_s < ?")->Bind(1, now_unix_s - max_age_s).Run();
-  return sqlite3_changes(impl_->db.get());
+  return sqlite3_changes(impl_->db.handle());
 }
 
 bool Store::Forget(std::string_view user_id) {
   impl_->RequireWritable();
-  Transaction tx = impl_->Begin();
+  Transaction tx = impl_->db.Begin();
   impl_->Sql("DELETE FROM users WHERE user_id = ?")->Bind(1, user_id).Run();  // cascades
-  const bool existed = sqlite3_changes(impl_->db.get()) > 0;
+  const bool existed = sqlite3_changes(impl_->db.handle()) > 0;
   tx.Commit();
   return existed;
 }

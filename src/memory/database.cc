@@ -1,0 +1,92 @@
+#include "memory/internal/database.h"
+
+#include "common/common.h"
+
+namespace hitf::memory::internal {
+
+Transaction::Transaction(Statement& begin, Statement& commit, Statement& rollback) : commit_(commit), rollback_(rollback) {
+  begin.Reset().Run();
+}
+
+Transaction::~Transaction() {
+  if (!done_) {
+    try {
+      rollback_.Reset().Run();
+    } catch (const SqliteError&) {
+    }
+  }
+}
+
+void Transaction::Commit() {
+  commit_.Reset().Run();
+  done_ = true;
+}
+
+Statement& Database::Prepared(std::string_view sql) {
+  auto it = statements_.find(sql);
+  if (it == statements_.end()) it = statements_.emplace(std::string(sql), std::make_unique<Statement>(db_.get(), sql)).first;
+  return it->second->Reset();
+}
+
+std::optional<std::string> Database::Scalar(std::string_view sql) {
+  auto q = Sql(sql);
+  return q->Step() ? std::optional<std::string>(q->Text(0)) : std::nullopt;
+}
+
+void Database::Open(const OpenSpec& spec) {
+  path_ = spec.path;
+  const std::string where = spec.path.string();
+  auto fail = [&](const std::string& field, const std::string& reason) { throw InputError(where, field, reason); };
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(spec.path, ec);
+  if (exists && std::filesystem::is_directory(spec.path, ec)) fail("", "is a directory, not a database");
+  if (!exists && (spec.read_only || !spec.create)) fail("", "no such database (" + spec.init_hint + ")");
+  const int schema_version = int(spec.migrations.size());
+  try {
+    db_.Open(where, spec.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (spec.create ? SQLITE_OPEN_CREATE : 0)));
+    sqlite3_busy_timeout(db_.get(), 5000);
+    // the first read of the header: "file is not a database" shows up here
+    const int64_t version = std::stoll(Scalar("PRAGMA user_version").value_or("0"));
+    if (spec.verify) {
+      const std::string check = Scalar("PRAGMA quick_check").value_or("ok");
+      if (check != "ok") fail("", "database is corrupt: " + check);
+    }
+    if (version > schema_version) {
+      fail("user_version", "schema version " + std::to_string(version) + " is newer than this build knows (" +
+                               std::to_string(schema_version) + "); use a newer hitf");
+    }
+    if (version == 0 && Scalar("SELECT count(*) FROM sqlite_master WHERE type = 'table'").value_or("0") != "0") {
+      fail("", "an SQLite database, but not a " + spec.kind + " (user_version 0 and other tables)");
+    }
+    if (version > 0 && std::stoll(Scalar("PRAGMA application_id").value_or("0")) != spec.application_id) {
+      fail("application_id", "an SQLite database, but not a " + spec.kind);
+    }
+    db_.Exec("PRAGMA foreign_keys = ON");
+    db_.Exec("PRAGMA cache_size = -16384");  // 16 MiB page cache: a 100 k-item store stays in memory
+    db_.Exec("PRAGMA temp_store = MEMORY");  // GROUP BY sorts in memory
+    db_.Exec("PRAGMA mmap_size = 268435456");
+    if (!spec.read_only) {
+      db_.Exec("PRAGMA journal_mode = WAL");
+      db_.Exec("PRAGMA synchronous = NORMAL");
+      db_.Exec("PRAGMA wal_autocheckpoint = 8000");  // fewer, larger checkpoints (32 MiB of WAL)
+    }
+    if (version < schema_version) {
+      if (spec.read_only) {
+        fail("user_version", version == 0 ? "not initialised (" + spec.init_hint + ")"
+                                          : "schema version " + std::to_string(version) + " needs a migration; open it read-write");
+      }
+      Transaction tx = Begin();
+      db_.Exec("PRAGMA application_id = " + std::to_string(spec.application_id));
+      // another process may have migrated meanwhile
+      for (int64_t v = std::stoll(Scalar("PRAGMA user_version").value_or("0")); v < schema_version; ++v) {
+        db_.Exec(spec.migrations[size_t(v)]);
+        db_.Exec("PRAGMA user_version = " + std::to_string(v + 1));
+      }
+      tx.Commit();
+    }
+  } catch (const SqliteError& e) {
+    fail("", std::string("cannot use the database: ") + e.what());
+  }
+}
+
+}  // namespace hitf::memory::internal

@@ -1,0 +1,106 @@
+#include <ctime>
+
+#include "memory/internal/database.h"
+#include "memory/memory.h"
+
+namespace hitf::memory {
+namespace {
+
+const char* const kCacheMigrations[] = {
+    R"sql(
+CREATE TABLE responses (
+  key_hash INTEGER NOT NULL,
+  endpoint TEXT NOT NULL,
+  model TEXT NOT NULL,
+  parameters_json TEXT NOT NULL,
+  prompt TEXT NOT NULL,
+  reply TEXT NOT NULL,
+  created_unix_s INTEGER NOT NULL,
+  PRIMARY KEY (endpoint, model, parameters_json, prompt)
+) STRICT;
+CREATE INDEX responses_by_hash ON responses(key_hash);
+)sql",
+};
+static_assert(std::size(kCacheMigrations) == ResponseCache::kSchemaVersion);
+
+// FNV-1a over the four parts with separators (the full key is compared on every hit)
+int64_t KeyHash(const CacheKey& k) {
+  uint64_t h = 1469598103934665603ull;
+  for (const std::string* part : {&k.endpoint, &k.model, &k.parameters_json, &k.prompt}) {
+    for (unsigned char c : *part) h = (h ^ c) * 1099511628211ull;
+    h = (h ^ 0xFF) * 1099511628211ull;
+  }
+  return int64_t(h >> 1);
+}
+
+}  // namespace
+
+CacheMode ParseCacheMode(std::string_view name) {
+  if (name == "off") return CacheMode::kOff;
+  if (name == "read") return CacheMode::kRead;
+  if (name == "readwrite") return CacheMode::kReadWrite;
+  throw InputError("--llm-cache-mode", "", "unknown cache mode '" + std::string(name) + "' (valid: off, read, readwrite)");
+}
+
+struct ResponseCache::Impl {
+  CacheMode mode = CacheMode::kOff;
+  std::optional<internal::Database> db;
+  int64_t hits = 0, misses = 0;
+};
+
+ResponseCache::ResponseCache(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ResponseCache::ResponseCache(ResponseCache&&) noexcept = default;
+ResponseCache& ResponseCache::operator=(ResponseCache&&) noexcept = default;
+ResponseCache::~ResponseCache() = default;
+
+ResponseCache ResponseCache::Open(const std::filesystem::path& path, CacheMode mode) {
+  auto impl = std::make_unique<Impl>();
+  impl->mode = mode;
+  if (mode != CacheMode::kOff) {
+    impl->db.emplace();
+    const bool writes = mode == CacheMode::kReadWrite;
+    impl->db->Open({path, !writes, writes, true,
+                    std::vector<const char*>(std::begin(kCacheMigrations), std::end(kCacheMigrations)),
+                    "HITF response cache", "a readwrite run creates it", 0x48495443 /* "HITC" */});
+  }
+  return ResponseCache(std::move(impl));
+}
+
+CacheMode ResponseCache::mode() const { return impl_->mode; }
+
+std::optional<std::string> ResponseCache::Find(const CacheKey& key) {
+  if (!impl_->db) return std::nullopt;
+  auto q = impl_->db->Sql(
+      "SELECT reply FROM responses WHERE key_hash = ? AND endpoint = ? AND model = ? AND parameters_json = ? AND prompt = ?");
+  q->Bind(1, KeyHash(key)).Bind(2, key.endpoint).Bind(3, key.model).Bind(4, key.parameters_json).Bind(5, key.prompt);
+  if (q->Step()) {
+    ++impl_->hits;
+    return q->Text(0);
+  }
+  ++impl_->misses;
+  return std::nullopt;
+}
+
+void ResponseCache::Put(const CacheKey& key, const std::string& reply) {
+  if (impl_->mode != CacheMode::kReadWrite) return;
+  impl_->db
+      ->Sql("INSERT OR REPLACE INTO responses (key_hash, endpoint, model, parameters_json, prompt, reply, created_unix_s)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?)")
+      ->Bind(1, KeyHash(key))
+      .Bind(2, key.endpoint)
+      .Bind(3, key.model)
+      .Bind(4, key.parameters_json)
+      .Bind(5, key.prompt)
+      .Bind(6, reply)
+      .Bind(7, int64_t(std::time(nullptr)))
+      .Run();
+}
+
+int64_t ResponseCache::hits() const { return impl_->hits; }
+int64_t ResponseCache::misses() const { return impl_->misses; }
+int64_t ResponseCache::size() const {
+  if (!impl_->db) return 0;
+  return std::stoll(impl_->db->Scalar("SELECT count(*) FROM responses").value_or("0"));
+}
+
+}  // namespace hitf::memory
