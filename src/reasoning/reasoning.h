@@ -1,17 +1,21 @@
-// hitf_reasoning: the placement reasoner's text side — the paper's prompt (per ablation config)
-// and the parser of the three-line answer contract. Independent of MuJoCo. The Reasoner
-// interface and its backends (embedded, openai, replay) build on these.
+// hitf_reasoning: the placement reasoner. The paper's prompt (per ablation config) and the parser
+// of its three-line answer contract; an OpenAI-compatible chat client; and the Reasoner interface
+// with its backends, chosen by name: embedded (offline, deterministic, WordNet-based; the
+// default), openai (any OpenAI-compatible endpoint, with a response cache and a fallback to
+// embedded), replay (answers recorded in a file). Independent of MuJoCo.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-#include <cstdint>
 
 #include "common/common.h"
+#include "memory/memory.h"
 
 namespace hitf::reasoning {
 
@@ -146,5 +150,102 @@ class OpenAiClient {
   std::optional<std::string> api_key_;
   uint64_t rng_state_;
 };
+
+// ---------------------------------------------------------------------------------------------
+// The Reasoner: one placement decision for a new object
+
+/// What a reasoner is asked. Locations are free strings: desk region letters ("A".."I") or named
+/// receptacles ("drawer"). `history` holds the user's seen placements (object, tags, where it
+/// was), `current_objects` what is on the desk now and where; both are evidence.
+struct PlacementQuery {
+  std::string user_id;                      // optional
+  std::vector<ObjectView> history;          // seen placements; only S3 may see them
+  std::string history_summary;              // prompt text for the history; built from `history` if empty
+  std::vector<ObjectView> current_objects;  // on the desk now
+  std::vector<std::string> candidates;      // optional closed set: the answer's location is one of them
+  ObjectView new_object;                    // the object to place (its location is ignored)
+};
+
+/// The query as `config` may see it: S1 drops every tag and the history, S2 drops the history,
+/// S3 keeps everything. Every backend gets the query through this, so none sees more than the
+/// ablation allows.
+PlacementQuery VisibleQuery(const PlacementQuery& query, AblationConfig config);
+
+/// Reads a query from JSON (the `hitf place` format; see README). Unknown keys, missing or
+/// mistyped fields are InputErrors naming `file` (e.g. "queries.jsonl:3") and the field.
+PlacementQuery PlacementQueryFromJson(const nlohmann::json& json, const std::string& file);
+nlohmann::json PlacementQueryToJson(const PlacementQuery& query);
+
+/// The objects a recommendation may name ("place next to X"): the desk's objects, or when the
+/// desk is empty, the history's objects at their most frequent location (ties: the latest).
+std::vector<ObjectView> Anchors(const PlacementQuery& query);
+
+/// A decision. `ok()` when a location was chosen; otherwise `error` says why (no evidence, or
+/// the backend and the fallback both failed).
+struct PlacementDecision {
+  std::string location;                // where the object goes (one of the candidates if given)
+  std::string next_to;                 // the anchor it goes beside; may be empty
+  std::string analysis, rationale;     // lines 1 and 3 of the answer
+  std::string answer_text;             // the three lines as written by the backend
+  std::string prompt;                  // the prompt sent, for text backends; empty for embedded
+  std::string backend;                 // the backend that made the decision
+  bool fallback = false;               // true when the requested backend failed and embedded decided
+  std::string fallback_reason;         // the requested backend's error ("llm timeout: ...")
+  bool cache_hit = false;              // the answer came from the response cache
+  double latency_ms = 0;               // wall clock of Decide
+  std::string error;                   // non-empty when !ok()
+  bool ok() const { return !location.empty(); }
+};
+nlohmann::json PlacementDecisionToJson(const PlacementDecision& decision);
+
+/// A placement policy. Decide() never throws for anything a query or a backend can do wrong
+/// (failures are values); one thread at a time per instance.
+class Reasoner {
+ public:
+  virtual ~Reasoner() = default;
+  /// The backend's name ("embedded", "openai", "replay").
+  virtual std::string_view name() const = 0;
+  /// Decides where `query.new_object` goes, seeing only what `config` allows.
+  virtual PlacementDecision Decide(const PlacementQuery& query, AblationConfig config) = 0;
+};
+
+/// How to build a reasoner. `FromJson` rejects unknown keys; `ToJson` is what result files
+/// record (it never contains an API key: keys come only from the environment).
+struct ReasonerOptions {
+  std::string backend = "embedded";
+  LlmConfig llm;                                  // openai
+  std::filesystem::path llm_cache;                // openai: response cache file ("" = none)
+  memory::CacheMode cache_mode = memory::CacheMode::kReadWrite;  // used when llm_cache is set
+  std::filesystem::path replay_file;              // replay: JSONL of {"prompt", "answer"}
+  std::filesystem::path prompt_template;          // "" = assets/prompts/placement.txt
+  bool fallback_to_embedded = true;               // openai/replay failures: embedded decides
+  static ReasonerOptions FromJson(const nlohmann::json& json, const std::string& file);
+  nlohmann::json ToJson() const;
+};
+
+/// The backend names, default first.
+std::vector<std::string> ReasonerBackendNames();
+/// Builds the named backend; InputError for an unknown name (listing the valid ones), a missing
+/// or malformed replay file, an unreadable cache or template, or a missing WordNet database.
+std::unique_ptr<Reasoner> MakeReasoner(const ReasonerOptions& options);
+
+/// One recorded answer for the replay backend: the exact prompt and the model's reply.
+struct RecordedAnswer {
+  std::string prompt, answer;
+};
+/// Reads a replay file (JSONL, one {"prompt": ..., "answer": ...} per line); InputError naming
+/// the file and line.
+std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path);
+/// The JSONL line that records a prompt and its answer (what `hitf place --record` writes).
+std::string ReplayLine(const std::string& prompt, const std::string& answer);
+
+/// The history as prompt text, one line per object (tags, most frequent location, how often),
+/// the most recently seen first, capped like the store's summary.
+std::string HistorySummaryText(const std::vector<ObjectView>& history, const memory::SummaryLimits& limits = {});
+
+/// The prompt a text backend sends for a query as `config` sees it (apply VisibleQuery first):
+/// the anchors as the desk's items, and in S3 the history summary (query.history_summary, or
+/// HistorySummaryText of the history).
+std::string BuildPrompt(const PromptTemplate& prompt_template, const PlacementQuery& visible_query, AblationConfig config);
 
 }  // namespace hitf::reasoning

@@ -1,0 +1,473 @@
+// The embedded reasoner: infers from the evidence (the user's history and the desk as it is)
+// which attribute family explains which objects sit together, and places the new object where
+// the best-supported shared attribute points.
+//
+// Every evidence object (unique by name and tags) sits at its most frequent location. Each
+// object has features in families: identity (name and tags), semantic (WordNet hypernyms of its
+// category tag or name), gloss (content words of the WordNet definitions), one family per tag
+// key (category, color, material, function, ...) and the words in front of the name (colours
+// and materials join those families; sizes, states and other words have their own).
+//
+// For a family f and location l, the support of l is the best m-estimate over the new object's
+// features x in f:  S_f(l) = max_x (n(x, l) + m * prior(l)) / (n(x) + m), with n counting
+// evidence objects. Each family's reliability r_f is its leave-one-object-out accuracy on the
+// evidence (shrunk toward a prior and rescaled above chance): that is the inferred organizing
+// logic. The chosen location maximizes  sum_f r_f * (S_f(l) - prior(l)).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+#include <unordered_map>
+
+#include "reasoning/internal/backends.h"
+
+namespace hitf::reasoning::internal {
+namespace {
+
+constexpr double kM = 1.0;              // m-estimate weight
+constexpr double kPriorWeight = 1.0;    // pseudo-count of the prior accuracy in a reliability
+constexpr double kIdentityReliability = 1.0;
+
+// families with their prior accuracy (used when the evidence cannot tell)
+struct FamilyPrior {
+  const char* name;
+  double accuracy;
+};
+constexpr FamilyPrior kFamilyPriors[] = {
+    {"identity", 1.0}, {"semantic", 0.6}, {"category", 0.6}, {"function", 0.5}, {"gloss", 0.4},
+    {"color", 0.4},    {"material", 0.4}, {"shape", 0.3},    {"size", 0.25},    {"state", 0.25},
+    {"modifier", 0.3}};
+constexpr double kOtherTagPrior = 0.3;
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string Normalized(std::string s) {
+  s = Lower(std::move(s));
+  std::replace(s.begin(), s.end(), '_', ' ');
+  std::replace(s.begin(), s.end(), '-', ' ');
+  std::string out;
+  for (char c : s) {
+    if (c == ' ' && (out.empty() || out.back() == ' ')) continue;
+    out.push_back(c);
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+struct ModifierVocabulary {
+  std::map<std::string, std::string> colors;     // word -> colour name
+  std::map<std::string, std::string> materials;  // word -> material name
+  std::set<std::string> sizes, states;
+
+  static ModifierVocabulary Load() {
+    ModifierVocabulary v;
+    const auto vocab = DataRoot() / "assets" / "vocab";
+    const auto colors_file = (vocab / "colors.json").string();
+    const auto colors = ReadJsonFile(vocab / "colors.json");
+    JsonReader cr(colors, colors_file);
+    for (const auto& [name, _] : cr.Child("colors").value().items()) v.colors[name] = name;
+    const auto materials_file = (vocab / "materials.json").string();
+    const auto materials = ReadJsonFile(vocab / "materials.json");
+    JsonReader mr(materials, materials_file);
+    for (const auto& [name, _] : mr.Child("materials").value().items()) v.materials[name] = name;
+    const auto modifiers_file = (vocab / "modifiers.json").string();
+    const auto modifiers = ReadJsonFile(vocab / "modifiers.json");
+    JsonReader r(modifiers, modifiers_file);
+    r.RejectUnknownKeys({"_doc", "color_synonyms", "material_adjectives", "size_words", "state_words"});
+    for (const char* key : {"color_synonyms", "material_adjectives"}) {
+      const auto child = r.Child(key);
+      if (!child.value().is_object()) r.Fail(key, "must be an object of word -> name");
+      for (const auto& [word, name] : child.value().items()) {
+        if (!name.is_string()) child.Fail(word, "must be a string");
+        (std::string(key) == "color_synonyms" ? v.colors : v.materials)[word] = name.get<std::string>();
+      }
+    }
+    for (const char* key : {"size_words", "state_words"}) {
+      const auto child = r.Child(key);
+      if (!child.value().is_array()) r.Fail(key, "must be an array of words");
+      for (size_t i = 0; i < child.value().size(); ++i) {
+        if (!child.value()[i].is_string()) r.Fail(key, "must be an array of words");
+        (std::string(key) == "size_words" ? v.sizes : v.states).insert(child.value()[i].get<std::string>());
+      }
+    }
+    return v;
+  }
+};
+
+// a feature: (family, value) packed in 64 bits; values are interned strings or synset offsets
+using Feature = uint64_t;
+
+struct ObjectFeatures {
+  std::vector<Feature> features;  // sorted, unique
+};
+
+struct EvidenceObject {
+  std::string name;
+  std::map<std::string, std::string> tags;
+  std::map<std::string, int> location_counts;
+  int last_seen = -1;
+  std::string last_location;
+  size_t home = 0;  // index into the location list
+  const ObjectFeatures* features = nullptr;
+};
+
+class EmbeddedReasoner : public Reasoner {
+ public:
+  EmbeddedReasoner(std::shared_ptr<Lexicon> lexicon, ModifierVocabulary vocabulary)
+      : lexicon_(std::move(lexicon)), vocabulary_(std::move(vocabulary)) {
+    for (const auto& f : kFamilyPriors) FamilyId(f.name);
+  }
+  std::string_view name() const override { return "embedded"; }
+  PlacementDecision Decide(const PlacementQuery& raw_query, AblationConfig config) override;
+
+ private:
+  uint32_t FamilyId(const std::string& family) {
+    auto it = family_ids_.find(family);
+    if (it != family_ids_.end()) return it->second;
+    const auto id = uint32_t(family_names_.size());
+    family_names_.push_back(family);
+    double prior = kOtherTagPrior;
+    for (const auto& f : kFamilyPriors) {
+      if (family == f.name) prior = f.accuracy;
+    }
+    family_priors_.push_back(prior);
+    family_ids_.emplace(family, id);
+    return id;
+  }
+  uint32_t ValueId(const std::string& value) {
+    auto it = value_ids_.find(value);
+    if (it != value_ids_.end()) return it->second;
+    const auto id = uint32_t(value_names_.size());
+    value_names_.push_back(value);
+    value_ids_.emplace(value, id);
+    return id;
+  }
+  static Feature Pack(uint32_t family, uint32_t value) { return (uint64_t(family) << 32) | value; }
+  static uint32_t FamilyOf(Feature f) { return uint32_t(f >> 32); }
+  std::string Describe(Feature f);
+  const ObjectFeatures& FeaturesOf(const std::string& name, const std::map<std::string, std::string>& tags);
+  std::string ModifierFamily(const std::string& word, std::string& value);
+
+  std::shared_ptr<Lexicon> lexicon_;
+  ModifierVocabulary vocabulary_;
+  std::unordered_map<std::string, uint32_t> family_ids_, value_ids_;
+  std::vector<std::string> family_names_, value_names_;
+  std::vector<double> family_priors_;
+  std::unordered_map<std::string, std::unique_ptr<ObjectFeatures>> feature_cache_;
+  std::unordered_map<std::string, std::string> modifier_cache_;
+};
+
+std::string EmbeddedReasoner::ModifierFamily(const std::string& word, std::string& value) {
+  if (auto it = vocabulary_.colors.find(word); it != vocabulary_.colors.end()) return value = it->second, "color";
+  if (auto it = vocabulary_.materials.find(word); it != vocabulary_.materials.end()) return value = it->second, "material";
+  value = word;
+  if (vocabulary_.sizes.count(word)) return "size";
+  if (vocabulary_.states.count(word)) return "state";
+  auto cached = modifier_cache_.find(word);
+  if (cached == modifier_cache_.end()) {
+    std::string family = "modifier";
+    if (lexicon_->IsA(word, "material")) family = "material";
+    else if (lexicon_->IsA(word, "chromatic_color") && !lexicon_->IsA(word, "substance")) family = "color";
+    cached = modifier_cache_.emplace(word, family).first;
+  }
+  return cached->second;
+}
+
+const ObjectFeatures& EmbeddedReasoner::FeaturesOf(const std::string& name, const std::map<std::string, std::string>& tags) {
+  std::string key = Normalized(name);
+  for (const auto& [k, v] : tags) key += "\x1f" + Lower(k) + "=" + Normalized(v);
+  if (auto it = feature_cache_.find(key); it != feature_cache_.end()) return *it->second;
+
+  std::set<Feature> features;
+  features.insert(Pack(FamilyId("identity"), ValueId(key)));
+  std::set<std::string> tag_families;
+  std::string category;
+  for (const auto& [k, v] : tags) {
+    const std::string family = Lower(k), value = Normalized(v);
+    if (value.empty()) continue;
+    features.insert(Pack(FamilyId(family), ValueId(value)));
+    tag_families.insert(family);
+    if (family == "category") category = value;
+  }
+  // semantic and gloss evidence from the category tag when there is one, else from the name
+  const LexicalEntry& entry = lexicon_->Lookup(category.empty() ? name : category);
+  const uint32_t semantic = FamilyId("semantic"), gloss = FamilyId("gloss");
+  for (uint32_t s : entry.synsets) features.insert(Pack(semantic, s | 0x80000000u));
+  for (const auto& w : entry.gloss_words) features.insert(Pack(gloss, ValueId(w)));
+  if (entry.lemma.empty() && !entry.words.empty()) {
+    // a head noun WordNet lacks still matches itself
+    features.insert(Pack(semantic, ValueId(entry.words.back())));
+  }
+  // the words in front of the name: what a tag of the same family would say, unless a tag says it
+  const LexicalEntry& name_entry = category.empty() ? entry : lexicon_->Lookup(name);
+  if (!category.empty() && !name_entry.lemma.empty()) {
+    for (uint32_t s : name_entry.synsets) features.insert(Pack(semantic, s | 0x80000000u));
+  }
+  for (const auto& word : name_entry.modifiers) {
+    std::string value;
+    const std::string family = ModifierFamily(word, value);
+    if (tag_families.count(family)) continue;
+    features.insert(Pack(FamilyId(family), ValueId(value)));
+  }
+  auto object = std::make_unique<ObjectFeatures>();
+  object->features.assign(features.begin(), features.end());
+  return *feature_cache_.emplace(key, std::move(object)).first->second;
+}
+
+std::string EmbeddedReasoner::Describe(Feature f) {
+  const std::string& family = family_names_[FamilyOf(f)];
+  const uint32_t value = uint32_t(f);
+  if (family == "semantic") {
+    if (value & 0x80000000u) return "both are kinds of " + lexicon_->SynsetName(value & 0x7fffffffu);
+    return "both are called " + value_names_[value];
+  }
+  if (family == "gloss") return "both are defined in terms of '" + value_names_[value] + "'";
+  if (family == "identity") return "it is the same object";
+  if (family == "modifier") return "both are '" + value_names_[value] + "'";
+  return "both have " + family + " " + value_names_[value];
+}
+
+PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, AblationConfig config) {
+  const auto start = std::chrono::steady_clock::now();
+  PlacementDecision decision;
+  decision.backend = "embedded";
+  const PlacementQuery query = VisibleQuery(raw_query, config);
+  auto finish = [&]() -> PlacementDecision {
+    decision.latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    return decision;
+  };
+
+  // evidence objects, unique by name and tags, at their most frequent location (ties: latest)
+  std::vector<EvidenceObject> objects;
+  std::unordered_map<std::string, size_t> object_index;
+  int order = 0;
+  auto add = [&](const ObjectView& o) {
+    if (o.location.empty()) return;
+    std::string key = Normalized(o.name);
+    for (const auto& [k, v] : o.tags) key += "\x1f" + Lower(k) + "=" + Normalized(v);
+    auto [it, inserted] = object_index.emplace(key, objects.size());
+    if (inserted) objects.push_back({o.name, o.tags, {}, -1, "", 0, nullptr});
+    auto& e = objects[it->second];
+    ++e.location_counts[o.location];
+    e.last_seen = order++;
+    e.last_location = o.location;
+  };
+  for (const auto& h : query.history) add(h);
+  for (const auto& c : query.current_objects) add(c);
+
+  std::vector<std::string> locations;
+  std::unordered_map<std::string, size_t> location_index;
+  auto location_id = [&](const std::string& l) {
+    auto [it, inserted] = location_index.emplace(l, locations.size());
+    if (inserted) locations.push_back(l);
+    return it->second;
+  };
+  for (auto& e : objects) {
+    std::string best;
+    int best_count = -1;
+    for (const auto& [l, c] : e.location_counts) {
+      if (c > best_count || (c == best_count && l == e.last_location)) best = l, best_count = c;
+    }
+    e.home = location_id(best);
+    e.features = &FeaturesOf(e.name, e.tags);
+  }
+  const size_t evidence_locations = locations.size();
+  for (const auto& c : query.candidates) location_id(c);
+  if (objects.empty()) {
+    decision.error = std::string("no evidence: no history and no located object on the desk") +
+                     (config == AblationConfig::kS3 ? "" : " (" + std::string(AblationConfigName(config)) + " sees no history)");
+    return finish();
+  }
+
+  const size_t L = locations.size(), N = objects.size();
+  std::vector<double> prior(L);
+  for (const auto& e : objects) prior[e.home] += 1;
+  for (auto& p : prior) p = (p + 1) / double(N + L);
+
+  // counts per feature: n(x) and n(x, l)
+  struct Counts {
+    double total = 0;
+    std::vector<double> at;
+  };
+  std::unordered_map<Feature, Counts> counts;
+  counts.reserve(N * 16);
+  for (const auto& e : objects) {
+    for (Feature f : e.features->features) {
+      auto& c = counts[f];
+      if (c.at.empty()) c.at.assign(L, 0);
+      c.total += 1;
+      c.at[e.home] += 1;
+    }
+  }
+
+  const auto& query_features = FeaturesOf(query.new_object.name, query.new_object.tags).features;
+
+  // reliability of each family: leave-one-object-out accuracy of its own prediction
+  const size_t F = family_names_.size();
+  std::vector<double> credit(F, 0), evaluated(F, 0);
+  std::vector<double> best(L);
+  const double chance = 1.0 / double(std::max<size_t>(evidence_locations, 1));
+  const uint32_t identity = FamilyId("identity");
+  for (const auto& e : objects) {
+    const auto& fs = e.features->features;
+    for (size_t i = 0; i < fs.size();) {
+      const uint32_t family = FamilyOf(fs[i]);
+      size_t j = i;
+      bool any = false;
+      std::fill(best.begin(), best.end(), -1.0);
+      for (; j < fs.size() && FamilyOf(fs[j]) == family; ++j) {
+        const auto& c = counts[fs[j]];
+        const double others = c.total - 1;
+        if (others <= 0) continue;
+        any = true;
+        for (size_t l = 0; l < L; ++l) {
+          const double n = c.at[l] - (l == e.home ? 1 : 0);
+          best[l] = std::max(best[l], (n + kM * prior[l]) / (others + kM));
+        }
+      }
+      i = j;
+      if (!any || family == identity) continue;
+      const double top = *std::max_element(best.begin(), best.end());
+      int ties = 0;
+      for (double b : best) ties += b >= top - 1e-12;
+      evaluated[family] += 1;
+      if (best[e.home] >= top - 1e-12) credit[family] += 1.0 / ties;
+    }
+  }
+  std::vector<double> reliability(F, 0);
+  for (size_t f = 0; f < F; ++f) {
+    if (f == identity) {
+      reliability[f] = kIdentityReliability;
+      continue;
+    }
+    const double accuracy = (credit[f] + kPriorWeight * family_priors_[f]) / (evaluated[f] + kPriorWeight);
+    reliability[f] = chance < 1 ? std::max(0.0, (accuracy - chance) / (1 - chance)) : 0;
+  }
+
+  // the new object's support per location and family
+  std::vector<double> score(L, 0);
+  std::vector<std::vector<double>> family_lift(F, std::vector<double>(L, 0));
+  std::vector<std::vector<Feature>> family_best_feature(F, std::vector<Feature>(L, 0));
+  for (size_t i = 0; i < query_features.size();) {
+    const uint32_t family = FamilyOf(query_features[i]);
+    std::vector<double> support(prior);
+    size_t j = i;
+    for (; j < query_features.size() && FamilyOf(query_features[j]) == family; ++j) {
+      auto it = counts.find(query_features[j]);
+      if (it == counts.end()) continue;
+      for (size_t l = 0; l < L; ++l) {
+        const double s = (it->second.at[l] + kM * prior[l]) / (it->second.total + kM);
+        if (it->second.at[l] > 0 && (family_best_feature[family][l] == 0 || s > support[l])) {
+          support[l] = s;
+          family_best_feature[family][l] = query_features[j];
+        } else if (family_best_feature[family][l] == 0) {
+          support[l] = std::min(support[l], s);  // this feature is found only elsewhere
+        }
+      }
+    }
+    i = j;
+    for (size_t l = 0; l < L; ++l) {
+      family_lift[family][l] = support[l] - prior[l];
+      score[l] += reliability[family] * family_lift[family][l];
+    }
+  }
+
+  // the choice: candidates only when given; ties go to the larger prior, then to the earlier location
+  std::vector<size_t> allowed;
+  if (query.candidates.empty()) {
+    for (size_t l = 0; l < L; ++l) allowed.push_back(l);
+  } else {
+    for (const auto& c : query.candidates) allowed.push_back(location_index.at(c));
+  }
+  size_t chosen = allowed.front();
+  for (size_t l : allowed) {
+    if (score[l] > score[chosen] + 1e-12 || (std::abs(score[l] - score[chosen]) <= 1e-12 && prior[l] > prior[chosen])) chosen = l;
+  }
+  bool chosen_has_evidence = false;
+  for (const auto& e : objects) chosen_has_evidence |= e.home == chosen;
+  if (!chosen_has_evidence) {
+    decision.error = "no evidence places anything at any of the candidate locations";
+    return finish();
+  }
+  decision.location = locations[chosen];
+
+  // the family that decided, and the feature that carried it
+  size_t deciding = identity;
+  double deciding_value = 0;
+  for (size_t f = 0; f < F; ++f) {
+    const double v = reliability[f] * family_lift[f][chosen];
+    if (v > deciding_value) deciding_value = v, deciding = f;
+  }
+
+  // the neighbour: the anchor (else evidence object) at the chosen location most like the new object
+  auto similarity = [&](const ObjectFeatures& a) {
+    double s = 0;
+    for (Feature f : query_features) {
+      if (std::binary_search(a.features.begin(), a.features.end(), f)) s += reliability[FamilyOf(f)] * (1.0 + (f == family_best_feature[deciding][chosen]));
+    }
+    return s;
+  };
+  const auto anchors = Anchors(query);
+  double best_similarity = -1;
+  for (const auto& a : anchors) {
+    if (a.location != decision.location) continue;
+    const double s = similarity(FeaturesOf(a.name, a.tags));
+    if (s > best_similarity) best_similarity = s, decision.next_to = a.name;
+  }
+  if (decision.next_to.empty()) {
+    for (const auto& e : objects) {
+      if (e.home != chosen) continue;
+      const double s = similarity(*e.features);
+      if (s > best_similarity) best_similarity = s, decision.next_to = e.name;
+    }
+  }
+
+  // the three lines
+  std::vector<size_t> ranked;
+  for (size_t f = 0; f < F; ++f) {
+    if (f != identity && evaluated[f] > 0) ranked.push_back(f);
+  }
+  std::sort(ranked.begin(), ranked.end(), [&](size_t a, size_t b) {
+    return reliability[a] != reliability[b] ? reliability[a] > reliability[b] : a < b;
+  });
+  auto pct = [](double v) { return std::to_string(int(std::lround(100 * v))) + "%"; };
+  std::string analysis = std::to_string(N) + " placed objects over " + std::to_string(evidence_locations) + " locations";
+  if (ranked.empty()) {
+    analysis += "; too few to tell how the user groups things, so every attribute counts by its prior.";
+  } else {
+    analysis += "; they are best explained by " + family_names_[ranked[0]] + " (leave-one-out " +
+                pct(credit[ranked[0]] / evaluated[ranked[0]]) + " of " + std::to_string(int(evaluated[ranked[0]])) + ")";
+    if (ranked.size() > 1) {
+      analysis += ", then " + family_names_[ranked[1]] + " (" + pct(credit[ranked[1]] / evaluated[ranked[1]]) + ")";
+    }
+    analysis += ".";
+  }
+  std::string rationale;
+  const Feature carrier = family_best_feature[deciding][chosen];
+  if (deciding_value > 0 && carrier != 0) {
+    rationale = "The " + query.new_object.name + " goes to " + decision.location + " because " + Describe(carrier) +
+                (decision.next_to.empty() ? "" : " with the " + decision.next_to) + ", and the user arranges by " +
+                family_names_[deciding] + ".";
+  } else {
+    rationale = "Nothing the " + query.new_object.name + " shares with the placed objects points anywhere, so it goes to " +
+                decision.location + ", where the user puts the most things.";
+  }
+  decision.analysis = analysis;
+  decision.rationale = rationale;
+  decision.answer_text = "1. Analysis: " + analysis + "\n2. Recommendation: place next to " +
+                         (decision.next_to.empty() ? std::string("(nothing at ") + decision.location + ")" : decision.next_to) +
+                         "\n3. Rationale: " + rationale;
+  return finish();
+}
+
+}  // namespace
+
+std::unique_ptr<Reasoner> MakeEmbeddedReasoner(std::shared_ptr<Lexicon> lexicon) {
+  return std::make_unique<EmbeddedReasoner>(std::move(lexicon), ModifierVocabulary::Load());
+}
+
+}  // namespace hitf::reasoning::internal

@@ -1,0 +1,52 @@
+// WordNet (Debian's wordnet-base through libwordnet) as the embedded reasoner needs it: a name's
+// noun senses with their hypernym closure and the content words of their glosses. Private to
+// src/reasoning.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+namespace hitf::reasoning::internal {
+
+/// What WordNet says about an object name.
+struct LexicalEntry {
+  std::vector<std::string> words;      // the name, lowercased, split on spaces, '_' and '-'
+  std::string lemma;                   // the longest ending found in WordNet ("tennis_ball"); "" if none
+  std::vector<std::string> modifiers;  // the words before the lemma (all but the last if no lemma)
+  std::vector<uint32_t> synsets;       // hypernym closure of every noun sense, senses included (sorted)
+  std::vector<std::string> gloss_words;  // content words of the senses' glosses, base forms (sorted, unique)
+};
+
+/// The WordNet noun database, opened once per process. Lookups are cached per instance and are
+/// thread-safe (libwordnet keeps global state; one process-wide lock guards every call into it).
+class Lexicon {
+ public:
+  /// Opens WordNet at libwordnet's path ($WNSEARCHDIR, else /usr/share/wordnet); InputError
+  /// naming the folder and the package (wordnet-base) when it is missing.
+  static std::shared_ptr<Lexicon> Open();
+  /// The entry for an object name (cached).
+  const LexicalEntry& Lookup(std::string_view name);
+  /// The first word of a synset ("writing_implement"), for explanations.
+  std::string SynsetName(uint32_t offset);
+  /// The noun lemma a word resolves to ("pens" -> "pen"), or "" when WordNet lacks it.
+  std::string NounLemma(std::string_view word);
+  /// True if some sense of `word` (as a noun) has `ancestor_lemma`'s first sense above it.
+  bool IsA(std::string_view word, std::string_view ancestor_lemma);
+  /// Which folder the database was read from.
+  const std::string& folder() const { return folder_; }
+
+ private:
+  explicit Lexicon(std::string folder) : folder_(std::move(folder)) {}
+  LexicalEntry Resolve(std::string_view name);
+  const std::vector<uint32_t>& Closure(uint32_t offset);  // caller holds the lock
+  std::string folder_;
+  std::unordered_map<std::string, std::unique_ptr<LexicalEntry>> entries_;
+  std::unordered_map<uint32_t, std::vector<uint32_t>> closures_;
+  std::unordered_map<uint32_t, std::string> glosses_;
+};
+
+}  // namespace hitf::reasoning::internal

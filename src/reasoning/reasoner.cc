@@ -1,0 +1,228 @@
+// What every backend shares: the ablation view of a query, the query and decision JSON, the
+// anchors a recommendation may name, the options, and the factory table.
+#include <fstream>
+#include <unordered_map>
+
+#include "reasoning/internal/backends.h"
+#include "reasoning/reasoning.h"
+
+namespace hitf::reasoning {
+namespace {
+
+ObjectView ObjectFromJson(const JsonReader& r, const char* name_key, bool needs_location) {
+  r.RejectUnknownKeys({name_key, "tags", "location"});
+  ObjectView o;
+  o.name = r.String(name_key);
+  if (o.name.empty()) r.Fail(name_key, "must not be empty");
+  if (r.Has("tags")) {
+    const auto tags = r.Child("tags");
+    if (!tags.value().is_object()) r.Fail("tags", "must be an object of attribute -> value strings");
+    for (const auto& [k, v] : tags.value().items()) {
+      if (!v.is_string()) tags.Fail(k, "must be a string");
+      o.tags[k] = v.get<std::string>();
+    }
+  }
+  o.location = needs_location ? r.String("location") : r.String("location", "");
+  if (needs_location && o.location.empty()) r.Fail("location", "must not be empty");
+  return o;
+}
+
+nlohmann::json ObjectToJson(const ObjectView& o, const char* name_key) {
+  nlohmann::json j = {{name_key, o.name}};
+  if (!o.tags.empty()) j["tags"] = o.tags;
+  if (!o.location.empty()) j["location"] = o.location;
+  return j;
+}
+
+std::vector<ObjectView> ObjectList(const JsonReader& r, const char* key, const char* name_key, bool needs_location) {
+  std::vector<ObjectView> out;
+  if (!r.Has(key)) return out;
+  const auto list = r.Child(key);
+  if (!list.value().is_array()) r.Fail(key, "must be an array");
+  for (size_t i = 0; i < list.value().size(); ++i) out.push_back(ObjectFromJson(list.Element(i), name_key, needs_location));
+  return out;
+}
+
+}  // namespace
+
+PlacementQuery VisibleQuery(const PlacementQuery& query, AblationConfig config) {
+  PlacementQuery v = query;
+  if (config != AblationConfig::kS3) {
+    v.history.clear();
+    v.history_summary.clear();
+  }
+  if (config == AblationConfig::kS1) {
+    for (auto& o : v.current_objects) o.tags.clear();
+    v.new_object.tags.clear();
+  }
+  return v;
+}
+
+PlacementQuery PlacementQueryFromJson(const nlohmann::json& json, const std::string& file) {
+  JsonReader r(json, file);
+  if (!json.is_object()) r.Fail("", "a query must be a JSON object");
+  r.RejectUnknownKeys({"id", "user_id", "history", "history_summary", "current_objects", "candidates", "query"});
+  PlacementQuery q;
+  q.user_id = r.String("user_id", "");
+  q.history = ObjectList(r, "history", "object", true);
+  q.history_summary = r.String("history_summary", "");
+  q.current_objects = ObjectList(r, "current_objects", "name", false);
+  if (r.Has("candidates")) {
+    const auto list = r.Child("candidates");
+    if (!list.value().is_array()) r.Fail("candidates", "must be an array of location strings");
+    for (size_t i = 0; i < list.value().size(); ++i) {
+      if (!list.value()[i].is_string() || list.value()[i].get<std::string>().empty()) {
+        r.Fail("candidates[" + std::to_string(i) + "]", "must be a non-empty string");
+      }
+      q.candidates.push_back(list.value()[i].get<std::string>());
+    }
+  }
+  if (!r.Has("query")) r.Fail("query", "missing (the object to place: {\"name\": ..., \"tags\": {...}})");
+  q.new_object = ObjectFromJson(r.Child("query"), "name", false);
+  return q;
+}
+
+nlohmann::json PlacementQueryToJson(const PlacementQuery& q) {
+  nlohmann::json j = nlohmann::json::object();
+  if (!q.user_id.empty()) j["user_id"] = q.user_id;
+  j["history"] = nlohmann::json::array();
+  for (const auto& h : q.history) j["history"].push_back(ObjectToJson(h, "object"));
+  if (!q.history_summary.empty()) j["history_summary"] = q.history_summary;
+  j["current_objects"] = nlohmann::json::array();
+  for (const auto& c : q.current_objects) j["current_objects"].push_back(ObjectToJson(c, "name"));
+  if (!q.candidates.empty()) j["candidates"] = q.candidates;
+  j["query"] = ObjectToJson(q.new_object, "name");
+  return j;
+}
+
+std::vector<ObjectView> Anchors(const PlacementQuery& query) {
+  std::vector<ObjectView> anchors;
+  for (const auto& c : query.current_objects) {
+    if (!c.location.empty()) anchors.push_back(c);
+  }
+  if (!anchors.empty()) return anchors;
+  // the history's objects at their most frequent location (ties: the latest)
+  std::unordered_map<std::string, size_t> index;
+  std::vector<std::map<std::string, std::pair<int, int>>> where;  // location -> (count, last order)
+  for (size_t i = 0; i < query.history.size(); ++i) {
+    const auto& h = query.history[i];
+    auto [it, inserted] = index.emplace(h.name, anchors.size());
+    if (inserted) {
+      anchors.push_back(h);
+      where.emplace_back();
+    }
+    auto& w = where[it->second][h.location];
+    ++w.first;
+    w.second = int(i);
+    anchors[it->second].tags = h.tags;
+  }
+  for (size_t a = 0; a < anchors.size(); ++a) {
+    std::pair<int, int> best{-1, -1};
+    for (const auto& [location, cw] : where[a]) {
+      if (cw > best) best = cw, anchors[a].location = location;
+    }
+  }
+  return anchors;
+}
+
+nlohmann::json PlacementDecisionToJson(const PlacementDecision& d) {
+  nlohmann::json j;
+  if (d.ok()) {
+    j["location"] = d.location;
+    j["next_to"] = d.next_to;
+    j["analysis"] = d.analysis;
+    j["rationale"] = d.rationale;
+  } else {
+    j["error"] = d.error;
+  }
+  j["backend"] = d.backend;
+  j["fallback"] = d.fallback;
+  if (d.fallback) j["fallback_reason"] = d.fallback_reason;
+  if (d.cache_hit) j["cache_hit"] = true;
+  j["latency_ms"] = d.latency_ms;
+  return j;
+}
+
+ReasonerOptions ReasonerOptions::FromJson(const nlohmann::json& json, const std::string& file) {
+  JsonReader r(json, file);
+  if (!json.is_object()) r.Fail("", "the reasoner config must be a JSON object");
+  r.RejectUnknownKeys({"backend", "llm", "llm_cache", "cache_mode", "replay_file", "prompt_template", "fallback_to_embedded"});
+  ReasonerOptions o;
+  o.backend = r.String("backend", o.backend);
+  o.llm_cache = r.String("llm_cache", "");
+  if (r.Has("cache_mode")) {
+    try {
+      o.cache_mode = memory::ParseCacheMode(r.String("cache_mode"));
+    } catch (const InputError& e) {
+      r.Fail("cache_mode", e.reason());
+    }
+  }
+  o.replay_file = r.String("replay_file", "");
+  o.prompt_template = r.String("prompt_template", "");
+  o.fallback_to_embedded = r.Bool("fallback_to_embedded", o.fallback_to_embedded);
+  if (r.Has("llm")) {
+    const auto l = r.Child("llm");
+    l.RejectUnknownKeys({"base_url", "model", "temperature", "max_tokens", "connect_timeout_s", "request_timeout_s",
+                         "total_budget_s", "max_attempts", "backoff_initial_s", "backoff_max_s", "max_response_bytes"});
+    auto& c = o.llm;
+    c.base_url = l.String("base_url", c.base_url);
+    c.model = l.String("model", c.model);
+    c.temperature = l.Number("temperature", c.temperature);
+    c.max_tokens = int(l.Integer("max_tokens", c.max_tokens));
+    c.connect_timeout_s = l.Number("connect_timeout_s", c.connect_timeout_s);
+    c.request_timeout_s = l.Number("request_timeout_s", c.request_timeout_s);
+    c.total_budget_s = l.Number("total_budget_s", c.total_budget_s);
+    c.max_attempts = int(l.Integer("max_attempts", c.max_attempts));
+    c.backoff_initial_s = l.Number("backoff_initial_s", c.backoff_initial_s);
+    c.backoff_max_s = l.Number("backoff_max_s", c.backoff_max_s);
+    c.max_response_bytes = size_t(l.Integer("max_response_bytes", int64_t(c.max_response_bytes)));
+    if (c.max_tokens <= 0) l.Fail("max_tokens", "must be positive");
+    if (c.max_attempts <= 0) l.Fail("max_attempts", "must be positive");
+    if (c.total_budget_s <= 0 || c.request_timeout_s <= 0 || c.connect_timeout_s <= 0) l.Fail("total_budget_s", "timeouts must be positive");
+  }
+  return o;
+}
+
+nlohmann::json ReasonerOptions::ToJson() const {
+  const auto mode = cache_mode == memory::CacheMode::kOff ? "off" : cache_mode == memory::CacheMode::kRead ? "read" : "readwrite";
+  return {{"backend", backend},
+          {"llm",
+           {{"base_url", llm.base_url}, {"model", llm.model}, {"temperature", llm.temperature}, {"max_tokens", llm.max_tokens},
+            {"connect_timeout_s", llm.connect_timeout_s}, {"request_timeout_s", llm.request_timeout_s},
+            {"total_budget_s", llm.total_budget_s}, {"max_attempts", llm.max_attempts},
+            {"backoff_initial_s", llm.backoff_initial_s}, {"backoff_max_s", llm.backoff_max_s},
+            {"max_response_bytes", llm.max_response_bytes}}},
+          {"llm_cache", llm_cache.string()},
+          {"cache_mode", mode},
+          {"replay_file", replay_file.string()},
+          {"prompt_template", prompt_template.string()},
+          {"fallback_to_embedded", fallback_to_embedded}};
+}
+
+std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open replay file");
+  std::vector<RecordedAnswer> answers;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = path.string() + ":" + std::to_string(number);
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw InputError(where, "", std::string("malformed JSON: ") + e.what());
+    }
+    JsonReader r(j, where);
+    if (!j.is_object()) r.Fail("", "each line must be an object {\"prompt\": ..., \"answer\": ...}");
+    r.RejectUnknownKeys({"prompt", "answer"});
+    answers.push_back({r.String("prompt"), r.String("answer")});
+  }
+  return answers;
+}
+
+std::string ReplayLine(const std::string& prompt, const std::string& answer) {
+  return nlohmann::json{{"prompt", prompt}, {"answer", answer}}.dump();
+}
+
+}  // namespace hitf::reasoning

@@ -1,0 +1,135 @@
+// The text backends (openai, replay): the paper's prompt out, the three-line answer back, parsed
+// against the anchors; failures fall back to the embedded reasoner and are recorded.
+#include <algorithm>
+#include <chrono>
+#include <unordered_map>
+
+#include "reasoning/internal/backends.h"
+
+namespace hitf::reasoning {
+
+std::string HistorySummaryText(const std::vector<ObjectView>& history, const memory::SummaryLimits& limits) {
+  struct Seen {
+    const ObjectView* latest = nullptr;
+    std::map<std::string, int> counts;
+    size_t last = 0;
+  };
+  std::unordered_map<std::string, Seen> seen;
+  for (size_t i = 0; i < history.size(); ++i) {
+    auto& s = seen[history[i].name];
+    s.latest = &history[i];
+    ++s.counts[history[i].location];
+    s.last = i;
+  }
+  std::vector<const Seen*> order;
+  for (const auto& [_, s] : seen) order.push_back(&s);
+  std::sort(order.begin(), order.end(), [](const Seen* a, const Seen* b) { return a->last > b->last; });
+  std::string text;
+  size_t shown = 0;
+  for (const Seen* s : order) {
+    std::string modal;
+    int modal_count = -1;
+    for (const auto& [location, count] : s->counts) {
+      if (count > modal_count || (count == modal_count && location == s->latest->location)) modal = location, modal_count = count;
+    }
+    int total = 0;
+    for (const auto& [_, c] : s->counts) total += c;
+    std::string line = "- " + s->latest->name;
+    if (!s->latest->tags.empty()) {
+      std::string tags;
+      for (const auto& [k, v] : s->latest->tags) tags += (tags.empty() ? "" : ", ") + k + "=" + v;
+      line += " (" + tags + ")";
+    }
+    line += ": usually at " + modal + " (" + std::to_string(modal_count) + " of " + std::to_string(total) + " times)\n";
+    if (shown >= limits.max_objects || text.size() + line.size() > limits.max_chars) break;
+    text += line;
+    ++shown;
+  }
+  if (shown < order.size()) text += "(" + std::to_string(order.size() - shown) + " more objects omitted)\n";
+  return text;
+}
+
+std::string BuildPrompt(const PromptTemplate& prompt_template, const PlacementQuery& q, AblationConfig config) {
+  std::string history;
+  if (config == AblationConfig::kS3) history = q.history_summary.empty() ? HistorySummaryText(q.history) : q.history_summary;
+  return prompt_template.Build(config, history, Anchors(q), q.new_object);
+}
+
+namespace internal {
+namespace {
+
+class TextReasoner : public Reasoner {
+ public:
+  TextReasoner(std::string name, PromptTemplate prompt_template, AnswerSource source, std::unique_ptr<Reasoner> fallback)
+      : name_(std::move(name)), template_(std::move(prompt_template)), source_(std::move(source)), fallback_(std::move(fallback)) {}
+  std::string_view name() const override { return name_; }
+
+  PlacementDecision Decide(const PlacementQuery& query, AblationConfig config) override {
+    const auto start = std::chrono::steady_clock::now();
+    const PlacementQuery visible = VisibleQuery(query, config);
+    const auto anchors = Anchors(visible);
+    PlacementDecision d;
+    d.backend = name_;
+    std::string failure;
+    if (anchors.empty()) {
+      failure = "no evidence: nothing on the desk or in the visible history to place next to";
+    } else {
+      d.prompt = BuildPrompt(template_, visible, config);
+      const SourcedAnswer answer = source_(d.prompt);
+      d.cache_hit = answer.cache_hit;
+      if (!answer.text) {
+        failure = answer.error;
+      } else {
+        d.answer_text = *answer.text;
+        std::vector<std::string> names;
+        for (const auto& a : anchors) names.push_back(a.name);
+        const ParseResult parsed = ParseAnswer(*answer.text, names);
+        if (!parsed.ok()) {
+          failure = "answer: " + std::string(ParseErrorKindName(parsed.error.kind)) + ": " + parsed.error.detail;
+        } else {
+          const auto anchor = std::find_if(anchors.begin(), anchors.end(), [&](const ObjectView& a) { return a.name == parsed.answer->next_to; });
+          const bool allowed = visible.candidates.empty() ||
+                               std::find(visible.candidates.begin(), visible.candidates.end(), anchor->location) != visible.candidates.end();
+          if (!allowed) {
+            failure = "answer: " + anchor->name + " is at " + anchor->location + ", which is not one of the candidates";
+          } else {
+            d.next_to = anchor->name;
+            d.location = anchor->location;
+            d.analysis = parsed.answer->analysis;
+            d.rationale = parsed.answer->rationale;
+          }
+        }
+      }
+    }
+    if (!failure.empty()) {
+      if (fallback_) {
+        PlacementDecision f = fallback_->Decide(query, config);
+        f.fallback = true;
+        f.fallback_reason = name_ + ": " + failure;
+        f.prompt = d.prompt;
+        f.cache_hit = d.cache_hit;
+        d = std::move(f);
+      } else {
+        d.error = name_ + ": " + failure;
+      }
+    }
+    d.latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    return d;
+  }
+
+ private:
+  std::string name_;
+  PromptTemplate template_;
+  AnswerSource source_;
+  std::unique_ptr<Reasoner> fallback_;
+};
+
+}  // namespace
+
+std::unique_ptr<Reasoner> MakeTextReasoner(std::string name, PromptTemplate prompt_template, AnswerSource source,
+                                           std::unique_ptr<Reasoner> fallback) {
+  return std::make_unique<TextReasoner>(std::move(name), std::move(prompt_template), std::move(source), std::move(fallback));
+}
+
+}  // namespace internal
+}  // namespace hitf::reasoning
