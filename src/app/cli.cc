@@ -22,6 +22,7 @@ constexpr Subcommand kSubcommands[] = {
     {"objects", "list the object library with its attributes", ObjectsCommand},
     {"scenes", "list the shipped scenes", ScenesCommand},
     {"db", "inspect and manage the per-user store (users, history, freq, forget, export)", DbCommand},
+    {"place", "decide where a new object goes (JSON queries in, JSON answers out)", PlaceCommand},
 };
 
 void PrintHelp() {
@@ -32,7 +33,7 @@ void PrintHelp() {
     std::string name = s.name;
     std::cout << "  " << name << std::string(12 - name.size(), ' ') << s.summary << "\n";
   }
-  std::cout << "\nenvironment: HITF_GL=auto|egl|osmesa|none (GL backend), HITF_DATA_DIR (shipped data folder)\n";
+  std::cout << "\nenvironment: HITF_GL=auto|egl|osmesa|none (GL backend), HITF_DATA_DIR (shipped data folder),\n             HITF_LLM_API_KEY or OPENAI_API_KEY (openai reasoner), WNSEARCHDIR (WordNet dict folder)\n";
 }
 
 }  // namespace

@@ -387,12 +387,15 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   for (size_t l : allowed) {
     if (score[l] > score[chosen] + 1e-12 || (std::abs(score[l] - score[chosen]) <= 1e-12 && prior[l] > prior[chosen])) chosen = l;
   }
-  bool chosen_has_evidence = false;
-  for (const auto& e : objects) chosen_has_evidence |= e.home == chosen;
-  if (!chosen_has_evidence) {
+  std::vector<bool> has_evidence(L, false);
+  for (const auto& e : objects) has_evidence[e.home] = true;
+  bool any_candidate_has_evidence = false;
+  for (size_t l : allowed) any_candidate_has_evidence = any_candidate_has_evidence || has_evidence[l];
+  if (!any_candidate_has_evidence) {
     decision.error = "no evidence places anything at any of the candidate locations";
     return finish();
   }
+  // a location nothing is known about wins only when the evidence speaks against every known one
   decision.location = locations[chosen];
 
   // the family that decided, and the feature that carried it
@@ -452,6 +455,9 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
     rationale = "The " + query.new_object.name + " goes to " + decision.location + " because " + Describe(carrier) +
                 (decision.next_to.empty() ? "" : " with the " + decision.next_to) + ", and the user arranges by " +
                 family_names_[deciding] + ".";
+  } else if (!has_evidence[chosen]) {
+    rationale = "Everything like the " + query.new_object.name + " is kept at locations that are not allowed here, so it goes to " +
+                decision.location + ", where nothing is placed yet.";
   } else {
     rationale = "Nothing the " + query.new_object.name + " shares with the placed objects points anywhere, so it goes to " +
                 decision.location + ", where the user puts the most things.";

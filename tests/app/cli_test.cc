@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -44,7 +45,7 @@ std::filesystem::path TempDir() {
 TEST(Cli, HelpWorksForTheToolAndEverySubcommand) {
   const RunResult top = RunHitf("--help");
   EXPECT_EQ(top.exit_code, 0);
-  for (const char* sub : {"render", "objects", "scenes", "db"}) {
+  for (const char* sub : {"render", "objects", "scenes", "db", "place"}) {
     EXPECT_NE(top.output.find(sub), std::string::npos) << sub;
     const RunResult r = RunHitf(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
@@ -233,6 +234,110 @@ TEST(Cli, DbRefusesBadFilesWithoutChangingThem) {
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.output.find("no such database"), std::string::npos) << missing.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "absent.db"));
+}
+
+// one line per answer, parsed
+std::vector<nlohmann::json> JsonLines(const std::string& text) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] == '{') out.push_back(nlohmann::json::parse(line));
+  }
+  return out;
+}
+
+constexpr char kPlaceQuery[] =
+    R"({"id": "q1", "history": [{"object": "banana", "tags": {"color": "yellow"}, "location": "coffee table"},)"
+    R"( {"object": "apple", "location": "coffee table"}, {"object": "pen", "location": "storage box"},)"
+    R"( {"object": "pencil", "location": "storage box"}], "candidates": ["coffee table", "storage box"],)"
+    R"( "query": {"name": "orange", "tags": {"color": "orange"}}})";
+
+TEST(Cli, PlaceAnswersAQueryAndRecordsItForReplay) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "q.json") << kPlaceQuery;
+  const auto record = dir / "record.jsonl";
+  RunResult r = RunHitf("place --in " + (dir / "q.json").string() + " --record " + record.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto answers = JsonLines(r.output);
+  ASSERT_EQ(answers.size(), 1u) << r.output;
+  EXPECT_EQ(answers[0]["location"], "coffee table");
+  EXPECT_EQ(answers[0]["next_to"], "apple");  // the fruit closest to an orange, at that location
+  EXPECT_EQ(answers[0]["backend"], "embedded");
+  EXPECT_EQ(answers[0]["fallback"], false);
+  EXPECT_EQ(answers[0]["id"], "q1");
+  EXPECT_TRUE(answers[0]["latency_ms"].is_number());
+  // the recorded answer replays to the same decision, with no fallback
+  r = RunHitf("place --backend replay --no-fallback --replay " + record.string() + " --in " + (dir / "q.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  answers = JsonLines(r.output);
+  ASSERT_EQ(answers.size(), 1u) << r.output;
+  EXPECT_EQ(answers[0]["backend"], "replay");
+  EXPECT_EQ(answers[0]["location"], "coffee table");
+  EXPECT_EQ(answers[0]["next_to"], "apple");
+  // S2 sees no history, and the desk is empty: there is nothing to decide from, and the answer says so
+  r = RunHitf("place --backend replay --no-fallback --config S2 --replay " + record.string() + " --in " + (dir / "q.json").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  answers = JsonLines(r.output);
+  ASSERT_EQ(answers.size(), 1u);
+  EXPECT_NE(answers[0]["error"].get<std::string>().find("no evidence"), std::string::npos) << answers[0];  // S2 sees no history
+}
+
+TEST(Cli, PlaceJsonlAnswersEveryLineAndReportsBadOnesByLine) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "q.jsonl") << kPlaceQuery << "\n"
+                                 << "{\"query\": {\"name\": \"x\"}, \"history\": [{\"object\": \"a\"}]}\n"
+                                 << "not json\n"
+                                 << kPlaceQuery << "\n";
+  const RunResult r = RunHitf("place --jsonl --in " + (dir / "q.jsonl").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  const auto answers = JsonLines(r.output);
+  ASSERT_EQ(answers.size(), 4u) << r.output;
+  EXPECT_EQ(answers[0]["location"], "coffee table");
+  EXPECT_EQ(answers[1]["line"], 2);
+  EXPECT_NE(answers[1]["error"].get<std::string>().find("q.jsonl:2: history[0].location"), std::string::npos) << answers[1];
+  EXPECT_NE(answers[2]["error"].get<std::string>().find("q.jsonl:3: malformed JSON"), std::string::npos) << answers[2];
+  EXPECT_EQ(answers[3]["location"], "coffee table");
+  EXPECT_EQ(answers[3]["line"], 4);
+}
+
+TEST(Cli, PlaceBadInputExitsTwoNamingTheProblem) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "bad.json") << "{\n  \"query\": {\"name\": \"x\"},\n  \"history\": [\n}";
+  RunResult r = RunHitf("place --in " + (dir / "bad.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("bad.json:4: malformed JSON"), std::string::npos) << r.output;
+  std::ofstream(dir / "noquery.json") << R"({"history": []})";
+  r = RunHitf("place --in " + (dir / "noquery.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("noquery.json: query: missing"), std::string::npos) << r.output;
+  r = RunHitf("place --backend nope --in " + (dir / "noquery.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("valid: embedded, openai, replay"), std::string::npos) << r.output;
+  r = RunHitf("place --config S4 --in " + (dir / "noquery.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("S4"), std::string::npos) << r.output;
+  r = RunHitf("place --backend replay --replay " + (dir / "missing.jsonl").string() + " --in " + (dir / "noquery.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("missing.jsonl"), std::string::npos) << r.output;
+  r = RunHitf("place --in " + (dir / "nothere.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("nothere.json"), std::string::npos) << r.output;
+}
+
+TEST(Cli, PlaceWithAnUnreachableLlmFallsBackAndSaysWhy) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "q.json") << kPlaceQuery;
+  std::ofstream(dir / "llm.json") << R"({"llm": {"total_budget_s": 0.5, "connect_timeout_s": 0.2, "max_attempts": 2}})";
+  const RunResult r = RunHitf("place --backend openai --llm-url http://127.0.0.1:9/v1 --reasoner-config " + (dir / "llm.json").string() +
+                              " --in " + (dir / "q.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto answers = JsonLines(r.output);
+  ASSERT_EQ(answers.size(), 1u) << r.output;
+  EXPECT_EQ(answers[0]["fallback"], true);
+  EXPECT_EQ(answers[0]["backend"], "embedded");
+  EXPECT_NE(answers[0]["fallback_reason"].get<std::string>().find("openai: llm"), std::string::npos) << answers[0];
+  EXPECT_EQ(answers[0]["location"], "coffee table");
 }
 
 }  // namespace

@@ -7,5 +7,6 @@ int RenderCommand(int argc, char** argv, int first);
 int ObjectsCommand(int argc, char** argv, int first);
 int ScenesCommand(int argc, char** argv, int first);
 int DbCommand(int argc, char** argv, int first);
+int PlaceCommand(int argc, char** argv, int first);
 
 }  // namespace hitf::app

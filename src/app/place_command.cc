@@ -1,0 +1,140 @@
+// hitf place: the placement policy on JSON queries (one, or one per line with --jsonl).
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "app/internal/args.h"
+#include "app/internal/commands.h"
+#include "reasoning/reasoning.h"
+
+namespace hitf::app {
+namespace {
+
+// the 1-based line of a byte offset, for JSON syntax errors
+int LineOf(const std::string& text, size_t byte) {
+  int line = 1;
+  for (size_t i = 0; i < text.size() && i < byte; ++i) line += text[i] == '\n';
+  return line;
+}
+
+struct PlaceSession {
+  std::unique_ptr<reasoning::Reasoner> reasoner;
+  reasoning::AblationConfig config;
+  std::optional<reasoning::PromptTemplate> prompt_template;  // for --record
+  std::ofstream record;
+};
+
+nlohmann::json Answer(PlaceSession& s, const nlohmann::json& json, const std::string& where) {
+  const auto query = reasoning::PlacementQueryFromJson(json, where);
+  const auto decision = s.reasoner->Decide(query, s.config);
+  nlohmann::json answer = reasoning::PlacementDecisionToJson(decision);
+  if (json.contains("id")) answer["id"] = json["id"];
+  if (s.record.is_open() && decision.ok()) {
+    const std::string prompt = !decision.prompt.empty() ? decision.prompt
+                                                        : reasoning::BuildPrompt(*s.prompt_template, reasoning::VisibleQuery(query, s.config), s.config);
+    s.record << reasoning::ReplayLine(prompt, decision.answer_text) << "\n" << std::flush;
+  }
+  return answer;
+}
+
+}  // namespace
+
+int PlaceCommand(int argc, char** argv, int first) {
+  const std::vector<OptionSpec> specs = {
+      {"in", "FILE", "read queries from FILE instead of standard input", ""},
+      {"jsonl", "", "one query per line; a bad line gives an error object and the rest go on", ""},
+      {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()), ""},
+      {"config", "S1|S2|S3", "what the reasoner may see: S1 names and locations, S2 + tags, S3 + history", "S3"},
+      {"reasoner-config", "FILE", "reasoner options as JSON (backend, llm, llm_cache, cache_mode, replay_file, ...)", ""},
+      {"llm-url", "URL", "OpenAI-compatible base URL (openai backend)", ""},
+      {"llm-model", "NAME", "model name (openai backend)", ""},
+      {"llm-cache", "FILE", "response cache file (openai backend)", ""},
+      {"llm-cache-mode", "MODE", "off | read | readwrite", ""},
+      {"replay", "FILE", "recorded answers (replay backend)", ""},
+      {"prompt-template", "FILE", "prompt template instead of assets/prompts/placement.txt", ""},
+      {"no-fallback", "", "report a failed LLM or replay answer instead of letting the embedded reasoner decide", ""},
+      {"record", "FILE", "append each decision's prompt and answer as a replay line", ""},
+  };
+  Args args(specs, argc, argv, first);
+  if (args.help()) {
+    std::cout << HelpText("hitf place [--in FILE] [--jsonl] [--backend NAME] [--config S1|S2|S3] [OPTIONS]",
+                          "Decides where a new object goes. A query is a JSON object:\n"
+                          "  {\"user_id\": \"u1\", \"history\": [{\"object\": \"banana\", \"tags\": {...}, \"location\": \"coffee table\"}],\n"
+                          "   \"current_objects\": [{\"name\": \"mug\", \"tags\": {...}, \"location\": \"B\"}],\n"
+                          "   \"candidates\": [\"coffee table\", \"storage box\"], \"query\": {\"name\": \"orange\", \"tags\": {...}}}\n"
+                          "and the answer one JSON line: {\"location\", \"next_to\", \"analysis\", \"rationale\", \"backend\",\n"
+                          "\"fallback\", \"latency_ms\"} (or \"error\" when no decision could be made). The API key of the\n"
+                          "openai backend comes only from $HITF_LLM_API_KEY or $OPENAI_API_KEY.\n"
+                          "Exit 0 when every query was read; 2 for bad input (in --jsonl mode after the other lines).",
+                          specs);
+    return 0;
+  }
+  if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
+
+  reasoning::ReasonerOptions options;
+  if (auto file = args.Get("reasoner-config")) options = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file), *file);
+  if (auto v = args.Get("backend")) options.backend = *v;
+  if (auto v = args.Get("llm-url")) options.llm.base_url = *v;
+  if (auto v = args.Get("llm-model")) options.llm.model = *v;
+  if (auto v = args.Get("llm-cache")) options.llm_cache = *v;
+  if (auto v = args.Get("llm-cache-mode")) options.cache_mode = memory::ParseCacheMode(*v);
+  if (auto v = args.Get("replay")) options.replay_file = *v;
+  if (auto v = args.Get("prompt-template")) options.prompt_template = *v;
+  if (args.Flag("no-fallback")) options.fallback_to_embedded = false;
+
+  PlaceSession session;
+  session.config = reasoning::ParseAblationConfig(args.Require("config"));
+  session.reasoner = reasoning::MakeReasoner(options);
+  if (auto file = args.Get("record")) {
+    session.prompt_template = options.prompt_template.empty() ? reasoning::PromptTemplate::LoadDefault()
+                                                              : reasoning::PromptTemplate::Load(options.prompt_template);
+    session.record.open(*file, std::ios::app);
+    if (!session.record) throw InputError(*file, "", "cannot open the record file for appending");
+  }
+
+  const auto in_file = args.Get("in");
+  const std::string source = in_file ? *in_file : "stdin";
+  std::ifstream file_stream;
+  if (in_file) {
+    file_stream.open(*in_file, std::ios::binary);
+    if (!file_stream) throw InputError(*in_file, "", "cannot open the query file");
+  }
+  std::istream& in = in_file ? static_cast<std::istream&>(file_stream) : std::cin;
+
+  if (!args.Flag("jsonl")) {
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    const std::string text = buffer.str();
+    nlohmann::json json;
+    try {
+      json = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw InputError(source + ":" + std::to_string(LineOf(text, e.byte)), "", std::string("malformed JSON: ") + e.what());
+    }
+    std::cout << Answer(session, json, source).dump() << "\n";
+    return 0;
+  }
+
+  bool any_bad = false;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = source + ":" + std::to_string(number);
+    nlohmann::json answer;
+    try {
+      answer = Answer(session, nlohmann::json::parse(line), where);
+    } catch (const nlohmann::json::parse_error& e) {
+      answer = {{"error", where + ": malformed JSON: " + e.what()}};
+      any_bad = true;
+    } catch (const InputError& e) {
+      answer = {{"error", e.what()}};
+      any_bad = true;
+    }
+    answer["line"] = number;
+    std::cout << answer.dump() << "\n" << std::flush;
+  }
+  if (any_bad) std::cerr << "hitf place: some queries were malformed (see the error objects)\n";
+  return any_bad ? 2 : 0;
+}
+
+}  // namespace hitf::app
