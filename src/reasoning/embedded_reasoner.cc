@@ -113,6 +113,7 @@ struct EvidenceObject {
   std::string last_location;
   size_t home = 0;  // index into the location list
   const ObjectFeatures* features = nullptr;
+  std::vector<uint32_t> slots;  // each feature's row in the count table
 };
 
 class EmbeddedReasoner : public Reasoner {
@@ -235,7 +236,11 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   const auto start = std::chrono::steady_clock::now();
   PlacementDecision decision;
   decision.backend = "embedded";
-  const PlacementQuery query = VisibleQuery(raw_query, config);
+  // what `config` may see (VisibleQuery's rule, applied without copying the query)
+  const PlacementQuery& query = raw_query;
+  const bool see_history = config == AblationConfig::kS3, see_tags = config != AblationConfig::kS1;
+  static const std::map<std::string, std::string> kNoTags;
+  auto tags_of = [&](const ObjectView& o) -> const std::map<std::string, std::string>& { return see_tags ? o.tags : kNoTags; };
   auto finish = [&]() -> PlacementDecision {
     decision.latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return decision;
@@ -245,18 +250,21 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   std::vector<EvidenceObject> objects;
   std::unordered_map<std::string, size_t> object_index;
   int order = 0;
+  std::string key;
   auto add = [&](const ObjectView& o) {
     if (o.location.empty()) return;
-    std::string key = Normalized(o.name);
-    for (const auto& [k, v] : o.tags) key += "\x1f" + Lower(k) + "=" + Normalized(v);
+    key = o.name;
+    for (const auto& [k, v] : tags_of(o)) key.append("\x1f").append(k).append("=").append(v);
     auto [it, inserted] = object_index.emplace(key, objects.size());
-    if (inserted) objects.push_back({o.name, o.tags, {}, -1, "", 0, nullptr});
+    if (inserted) objects.push_back({o.name, tags_of(o), {}, -1, "", 0, nullptr});
     auto& e = objects[it->second];
     ++e.location_counts[o.location];
     e.last_seen = order++;
     e.last_location = o.location;
   };
-  for (const auto& h : query.history) add(h);
+  if (see_history) {
+    for (const auto& h : query.history) add(h);
+  }
   for (const auto& c : query.current_objects) add(c);
 
   std::vector<std::string> locations;
@@ -288,23 +296,24 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   for (const auto& e : objects) prior[e.home] += 1;
   for (auto& p : prior) p = (p + 1) / double(N + L);
 
-  // counts per feature: n(x) and n(x, l)
-  struct Counts {
-    double total = 0;
-    std::vector<double> at;
-  };
-  std::unordered_map<Feature, Counts> counts;
-  counts.reserve(N * 16);
-  for (const auto& e : objects) {
+  // counts per feature: n(x) and n(x, l), in one flat table (slot * L + l)
+  std::unordered_map<Feature, uint32_t> slot_of;
+  slot_of.reserve(N * 32);
+  std::vector<double> total, at;
+  for (auto& e : objects) {
+    e.slots.reserve(e.features->features.size());
     for (Feature f : e.features->features) {
-      auto& c = counts[f];
-      if (c.at.empty()) c.at.assign(L, 0);
-      c.total += 1;
-      c.at[e.home] += 1;
+      auto [it, inserted] = slot_of.emplace(f, uint32_t(total.size()));
+      e.slots.push_back(it->second);
+      if (inserted) {
+        total.push_back(0);
+        at.resize(at.size() + L, 0);
+      }
+      total[it->second] += 1;
+      at[size_t(it->second) * L + e.home] += 1;
     }
   }
-
-  const auto& query_features = FeaturesOf(query.new_object.name, query.new_object.tags).features;
+  const auto& query_features = FeaturesOf(query.new_object.name, tags_of(query.new_object)).features;
 
   // reliability of each family: leave-one-object-out accuracy of its own prediction
   const size_t F = family_names_.size();
@@ -320,12 +329,13 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
       bool any = false;
       std::fill(best.begin(), best.end(), -1.0);
       for (; j < fs.size() && FamilyOf(fs[j]) == family; ++j) {
-        const auto& c = counts[fs[j]];
-        const double others = c.total - 1;
+        const uint32_t slot = e.slots[j];
+        const double others = total[slot] - 1;
         if (others <= 0) continue;
         any = true;
+        const double* at_slot = &at[size_t(slot) * L];
         for (size_t l = 0; l < L; ++l) {
-          const double n = c.at[l] - (l == e.home ? 1 : 0);
+          const double n = at_slot[l] - (l == e.home ? 1 : 0);
           best[l] = std::max(best[l], (n + kM * prior[l]) / (others + kM));
         }
       }
@@ -357,11 +367,12 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
     std::vector<double> support(prior);
     size_t j = i;
     for (; j < query_features.size() && FamilyOf(query_features[j]) == family; ++j) {
-      auto it = counts.find(query_features[j]);
-      if (it == counts.end()) continue;
+      auto it = slot_of.find(query_features[j]);
+      if (it == slot_of.end()) continue;
+      const double* at_slot = &at[size_t(it->second) * L];
       for (size_t l = 0; l < L; ++l) {
-        const double s = (it->second.at[l] + kM * prior[l]) / (it->second.total + kM);
-        if (it->second.at[l] > 0 && (family_best_feature[family][l] == 0 || s > support[l])) {
+        const double s = (at_slot[l] + kM * prior[l]) / (total[it->second] + kM);
+        if (at_slot[l] > 0 && (family_best_feature[family][l] == 0 || s > support[l])) {
           support[l] = s;
           family_best_feature[family][l] = query_features[j];
         } else if (family_best_feature[family][l] == 0) {
@@ -414,11 +425,16 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
     }
     return s;
   };
-  const auto anchors = Anchors(query);
+  std::vector<ObjectView> anchors;
+  if (!query.current_objects.empty()) {
+    for (const auto& c : query.current_objects) anchors.push_back({c.name, tags_of(c), c.location});
+  } else if (see_history) {
+    anchors = Anchors(query);
+  }
   double best_similarity = -1;
   for (const auto& a : anchors) {
     if (a.location != decision.location) continue;
-    const double s = similarity(FeaturesOf(a.name, a.tags));
+    const double s = similarity(FeaturesOf(a.name, see_tags ? a.tags : kNoTags));
     if (s > best_similarity) best_similarity = s, decision.next_to = a.name;
   }
   if (decision.next_to.empty()) {

@@ -62,7 +62,7 @@ IndexPtr FindNoun(const std::string& word) {
   return nullptr;
 }
 
-std::string BaseForm(const std::string& word) {
+std::string BaseFormUncached(const std::string& word) {
   std::string buffer = word;
   if (char* b = morphstr(buffer.data(), NOUN)) return b;
   buffer = word;
@@ -70,8 +70,13 @@ std::string BaseForm(const std::string& word) {
   return word;
 }
 
-// the content words of a gloss, without its quoted examples
-void AddGlossWords(const std::string& gloss, std::set<std::string>& out) {
+// the content words of a gloss, without its quoted examples; base forms are memoized in `bases`
+void AddGlossWords(const std::string& gloss, std::set<std::string>& out, std::unordered_map<std::string, std::string>& bases) {
+  auto BaseForm = [&](const std::string& word) -> const std::string& {
+    auto it = bases.find(word);
+    if (it == bases.end()) it = bases.emplace(word, BaseFormUncached(word)).first;
+    return it->second;
+  };
   std::string definition;
   bool quoted = false;
   for (char c : gloss) {
@@ -159,7 +164,7 @@ LexicalEntry Lexicon::Resolve(std::string_view name) {
     const auto offset = uint32_t(found->offset[i]);
     const auto& up = Closure(offset);
     synsets.insert(up.begin(), up.end());
-    AddGlossWords(glosses_[offset], gloss);
+    AddGlossWords(glosses_[offset], gloss, base_forms_);
   }
   free_index(found);
   // the name's own words say nothing beyond the lemma itself
@@ -179,13 +184,14 @@ const LexicalEntry& Lexicon::Lookup(std::string_view name) {
 
 std::string Lexicon::SynsetName(uint32_t offset) {
   std::lock_guard<std::mutex> lock(WordNetLock());
+  if (auto it = synset_names_.find(offset); it != synset_names_.end()) return it->second;
   std::string out;
   if (SynsetPtr s = read_synset(NOUN, long(offset), const_cast<char*>(""))) {
     if (s->wcount > 0) out = s->words[0];
     free_synset(s);
   }
   std::replace(out.begin(), out.end(), '_', ' ');
-  return out;
+  return synset_names_[offset] = out;
 }
 
 std::string Lexicon::NounLemma(std::string_view word) {

@@ -47,6 +47,8 @@ class Lexicon {
   std::unordered_map<std::string, std::unique_ptr<LexicalEntry>> entries_;
   std::unordered_map<uint32_t, std::vector<uint32_t>> closures_;
   std::unordered_map<uint32_t, std::string> glosses_;
+  std::unordered_map<std::string, std::string> base_forms_;  // gloss word -> base form
+  std::unordered_map<uint32_t, std::string> synset_names_;
 };
 
 }  // namespace hitf::reasoning::internal
