@@ -150,6 +150,18 @@ class EmbeddedReasoner : public Reasoner {
   static Feature Pack(uint32_t family, uint32_t value) { return (uint64_t(family) << 32) | value; }
   static uint32_t FamilyOf(Feature f) { return uint32_t(f >> 32); }
   std::string Describe(Feature f);
+  /// How specific a semantic feature is (its synset's depth); 0 for other features.
+  size_t Specificity(Feature f) {
+    const uint32_t v = uint32_t(f);
+    return (v & 0x80000000u) ? lexicon_->Depth(v & 0x7fffffffu) : 0;
+  }
+  /// A family as the rationale names it.
+  static std::string FamilyLabel(const std::string& family) {
+    if (family == "semantic") return "kind of object";
+    if (family == "gloss") return "what things are for (WordNet definitions)";
+    if (family == "identity") return "object";
+    return family;
+  }
   const ObjectFeatures& FeaturesOf(const std::string& name, const std::map<std::string, std::string>& tags);
   std::string ModifierFamily(const std::string& word, std::string& value);
 
@@ -321,7 +333,11 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   std::vector<double> best(L);
   const double chance = 1.0 / double(std::max<size_t>(evidence_locations, 1));
   const uint32_t identity = FamilyId("identity");
+  std::vector<int> objects_at(L, 0);
+  for (const auto& e : objects) ++objects_at[e.home];
   for (const auto& e : objects) {
+    // an object alone at its location cannot be predicted from the others by any family
+    if (objects_at[e.home] < 2) continue;
     const auto& fs = e.features->features;
     for (size_t i = 0; i < fs.size();) {
       const uint32_t family = FamilyOf(fs[i]);
@@ -358,7 +374,8 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
     reliability[f] = chance < 1 ? std::max(0.0, (accuracy - chance) / (1 - chance)) : 0;
   }
 
-  // the new object's support per location and family
+  // the new object's support per location and family (equal support: the more specific synset explains)
+  const uint32_t semantic = FamilyId("semantic");
   std::vector<double> score(L, 0);
   std::vector<std::vector<double>> family_lift(F, std::vector<double>(L, 0));
   std::vector<std::vector<Feature>> family_best_feature(F, std::vector<Feature>(L, 0));
@@ -372,7 +389,9 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
       const double* at_slot = &at[size_t(it->second) * L];
       for (size_t l = 0; l < L; ++l) {
         const double s = (at_slot[l] + kM * prior[l]) / (total[it->second] + kM);
-        if (at_slot[l] > 0 && (family_best_feature[family][l] == 0 || s > support[l])) {
+        const bool more_specific = s == support[l] && family == semantic && family_best_feature[family][l] != 0 &&
+                                   Specificity(query_features[j]) > Specificity(family_best_feature[family][l]);
+        if (at_slot[l] > 0 && (family_best_feature[family][l] == 0 || s > support[l] || more_specific)) {
           support[l] = s;
           family_best_feature[family][l] = query_features[j];
         } else if (family_best_feature[family][l] == 0) {
@@ -458,10 +477,10 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   if (ranked.empty()) {
     analysis += "; too few to tell how the user groups things, so every attribute counts by its prior.";
   } else {
-    analysis += "; they are best explained by " + family_names_[ranked[0]] + " (leave-one-out " +
+    analysis += "; they are best explained by " + FamilyLabel(family_names_[ranked[0]]) + " (leave-one-out " +
                 pct(credit[ranked[0]] / evaluated[ranked[0]]) + " of " + std::to_string(int(evaluated[ranked[0]])) + ")";
     if (ranked.size() > 1) {
-      analysis += ", then " + family_names_[ranked[1]] + " (" + pct(credit[ranked[1]] / evaluated[ranked[1]]) + ")";
+      analysis += ", then " + FamilyLabel(family_names_[ranked[1]]) + " (" + pct(credit[ranked[1]] / evaluated[ranked[1]]) + ")";
     }
     analysis += ".";
   }
@@ -470,7 +489,7 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   if (deciding_value > 0 && carrier != 0) {
     rationale = "The " + query.new_object.name + " goes to " + decision.location + " because " + Describe(carrier) +
                 (decision.next_to.empty() ? "" : " with the " + decision.next_to) + ", and the user arranges by " +
-                family_names_[deciding] + ".";
+                FamilyLabel(family_names_[deciding]) + ".";
   } else if (!has_evidence[chosen]) {
     rationale = "Everything like the " + query.new_object.name + " is kept at locations that are not allowed here, so it goes to " +
                 decision.location + ", where nothing is placed yet.";

@@ -194,6 +194,11 @@ std::string Lexicon::SynsetName(uint32_t offset) {
   return synset_names_[offset] = out;
 }
 
+size_t Lexicon::Depth(uint32_t offset) {
+  std::lock_guard<std::mutex> lock(WordNetLock());
+  return Closure(offset).size();
+}
+
 std::string Lexicon::NounLemma(std::string_view word) {
   std::lock_guard<std::mutex> lock(WordNetLock());
   IndexPtr idx = FindNoun(std::string(word));

@@ -32,6 +32,8 @@ class Lexicon {
   const LexicalEntry& Lookup(std::string_view name);
   /// The first word of a synset ("writing_implement"), for explanations.
   std::string SynsetName(uint32_t offset);
+  /// How many synsets lie on or above `offset` in the hypernym graph (a depth: more is more specific).
+  size_t Depth(uint32_t offset);
   /// The noun lemma a word resolves to ("pens" -> "pen"), or "" when WordNet lacks it.
   std::string NounLemma(std::string_view word);
   /// True if some sense of `word` (as a noun) has `ancestor_lemma`'s first sense above it.
