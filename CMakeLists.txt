@@ -3,7 +3,8 @@ project(hitf_sim VERSION 0.1.0 LANGUAGES C CXX)
 
 # HITF-Sim: a headless MuJoCo harness for identity-conditioned desk tidying.
 # One library target per module; modules depend downward only:
-#   hitf_common  <- hitf_sim, hitf_memory  <- (later modules)  <- hitf (CLI)
+#   hitf_common <- hitf_sim, hitf_memory <- hitf_reasoning, hitf_perception, hitf_identity,
+#   hitf_planning <- hitf_pipeline <- hitf_harness <- hitf_app (CLI)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -39,6 +40,11 @@ add_subdirectory(src/common)
 add_subdirectory(sim)
 add_subdirectory(src/memory)
 add_subdirectory(src/reasoning)
+add_subdirectory(src/perception)
+add_subdirectory(src/identity)
+add_subdirectory(src/planning)
+add_subdirectory(src/pipeline)
+add_subdirectory(src/harness)
 add_subdirectory(src/app)
 
 if(HITF_BUILD_TESTS)

@@ -275,6 +275,9 @@ class World {
   ObjectState ObjectStateOf(std::string_view name) const;
   /// Teleports an object to (x, y) on the desk top with a yaw, at rest.
   void SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, double yaw_rad);
+  /// Takes an object off the desk to its own storage spot on the floor, far outside every
+  /// camera's view, at rest (for objects that are added or removed during an episode).
+  void ParkObject(std::string_view name);
 
   /// Switches the lighting preset (takes effect on the next rendered frame). Throws InputError
   /// naming the valid presets.

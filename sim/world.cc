@@ -465,6 +465,27 @@ void World::SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, do
   mj_forward(m, d);
 }
 
+void World::ParkObject(std::string_view name) {
+  const auto& names = state_->object_names;
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) {
+    throw InputError(state_->manifest.name, "object", "no object '" + std::string(name) + "' in this scene");
+  }
+  const size_t i = it - names.begin();
+  const mjModel* m = state_->model.get();
+  mjData* d = state_->data.get();
+  mjtNum* q = d->qpos + state_->ids.object_qpos[i];
+  // a row of spots 0.5 m apart on the floor, 6 m behind the robot
+  q[0] = -3.0 + 0.5 * double(i);
+  q[1] = -6.0;
+  q[2] = 0.002;
+  q[3] = 1;
+  q[4] = q[5] = q[6] = 0;
+  const int dof = m->jnt_dofadr[m->body_jntadr[state_->ids.object_bodies[i]]];
+  for (int k = 0; k < 6; ++k) d->qvel[dof + k] = 0;
+  mj_forward(m, d);
+}
+
 void World::SetLighting(std::string_view preset) {
   const auto& presets = state_->manifest.lighting_presets;
   const auto it = presets.find(std::string(preset));

@@ -23,6 +23,7 @@ constexpr Subcommand kSubcommands[] = {
     {"scenes", "list the shipped scenes", ScenesCommand},
     {"db", "inspect and manage the per-user store (users, history, freq, forget, export)", DbCommand},
     {"place", "decide where a new object goes (JSON queries in, JSON answers out)", PlaceCommand},
+    {"ablation", "run the S1/S2/S3 ablation over the scripted episodes (the main job)", AblationCommand},
 };
 
 void PrintHelp() {

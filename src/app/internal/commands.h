@@ -8,5 +8,6 @@ int ObjectsCommand(int argc, char** argv, int first);
 int ScenesCommand(int argc, char** argv, int first);
 int DbCommand(int argc, char** argv, int first);
 int PlaceCommand(int argc, char** argv, int first);
+int AblationCommand(int argc, char** argv, int first);
 
 }  // namespace hitf::app

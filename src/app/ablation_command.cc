@@ -1,0 +1,85 @@
+// hitf ablation: S1/S2/S3 over the scripted episodes; the paper's Table 3 and a results folder.
+#include <unistd.h>
+
+#include <iostream>
+#include <sstream>
+
+#include "app/internal/args.h"
+#include "app/internal/commands.h"
+#include "harness/harness.h"
+
+namespace hitf::app {
+namespace {
+
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+}  // namespace
+
+int AblationCommand(int argc, char** argv, int first) {
+  const std::vector<OptionSpec> specs = {
+      {"configs", "LIST", "ablation configs to run", "S1,S2,S3"},
+      {"users", "DIR|FILE", "simulated user profiles", "scenes/users"},
+      {"episodes", "DIR|FILE", "episode scripts", "scenes/episodes"},
+      {"seeds", "N", "seeds per episode (0..N-1)", "1"},
+      {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
+      {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()), "embedded"},
+      {"reasoner-config", "FILE", "reasoner options as JSON (llm, llm_cache, cache_mode, replay_file, ...)", ""},
+      {"llm-url", "URL", "OpenAI-compatible base URL (openai backend)", ""},
+      {"llm-model", "NAME", "model name (openai backend)", ""},
+      {"llm-cache", "FILE", "response cache file (openai backend)", ""},
+      {"replay", "FILE", "recorded answers (replay backend)", ""},
+      {"perception", "NAME", "perception backend", "oracle"},
+      {"identity", "NAME", "identity backend", "oracle"},
+      {"executor", "NAME", "executor backend", "kinematic"},
+      {"out", "DIR", "results folder", "out/ablation"},
+      {"quick", "", "the first 3 episodes with 1 seed (a smoke run for tests)", ""},
+  };
+  Args args(specs, argc, argv, first);
+  if (args.help()) {
+    std::cout << HelpText("hitf ablation [--configs S1,S2,S3] [--users DIR|FILE] [--episodes DIR|FILE] [--seeds N] [OPTIONS]",
+                          "Runs the scripted multi-user episodes under each ablation config, rates every tidy decision\n"
+                          "with the seated user's hidden rules, prints the satisfaction and latency table and writes\n"
+                          "run.json, decisions.csv, decisions.jsonl, summary.json and summary.md into --out.",
+                          specs);
+    return 0;
+  }
+  if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
+  harness::AblationOptions o;
+  o.configs.clear();
+  for (const auto& c : SplitList(args.Require("configs"))) o.configs.push_back(reasoning::ParseAblationConfig(c));
+  if (o.configs.empty()) throw UsageError("--configs needs at least one of S1, S2, S3");
+  if (auto v = args.Get("users")) o.users = *v;
+  if (auto v = args.Get("episodes")) o.episodes = *v;
+  o.seeds = int(args.Integer("seeds"));
+  if (o.seeds < 1 || o.seeds > 1000) throw UsageError("--seeds must lie in 1..1000");
+  if (auto v = args.Get("lighting")) o.lighting = SplitList(*v);
+  if (auto file = args.Get("reasoner-config")) o.reasoner = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file), *file);
+  if (auto v = args.Get("backend")) o.reasoner.backend = *v;
+  if (auto v = args.Get("llm-url")) o.reasoner.llm.base_url = *v;
+  if (auto v = args.Get("llm-model")) o.reasoner.llm.model = *v;
+  if (auto v = args.Get("llm-cache")) o.reasoner.llm_cache = *v;
+  if (auto v = args.Get("replay")) o.reasoner.replay_file = *v;
+  o.perception = args.Require("perception");
+  o.identity = args.Require("identity");
+  o.executor = args.Require("executor");
+  o.out = args.Require("out");
+  o.quick = args.Flag("quick");
+  const bool tty = isatty(STDERR_FILENO);
+  const auto summary = harness::RunAblation(o, [&](int done, int total, const std::string& what) {
+    if (tty) std::cerr << "\r[" << done << "/" << total << "] " << what << "\x1b[K" << std::flush;
+    else if (done == total || done % 10 == 0) std::cerr << "[" << done << "/" << total << "] " << what << "\n";
+  });
+  if (tty) std::cerr << "\n";
+  std::cout << harness::SummaryMarkdown(summary) << "results: " << o.out.string() << "\n";
+  return 0;
+}
+
+}  // namespace hitf::app

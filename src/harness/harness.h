@@ -1,0 +1,164 @@
+// hitf_harness: the benchmark around the pipeline. Simulated users with hidden placement rules,
+// scripted multi-user episodes, the rater that turns placements into Likert scores, the episode
+// runner, and the ablation over S1/S2/S3 with its results folder.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "reasoning/reasoning.h"
+#include "sim/sim.h"
+
+namespace hitf::harness {
+
+// ---------------------------------------------------------------------------------------------
+// Simulated users
+
+/// One rule of a user's hidden preference: every listed attribute must match (category, color,
+/// shape, material, function, name); an empty `when` matches anything.
+struct PlacementRule {
+  std::map<std::string, std::string> when;
+  char region = 'E';
+};
+
+/// A simulated user (scenes/users/*.json). The system under test never reads this: only the
+/// simulated user (when arranging) and the rater do.
+struct UserProfile {
+  std::string user_id, display_name;
+  sim::FaceAppearance face;
+  std::vector<PlacementRule> rules;  // first match wins; the last rule matches anything
+  double arrange_jitter_m = 0.02;    // spread of where the user puts things inside a region
+  std::string source;                // the file it came from
+
+  /// Reads and validates a profile; InputError naming the file and field (unknown keys or
+  /// attributes, a region outside A-I, no catch-all last rule).
+  static UserProfile FromJsonFile(const std::filesystem::path& path);
+  /// The region this user wants the object in.
+  char PreferredRegion(const sim::ObjectInfo& object) const;
+};
+
+/// Loads one profile file or every *.json in a folder (sorted); InputError on duplicates.
+std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir);
+
+// ---------------------------------------------------------------------------------------------
+// Episode scripts
+
+/// One step of a script. Kinds: arrive (user), leave, arrange, scatter (fraction), add (object),
+/// remove (object), lighting (preset), wait (seconds), tidy.
+struct EpisodeStep {
+  std::string kind, user, object, preset;
+  double fraction = 0, seconds = 0;
+};
+
+/// A scripted episode (scenes/episodes/*.json).
+struct EpisodeScript {
+  std::string name, scene = "desk_default", lighting = "bright";
+  uint64_t seed = 0;
+  std::vector<std::string> objects;  // on the desk at the start
+  std::vector<EpisodeStep> steps;
+  std::string source;
+
+  /// Reads and validates a script against the users and the object library; errors name the
+  /// file, the step index and the valid choices (unknown step kind, user or object; tidy with
+  /// nobody seated; adding an object already on the desk; ...).
+  static EpisodeScript FromJsonFile(const std::filesystem::path& path, const std::map<std::string, UserProfile>& users,
+                                    const sim::ObjectLibrary& library);
+  /// Every object the episode ever puts on the desk (the start set, then added ones).
+  std::vector<std::string> AllObjects() const;
+};
+
+/// Loads one script or every *.json in a folder (sorted by file name).
+std::vector<EpisodeScript> LoadEpisodes(const std::filesystem::path& file_or_dir, const std::map<std::string, UserProfile>& users,
+                                        const sim::ObjectLibrary& library);
+
+// ---------------------------------------------------------------------------------------------
+// The rater
+
+/// A user's rating of one placement.
+struct Rating {
+  int likert = 1;          // 1..5
+  int distance = -1;       // Manhattan distance on the 3x3 grid; -1 when not on the desk or not placed
+  char preferred = 0;      // the user's preferred region
+  char rest = 0;           // where the object came to rest (0 off the desk)
+  std::string reason;      // "placed", "not placed", "left the desk", "fell over"
+};
+
+/// Likert from the distance d between the rest region and the preferred one: d = 0 -> 5,
+/// 1 -> 4, 2 -> 2, >= 3 -> 1; 1 if it was not placed, left the desk or fell over.
+Rating Rate(const UserProfile& user, const sim::ObjectInfo& object, const sim::ObjectState& rest, bool placed);
+/// The Manhattan distance between two region letters of the 3x3 grid A-I.
+int RegionDistance(char a, char b);
+
+// ---------------------------------------------------------------------------------------------
+// Running episodes
+
+/// How an episode run is set up.
+struct RunOptions {
+  reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
+  std::string perception = "oracle", identity = "oracle", executor = "kinematic";
+  uint64_t seed = 0;                    // the run's seed, combined with the script's
+  std::optional<std::string> lighting;  // overrides the script's starting lighting
+  double observe_period_s = 0.5;        // how often the system looks at the desk (simulated time)
+  double human_move_s = 1.5;            // simulated time a user takes per object moved
+  std::filesystem::path store_dir;      // where S3 keeps each run's β file
+};
+
+/// One placement decision with everything the results files report.
+struct DecisionRow {
+  std::string episode, config, backend, user, believed_user, object, source, lighting;
+  uint64_t seed = 0;
+  int step = 0;
+  bool is_new = false, fallback = false, already_in_place = false;
+  std::string next_to, decided_region, target_region, status, failure, fallback_reason;
+  double target_x_m = 0, target_y_m = 0, rest_x_m = 0, rest_y_m = 0;
+  std::string rest_region, preferred_region;
+  int likert = 1, distance = -1;
+  double latency_ms = 0, perception_ms = 0, memory_ms = 0, reasoning_ms = 0;
+  nlohmann::json ToJson() const;
+};
+
+/// What an episode run produced.
+struct EpisodeResult {
+  std::vector<DecisionRow> decisions;
+  double sim_time_s = 0, wall_s = 0;
+  int snapshots_committed = 0;
+  std::vector<std::string> events;  // "12.5 O_new perfume_pink_glass", for inspection
+};
+
+/// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and
+/// std::runtime_error when no GL context can be had (the oracle perception renders).
+EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,
+                         reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library);
+
+// ---------------------------------------------------------------------------------------------
+// The ablation
+
+struct AblationOptions {
+  std::vector<reasoning::AblationConfig> configs = {reasoning::AblationConfig::kS1, reasoning::AblationConfig::kS2,
+                                                    reasoning::AblationConfig::kS3};
+  std::filesystem::path users, episodes;   // empty: the shipped scenes/users and scenes/episodes
+  int seeds = 1;
+  std::vector<std::string> lighting;       // empty: each script's own; else every episode under each
+  reasoning::ReasonerOptions reasoner;
+  std::string perception = "oracle", identity = "oracle", executor = "kinematic";
+  std::filesystem::path out;               // the results folder
+  bool quick = false;                      // the first 3 episodes, 1 seed
+  nlohmann::json ToJson() const;
+};
+
+/// Progress: runs done, runs in all, what just finished.
+using ProgressFn = std::function<void(int done, int total, const std::string& what)>;
+
+/// Runs every config x seed x lighting x episode, writes run.json, decisions.csv,
+/// decisions.jsonl, summary.json and summary.md into options.out, and returns the summary.
+nlohmann::json RunAblation(const AblationOptions& options, const ProgressFn& progress = {});
+/// The summary tables as markdown (what summary.md holds and the CLI prints).
+std::string SummaryMarkdown(const nlohmann::json& summary);
+
+}  // namespace hitf::harness

@@ -1,0 +1,290 @@
+// Runs one scripted episode: the simulated users act in simulated time, the system observes at a
+// fixed period, and at each tidy trigger it decides and executes while the seated user rates.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include "harness/harness.h"
+#include "identity/identity.h"
+#include "perception/perception.h"
+#include "pipeline/pipeline.h"
+#include "planning/planning.h"
+
+namespace hitf::harness {
+namespace {
+
+constexpr double kSettleAfterHumanS = 4.0;  // after a user's burst of moves: past the 3 s stillness window
+constexpr double kAddedObjectLookS = 1.0;
+
+std::string Letter(char c) { return c ? std::string(1, c) : std::string(); }
+
+// everything one run holds
+class EpisodeRun {
+ public:
+  EpisodeRun(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,
+             reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library)
+      : script_(script), users_(users), options_(options), reasoner_(reasoner), library_(library),
+        rng_(SubSeed(script.seed ^ (options.seed * 0x9E3779B97F4A7C15ull), "harness.users")) {}
+
+  EpisodeResult Run() {
+    const auto wall_start = std::chrono::steady_clock::now();
+    const auto manifest = sim::SceneManifest::Resolve(script_.scene);
+    sim::WorldOptions wo;
+    wo.seed = SubSeed(script_.seed ^ (options_.seed * 0x9E3779B97F4A7C15ull), "harness.world");
+    for (const auto& name : script_.AllObjects()) wo.objects.push_back({name, std::nullopt, std::nullopt});
+    wo.lighting = options_.lighting.value_or(script_.lighting);
+    wo.user_present = false;
+    world_.emplace(sim::World::Build(manifest, library_, wo));
+    for (const auto& name : script_.AllObjects()) {
+      if (std::find(script_.objects.begin(), script_.objects.end(), name) == script_.objects.end()) world_->ParkObject(name);
+    }
+    renderer_ = sim::Renderer::Create(*world_, sim::GlBackendFromEnvironment());
+    perception_ = perception::MakePerception(options_.perception);
+    identity_ = identity::MakeIdentifier(options_.identity);
+    executor_ = planning::MakeExecutor(options_.executor);
+    if (options_.config == reasoning::AblationConfig::kS3) {
+      std::filesystem::create_directories(options_.store_dir);
+      const auto path = options_.store_dir / (script_.name + "_seed" + std::to_string(options_.seed) + ".db");
+      for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
+      store_.emplace(memory::Store::Open(path));
+    }
+    pipeline::PipelineOptions po;
+    po.config = options_.config;
+    po.episode = script_.name;
+    pipeline_.emplace(po, reasoner_, store_ ? &*store_ : nullptr, world_->manifest().desk);
+
+    for (size_t i = 0; i < script_.steps.size(); ++i) DoStep(int(i), script_.steps[i]);
+    result_.sim_time_s = world_->time_s();
+    result_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    result_.snapshots_committed = pipeline_->snapshots_committed();
+    return std::move(result_);
+  }
+
+ private:
+  std::optional<std::string> Believed() {
+    identity::IdentityInput in{&*world_, renderer_.get(), seated_};
+    return identity_->ActiveUser(in);
+  }
+
+  perception::Observation Look() {
+    auto obs = perception_->Observe(*world_, *renderer_);
+    for (const auto& e : pipeline_->Observe(obs, Believed())) {
+      std::string line = std::to_string(e.sim_time_s).substr(0, std::to_string(e.sim_time_s).find('.') + 2) + " " +
+                         std::string(pipeline::SceneEventKindName(e.kind));
+      if (e.kind != pipeline::SceneEventKind::kChanged) {
+        for (const auto& o : e.objects) line += " " + o;
+      } else {
+        line += " (" + std::to_string(e.objects.size()) + " objects)";
+      }
+      result_.events.push_back(line);
+    }
+    return obs;
+  }
+
+  // advances simulated time, looking at the desk every observe period
+  void Wait(double seconds) {
+    const int steps_per_look = std::max(1, int(std::lround(options_.observe_period_s / world_->timestep_s())));
+    const int total = std::max(1, int(std::lround(seconds / world_->timestep_s())));
+    for (int done = 0; done < total; done += steps_per_look) {
+      world_->Step(std::min(steps_per_look, total - done));
+      Look();
+    }
+  }
+
+  double Radius(const std::string& name) const { return library_.Get(name).FootprintRadius(); }
+
+  bool FreeAt(const std::string& name, const Eigen::Vector2d& xy) const {
+    const auto& desk = world_->manifest().desk;
+    if (!desk.Contains(xy.x(), xy.y(), Radius(name) + 0.01)) return false;
+    for (const auto& s : world_->ObjectStates()) {
+      if (s.name == name || !s.on_desk) continue;
+      if ((s.position_world_m.head<2>() - xy).norm() < Radius(s.name) + Radius(name) + 0.01) return false;
+    }
+    return true;
+  }
+
+  // where a user puts an object inside a region: near its middle with the user's jitter
+  std::optional<Eigen::Vector2d> SpotInRegion(const std::string& name, char region, double jitter) {
+    const auto* cell = world_->manifest().desk.Region(region);
+    std::normal_distribution<double> n(0, std::max(jitter, 1e-4));
+    std::uniform_real_distribution<double> ux(cell->min_xy_m.x(), cell->max_xy_m.x()), uy(cell->min_xy_m.y(), cell->max_xy_m.y());
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      // first near the middle, then anywhere in the cell
+      const Eigen::Vector2d p = attempt < 40 ? Eigen::Vector2d(cell->center_xy_m + Eigen::Vector2d(n(rng_), n(rng_)))
+                                             : Eigen::Vector2d(ux(rng_), uy(rng_));
+      if (p.x() < cell->min_xy_m.x() || p.x() > cell->max_xy_m.x() || p.y() < cell->min_xy_m.y() || p.y() > cell->max_xy_m.y()) continue;
+      if (FreeAt(name, p)) return p;
+    }
+    return std::nullopt;
+  }
+
+  std::optional<Eigen::Vector2d> SpotAnywhere(const std::string& name) {
+    const auto& desk = world_->manifest().desk;
+    std::uniform_real_distribution<double> ux(desk.center_xy_m.x() - desk.size_xy_m.x() / 2, desk.center_xy_m.x() + desk.size_xy_m.x() / 2);
+    std::uniform_real_distribution<double> uy(desk.center_xy_m.y() - desk.size_xy_m.y() / 2, desk.center_xy_m.y() + desk.size_xy_m.y() / 2);
+    for (int attempt = 0; attempt < 400; ++attempt) {
+      const Eigen::Vector2d p(ux(rng_), uy(rng_));
+      if (FreeAt(name, p)) return p;
+    }
+    return std::nullopt;
+  }
+
+  double Yaw() { return std::uniform_real_distribution<double>(-M_PI, M_PI)(rng_); }
+
+  std::vector<std::string> OnDesk() const {
+    std::vector<std::string> out;
+    for (const auto& s : world_->ObjectStates()) {
+      if (s.on_desk) out.push_back(s.name);
+    }
+    return out;
+  }
+
+  void DoStep(int index, const EpisodeStep& step) {
+    if (step.kind == "arrive") {
+      const UserProfile& u = users_.at(step.user);
+      seated_ = u.user_id;
+      world_->SetFaceAppearance(u.face);
+      world_->SetUserPresent(true);
+      pipeline_->StartTask(world_->time_s());
+      Wait(1.0);
+    } else if (step.kind == "leave") {
+      seated_.reset();
+      world_->SetUserPresent(false);
+      Wait(1.0);
+    } else if (step.kind == "arrange") {
+      const UserProfile& u = users_.at(*seated_);
+      for (const auto& name : OnDesk()) {
+        const char want = u.PreferredRegion(library_.Get(name));
+        const auto s = world_->ObjectStateOf(name);
+        if (s.region && *s.region == want && s.upright) continue;
+        if (auto spot = SpotInRegion(name, want, u.arrange_jitter_m)) {
+          world_->SetObjectPose(name, *spot, Yaw());
+          Wait(options_.human_move_s);
+        }
+      }
+      Wait(kSettleAfterHumanS);
+    } else if (step.kind == "scatter") {
+      auto names = OnDesk();
+      std::shuffle(names.begin(), names.end(), rng_);
+      const size_t k = size_t(std::lround(step.fraction * double(names.size())));
+      for (size_t i = 0; i < k && i < names.size(); ++i) {
+        if (auto spot = SpotAnywhere(names[i])) world_->SetObjectPose(names[i], *spot, Yaw());
+        Wait(0.5);
+      }
+      Wait(kSettleAfterHumanS);
+    } else if (step.kind == "add") {
+      if (auto spot = SpotAnywhere(step.object)) world_->SetObjectPose(step.object, *spot, Yaw());
+      Wait(kAddedObjectLookS);
+    } else if (step.kind == "remove") {
+      world_->ParkObject(step.object);
+      Wait(kAddedObjectLookS);
+    } else if (step.kind == "lighting") {
+      world_->SetLighting(step.preset);
+      Wait(0.5);
+    } else if (step.kind == "wait") {
+      Wait(step.seconds);
+    } else if (step.kind == "tidy") {
+      Tidy(index);
+    }
+  }
+
+  void Tidy(int index) {
+    const UserProfile& rater = users_.at(*seated_);
+    const auto first = Look();
+    for (const auto& object : pipeline_->TidySet(first)) {
+      const auto obs = Look();
+      const auto believed = Believed();
+      const auto d = pipeline_->Decide(object, obs, believed);
+      DecisionRow row;
+      row.episode = script_.name;
+      row.config = std::string(reasoning::AblationConfigName(options_.config));
+      row.seed = options_.seed;
+      row.step = index;
+      row.user = rater.user_id;
+      row.believed_user = believed.value_or("");
+      row.object = object;
+      row.source = d.source;
+      row.lighting = world_->lighting().name;
+      row.is_new = d.is_new;
+      row.already_in_place = d.already_in_place;
+      row.decided_region = Letter(d.decided_region);
+      row.failure = d.failure;
+      if (d.reasoning) {
+        row.backend = d.reasoning->backend;
+        row.next_to = d.reasoning->next_to;
+        row.fallback = d.reasoning->fallback;
+        row.fallback_reason = d.reasoning->fallback_reason;
+      } else {
+        row.backend = "history";
+      }
+      row.perception_ms = d.perception_ms;
+      row.memory_ms = d.memory_ms;
+      row.reasoning_ms = d.reasoning_ms;
+      row.latency_ms = d.latency_ms();
+      bool placed = false;
+      if (d.target.found) {
+        row.target_region = Letter(d.target.region);
+        row.target_x_m = d.target.xy_m.x();
+        row.target_y_m = d.target.xy_m.y();
+      }
+      if (d.already_in_place) {
+        placed = true;
+        row.status = "already_in_place";
+      } else if (d.target.found) {
+        const auto outcome = executor_->Place(*world_, {object, d.target.xy_m, world_->ObjectStateOf(object).yaw_rad});
+        placed = outcome.ok();
+        row.status = std::string(planning::ExecutionStatusName(outcome.status));
+        if (!outcome.ok()) row.failure = outcome.detail;
+      } else {
+        row.status = "no_target";
+      }
+      const auto rest = world_->ObjectStateOf(object);
+      const Rating rating = Rate(rater, library_.Get(object), rest, placed);
+      row.rest_x_m = rest.position_world_m.x();
+      row.rest_y_m = rest.position_world_m.y();
+      row.rest_region = Letter(rating.rest);
+      row.preferred_region = Letter(rating.preferred);
+      row.likert = rating.likert;
+      row.distance = rating.distance;
+      result_.decisions.push_back(std::move(row));
+    }
+    pipeline_->FinishTrigger();
+    Wait(kSettleAfterHumanS);
+  }
+
+  const EpisodeScript& script_;
+  const std::map<std::string, UserProfile>& users_;
+  const RunOptions& options_;
+  reasoning::Reasoner& reasoner_;
+  const sim::ObjectLibrary& library_;
+  std::mt19937_64 rng_;
+  std::optional<sim::World> world_;
+  std::unique_ptr<sim::Renderer> renderer_;
+  std::unique_ptr<perception::Perception> perception_;
+  std::unique_ptr<identity::Identifier> identity_;
+  std::unique_ptr<planning::Executor> executor_;
+  std::optional<memory::Store> store_;
+  std::optional<pipeline::DecisionPipeline> pipeline_;
+  std::optional<std::string> seated_;
+  EpisodeResult result_;
+};
+
+}  // namespace
+
+nlohmann::json DecisionRow::ToJson() const {
+  return {{"episode", episode}, {"seed", seed}, {"step", step}, {"config", config}, {"user", user}, {"believed_user", believed_user},
+          {"object", object}, {"is_new", is_new}, {"source", source}, {"backend", backend}, {"fallback", fallback},
+          {"fallback_reason", fallback_reason}, {"next_to", next_to}, {"decided_region", decided_region},
+          {"target_region", target_region}, {"target_xy_m", {target_x_m, target_y_m}}, {"status", status}, {"failure", failure},
+          {"already_in_place", already_in_place}, {"rest_xy_m", {rest_x_m, rest_y_m}}, {"rest_region", rest_region},
+          {"preferred_region", preferred_region}, {"likert", likert}, {"distance", distance}, {"lighting", lighting},
+          {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms}};
+}
+
+EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,
+                         reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library) {
+  return EpisodeRun(script, users, options, reasoner, library).Run();
+}
+
+}  // namespace hitf::harness

@@ -1,0 +1,259 @@
+// Simulated user profiles and episode scripts: strict loading with errors that name the file,
+// the field or step, and the valid choices.
+#include <algorithm>
+#include <set>
+
+#include "harness/harness.h"
+
+namespace hitf::harness {
+namespace {
+
+const std::vector<std::string> kRuleAttributes = {"category", "color", "shape", "material", "function", "name"};
+const std::vector<std::string> kStepKinds = {"arrive", "leave", "arrange", "scatter", "add", "remove", "lighting", "wait", "tidy"};
+
+std::string AttributeOf(const sim::ObjectInfo& o, const std::string& key) {
+  if (key == "name") return o.name;
+  if (key == "category") return o.category;
+  if (key == "color") return o.color;
+  if (key == "shape") return o.shape;
+  if (key == "material") return o.material;
+  if (key == "function") return o.function;
+  return "";
+}
+
+sim::Rgb ReadRgb(const JsonReader& r, std::string_view key, sim::Rgb fallback) {
+  if (!r.Has(key)) return fallback;
+  const auto v = r.Numbers(key, 3);
+  for (double c : v) {
+    if (c < 0 || c > 1) r.Fail(key, "colour components must lie in [0, 1]");
+  }
+  return {float(v[0]), float(v[1]), float(v[2])};
+}
+
+std::vector<std::filesystem::path> JsonFilesIn(const std::filesystem::path& file_or_dir, const char* what) {
+  std::error_code ec;
+  if (!std::filesystem::exists(file_or_dir, ec)) throw InputError(file_or_dir.string(), "", std::string("no such ") + what + " file or folder");
+  if (!std::filesystem::is_directory(file_or_dir, ec)) return {file_or_dir};
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(file_or_dir)) {
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw InputError(file_or_dir.string(), "", std::string("the folder holds no ") + what + " files (*.json)");
+  return files;
+}
+
+}  // namespace
+
+UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path) {
+  const auto json = ReadJsonFile(path);
+  const std::string file = path.string();
+  JsonReader r(json, file);
+  if (!json.is_object()) r.Fail("", "a user profile must be a JSON object");
+  r.RejectUnknownKeys({"_doc", "user_id", "display_name", "face", "rules", "arrange_jitter_m"});
+  UserProfile u;
+  u.source = file;
+  u.user_id = r.String("user_id");
+  if (u.user_id.empty()) r.Fail("user_id", "must not be empty");
+  u.display_name = r.String("display_name", u.user_id);
+  if (r.Has("face")) {
+    const auto f = r.Child("face");
+    f.RejectUnknownKeys({"seed", "skin", "hair", "hair_color", "glasses"});
+    u.face.seed = uint64_t(f.Integer("seed", 0));
+    u.face.skin = ReadRgb(f, "skin", u.face.skin);
+    u.face.hair = f.String("hair", u.face.hair);
+    if (u.face.hair != "short" && u.face.hair != "long" && u.face.hair != "bald") f.Fail("hair", "must be short, long or bald");
+    u.face.hair_color = ReadRgb(f, "hair_color", u.face.hair_color);
+    u.face.glasses = f.Bool("glasses", false);
+  }
+  u.arrange_jitter_m = r.Number("arrange_jitter_m", u.arrange_jitter_m);
+  if (u.arrange_jitter_m < 0 || u.arrange_jitter_m > 0.1) r.Fail("arrange_jitter_m", "must lie in [0, 0.1] metres");
+  const auto rules = r.Child("rules");
+  if (!rules.value().is_array() || rules.value().empty()) r.Fail("rules", "must be a non-empty array of {\"when\": {...}, \"region\": \"A\"..\"I\"}");
+  for (size_t i = 0; i < rules.value().size(); ++i) {
+    const auto rule = rules.Element(i);
+    rule.RejectUnknownKeys({"when", "region"});
+    PlacementRule pr;
+    const std::string region = rule.String("region");
+    if (region.size() != 1 || region[0] < 'A' || region[0] > 'I') rule.Fail("region", "must be one desk region letter A-I");
+    pr.region = region[0];
+    const auto when = rule.Child("when");
+    if (!when.value().is_object()) rule.Fail("when", "must be an object of attribute -> value");
+    for (const auto& [k, v] : when.value().items()) {
+      if (std::find(kRuleAttributes.begin(), kRuleAttributes.end(), k) == kRuleAttributes.end()) {
+        when.Fail(k, "unknown attribute (valid: " + JoinNames(kRuleAttributes) + ")");
+      }
+      if (!v.is_string()) when.Fail(k, "must be a string");
+      pr.when[k] = v.get<std::string>();
+    }
+    u.rules.push_back(std::move(pr));
+  }
+  if (!u.rules.back().when.empty()) {
+    r.Fail("rules", "the last rule must match anything ({\"when\": {}, ...}) so that every object has a preferred region");
+  }
+  return u;
+}
+
+char UserProfile::PreferredRegion(const sim::ObjectInfo& object) const {
+  for (const auto& rule : rules) {
+    bool match = true;
+    for (const auto& [k, v] : rule.when) match = match && AttributeOf(object, k) == v;
+    if (match) return rule.region;
+  }
+  return rules.back().region;
+}
+
+std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir) {
+  std::map<std::string, UserProfile> users;
+  for (const auto& f : JsonFilesIn(file_or_dir, "user profile")) {
+    UserProfile u = UserProfile::FromJsonFile(f);
+    if (users.count(u.user_id)) throw InputError(f.string(), "user_id", "'" + u.user_id + "' is also defined in " + users.at(u.user_id).source);
+    users.emplace(u.user_id, std::move(u));
+  }
+  return users;
+}
+
+EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, const std::map<std::string, UserProfile>& users,
+                                          const sim::ObjectLibrary& library) {
+  const auto json = ReadJsonFile(path);
+  const std::string file = path.string();
+  JsonReader r(json, file);
+  if (!json.is_object()) r.Fail("", "an episode script must be a JSON object");
+  r.RejectUnknownKeys({"_doc", "name", "scene", "lighting", "seed", "objects", "steps"});
+  EpisodeScript e;
+  e.source = file;
+  e.name = r.String("name");
+  e.scene = r.String("scene", e.scene);
+  e.lighting = r.String("lighting", e.lighting);
+  e.seed = uint64_t(r.Integer("seed", 0));
+  const auto manifest = sim::SceneManifest::Resolve(e.scene);
+  if (!manifest.lighting_presets.count(e.lighting)) {
+    r.Fail("lighting", "unknown preset '" + e.lighting + "' (valid: " + JoinNames(KeysOf(manifest.lighting_presets)) + ")");
+  }
+  auto check_object = [&](const JsonReader& where, const std::string& key, const std::string& name) {
+    if (!library.Find(name)) {
+      const auto close = library.ClosestNames(name, 3);
+      where.Fail(key, "unknown object '" + name + "' (closest: " + JoinNames(close) + "; see hitf objects)");
+    }
+  };
+  const auto objects = r.Child("objects");
+  if (!objects.value().is_array() || objects.value().empty()) r.Fail("objects", "must be a non-empty array of object names");
+  std::set<std::string> on_desk;
+  for (size_t i = 0; i < objects.value().size(); ++i) {
+    const std::string key = "objects[" + std::to_string(i) + "]";
+    if (!objects.value()[i].is_string()) r.Fail(key, "must be an object name");
+    const std::string name = objects.value()[i].get<std::string>();
+    check_object(r, key, name);
+    if (!on_desk.insert(name).second) r.Fail(key, "'" + name + "' is listed twice");
+    e.objects.push_back(name);
+  }
+  const auto steps = r.Child("steps");
+  if (!steps.value().is_array() || steps.value().empty()) r.Fail("steps", "must be a non-empty array of steps");
+  std::optional<std::string> seated;
+  std::set<std::string> ever = on_desk;
+  for (size_t i = 0; i < steps.value().size(); ++i) {
+    const auto s = steps.Element(i);
+    EpisodeStep step;
+    step.kind = s.String("do");
+    const std::string where = "steps[" + std::to_string(i) + "]";
+    auto fail = [&](const std::string& reason) -> void { throw InputError(file, where, reason); };
+    if (std::find(kStepKinds.begin(), kStepKinds.end(), step.kind) == kStepKinds.end()) {
+      fail("unknown step '" + step.kind + "' (valid: " + JoinNames(kStepKinds) + ")");
+    }
+    if (step.kind == "arrive") {
+      s.RejectUnknownKeys({"do", "user"});
+      step.user = s.String("user");
+      if (!users.count(step.user)) fail("unknown user '" + step.user + "' (valid: " + JoinNames(KeysOf(users)) + ")");
+      if (seated) fail("'" + step.user + "' arrives while '" + *seated + "' is still seated (add a leave step)");
+      seated = step.user;
+    } else if (step.kind == "leave") {
+      s.RejectUnknownKeys({"do"});
+      if (!seated) fail("nobody is seated to leave");
+      seated.reset();
+    } else if (step.kind == "arrange" || step.kind == "tidy") {
+      s.RejectUnknownKeys({"do"});
+      if (!seated) fail("'" + step.kind + "' needs a seated user (add an arrive step before it)");
+    } else if (step.kind == "scatter") {
+      s.RejectUnknownKeys({"do", "fraction"});
+      step.fraction = s.Number("fraction");
+      if (step.fraction <= 0 || step.fraction > 1) fail("fraction must lie in (0, 1]");
+    } else if (step.kind == "add" || step.kind == "remove") {
+      s.RejectUnknownKeys({"do", "object"});
+      step.object = s.String("object");
+      check_object(s, "object", step.object);
+      if (step.kind == "add") {
+        if (on_desk.count(step.object)) fail("'" + step.object + "' is already on the desk");
+        if (ever.count(step.object) && !on_desk.count(step.object)) {
+          // re-adding a removed object is fine
+        }
+        on_desk.insert(step.object);
+        ever.insert(step.object);
+      } else {
+        if (!on_desk.erase(step.object)) fail("'" + step.object + "' is not on the desk (on it: " + JoinNames({on_desk.begin(), on_desk.end()}) + ")");
+      }
+    } else if (step.kind == "wait") {
+      s.RejectUnknownKeys({"do", "seconds"});
+      step.seconds = s.Number("seconds");
+      if (step.seconds <= 0 || step.seconds > 600) fail("seconds must lie in (0, 600]");
+    } else if (step.kind == "lighting") {
+      s.RejectUnknownKeys({"do", "preset"});
+      step.preset = s.String("preset");
+      if (!manifest.lighting_presets.count(step.preset)) {
+        fail("unknown lighting preset '" + step.preset + "' (valid: " + JoinNames(KeysOf(manifest.lighting_presets)) + ")");
+      }
+    }
+    e.steps.push_back(std::move(step));
+  }
+  return e;
+}
+
+std::vector<std::string> EpisodeScript::AllObjects() const {
+  std::vector<std::string> all = objects;
+  for (const auto& s : steps) {
+    if (s.kind == "add" && std::find(all.begin(), all.end(), s.object) == all.end()) all.push_back(s.object);
+  }
+  return all;
+}
+
+std::vector<EpisodeScript> LoadEpisodes(const std::filesystem::path& file_or_dir, const std::map<std::string, UserProfile>& users,
+                                        const sim::ObjectLibrary& library) {
+  std::vector<EpisodeScript> out;
+  std::set<std::string> names;
+  for (const auto& f : JsonFilesIn(file_or_dir, "episode script")) {
+    out.push_back(EpisodeScript::FromJsonFile(f, users, library));
+    if (!names.insert(out.back().name).second) throw InputError(f.string(), "name", "episode name '" + out.back().name + "' is used twice");
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The rater
+
+int RegionDistance(char a, char b) {
+  const int ia = a - 'A', ib = b - 'A';
+  return std::abs(ia / 3 - ib / 3) + std::abs(ia % 3 - ib % 3);
+}
+
+Rating Rate(const UserProfile& user, const sim::ObjectInfo& object, const sim::ObjectState& rest, bool placed) {
+  Rating r;
+  r.preferred = user.PreferredRegion(object);
+  r.rest = rest.on_desk && rest.region ? *rest.region : 0;
+  if (!placed) {
+    r.reason = "not placed";
+    return r;
+  }
+  if (!rest.on_desk || !rest.region) {
+    r.reason = "left the desk";
+    return r;
+  }
+  if (!rest.upright) {
+    r.reason = "fell over";
+    return r;
+  }
+  r.distance = RegionDistance(r.rest, r.preferred);
+  r.likert = r.distance == 0 ? 5 : r.distance == 1 ? 4 : r.distance == 2 ? 2 : 1;
+  r.reason = "placed";
+  return r;
+}
+
+}  // namespace hitf::harness

@@ -1,0 +1,52 @@
+// hitf_perception: what the system sees on the desk. A Perception backend turns the desk camera
+// into detections (label, attribute tags, 3-D position, image box). Backends: oracle (ground
+// truth read through the rendered segmentation and depth frames). The pipeline sees only
+// Detection values, so a learned backend drops in without changing it.
+#pragma once
+
+#include <array>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sim/sim.h"
+
+namespace hitf::perception {
+
+/// One detected object.
+struct Detection {
+  std::string label;                          // the object's name
+  std::map<std::string, std::string> tags;    // category, color, shape, material, function
+  Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // footprint centre on the desk (world frame)
+  std::array<double, 4> bbox_px{};            // u0, v0, u1, v1 in the desk image
+  double footprint_radius_m = 0;              // how much desk the object takes (for placing things beside it)
+  int pixels = 0;                             // segmentation pixels seen
+  double confidence = 1;
+};
+
+/// What one look at the desk gave.
+struct Observation {
+  double sim_time_s = 0;
+  std::vector<Detection> detections;  // sorted by label
+  double elapsed_ms = 0;              // wall clock of rendering and detecting
+};
+
+/// A perception backend. Observe never throws for what the scene shows; one thread at a time.
+class Perception {
+ public:
+  virtual ~Perception() = default;
+  virtual std::string_view name() const = 0;
+  /// Looks at the desk through the `desk_rgbd` camera of `world` with `renderer`.
+  virtual Observation Observe(const sim::World& world, sim::Renderer& renderer) = 0;
+};
+
+/// Backend names, default first.
+std::vector<std::string> PerceptionBackendNames();
+/// Builds a backend by name; InputError naming the valid ones otherwise.
+std::unique_ptr<Perception> MakePerception(std::string_view name);
+
+}  // namespace hitf::perception

@@ -1,0 +1,331 @@
+#include "pipeline/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace hitf::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+constexpr double kTimestampBase = 1.7e9;  // β timestamps: a fixed epoch plus simulated time (deterministic)
+
+nlohmann::json SnapshotJson(const perception::Observation& obs, const sim::Desk& desk) {
+  nlohmann::json objects = nlohmann::json::array();
+  for (const auto& d : obs.detections) {
+    const auto region = desk.RegionAt(d.position_world_m.x(), d.position_world_m.y());
+    objects.push_back({{"name", d.label},
+                       {"tags", d.tags},
+                       {"position_m", {d.position_world_m.x(), d.position_world_m.y(), d.position_world_m.z()}},
+                       {"region", region ? std::string(1, *region) : ""}});
+  }
+  return {{"sim_time_s", obs.sim_time_s}, {"objects", objects}};
+}
+
+const perception::Detection* FindDetection(const perception::Observation& obs, const std::string& label) {
+  for (const auto& d : obs.detections) {
+    if (d.label == label) return &d;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::string_view SceneEventKindName(SceneEventKind kind) {
+  switch (kind) {
+    case SceneEventKind::kInitial: return "O_initial";
+    case SceneEventKind::kNew: return "O_new";
+    case SceneEventKind::kMoved: return "O_moved";
+    case SceneEventKind::kChanged: return "I_changed";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------------------------------------
+// SceneEventTracker
+
+void SceneEventTracker::StartTask(double sim_time_s) {
+  task_start_s_ = sim_time_s;
+  started_ = true;
+  initial_emitted_ = false;
+  change_pending_ = false;
+  object_memory_ = memory::ObjectMemory();
+  last_xy_.clear();
+  new_objects_.clear();
+}
+
+std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation& obs) {
+  if (!started_) StartTask(obs.sim_time_s);
+  std::vector<SceneEvent> events;
+  const double t = obs.sim_time_s;
+  SceneEvent initial{SceneEventKind::kInitial, t, {}}, fresh{SceneEventKind::kNew, t, {}}, moved{SceneEventKind::kMoved, t, {}};
+  std::set<std::string> seen;
+  for (const auto& d : obs.detections) {
+    seen.insert(d.label);
+    const Eigen::Vector2d xy = d.position_world_m.head<2>();
+    const bool is_new = object_memory_.Observe(d.label, {t, {{"x_m", xy.x()}, {"y_m", xy.y()}}});
+    if (is_new) {
+      if (!initial_emitted_ || t - task_start_s_ < timing_.new_grace_s) {
+        initial.objects.push_back(d.label);
+      } else {
+        fresh.objects.push_back(d.label);
+        new_objects_.insert(d.label);
+      }
+    } else if (auto it = last_xy_.find(d.label); it != last_xy_.end() && (it->second - xy).norm() > timing_.move_threshold_m) {
+      moved.objects.push_back(d.label);
+    } else if (it == last_xy_.end()) {
+      moved.objects.push_back(d.label);  // seen before in this task, gone for a while, back again
+    }
+    last_xy_[d.label] = xy;
+  }
+  // objects that vanished from view changed the scene too
+  bool vanished = false;
+  for (auto it = last_xy_.begin(); it != last_xy_.end();) {
+    if (!seen.count(it->first)) {
+      vanished = true;
+      it = last_xy_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (!initial_emitted_) {
+    initial_emitted_ = true;
+    events.push_back(initial);
+  }
+  if (!fresh.objects.empty()) events.push_back(fresh);
+  if (!moved.objects.empty()) events.push_back(moved);
+  if (!fresh.objects.empty() || !moved.objects.empty() || vanished) {
+    change_pending_ = true;
+    last_change_s_ = t;
+  } else if (change_pending_ && t - last_change_s_ >= timing_.stillness_s) {
+    change_pending_ = false;
+    SceneEvent changed{SceneEventKind::kChanged, t, {}};
+    for (const auto& d : obs.detections) changed.objects.push_back(d.label);
+    events.push_back(changed);
+  }
+  return events;
+}
+
+// ---------------------------------------------------------------------------------------------
+// TargetResolver
+
+bool TargetResolver::Free(const std::string& object, double radius, const Eigen::Vector2d& xy,
+                          const std::vector<perception::Detection>& scene) const {
+  if (!desk_.Contains(xy.x(), xy.y(), radius + edge_margin_m_)) return false;
+  for (const auto& d : scene) {
+    if (d.label == object) continue;
+    if ((d.position_world_m.head<2>() - xy).norm() < d.footprint_radius_m + radius + clearance_m_) return false;
+  }
+  return true;
+}
+
+Target TargetResolver::NextTo(const std::string& object, const std::string& anchor, const std::vector<perception::Detection>& scene) const {
+  Target t;
+  const perception::Detection *self = nullptr, *other = nullptr;
+  for (const auto& d : scene) {
+    if (d.label == object) self = &d;
+    if (d.label == anchor) other = &d;
+  }
+  if (!other) {
+    t.reason = "the anchor " + anchor + " is not on the desk";
+    return t;
+  }
+  const double radius = self ? self->footprint_radius_m : 0.05;
+  const Eigen::Vector2d a = other->position_world_m.head<2>();
+  const auto anchor_region = desk_.RegionAt(a.x(), a.y());
+  // rings of candidate spots around the anchor: the lateral offset from both widths, then farther
+  std::vector<Eigen::Vector2d> in_region, elsewhere;
+  for (int ring = 0; ring < 4; ++ring) {
+    const double distance = other->footprint_radius_m + radius + clearance_m_ + 0.005 + 0.03 * ring;
+    for (int k = 0; k < 8; ++k) {
+      const double angle = M_PI * (k % 2 == 0 ? k / 2 : 4 + k / 2) / 4.0;  // sides first (0, 90, 180, 270), then diagonals
+      const Eigen::Vector2d p = a + distance * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+      if (!Free(object, radius, p, scene)) continue;
+      (desk_.RegionAt(p.x(), p.y()) == anchor_region ? in_region : elsewhere).push_back(p);
+    }
+    if (!in_region.empty()) break;
+  }
+  const auto& pick = !in_region.empty() ? in_region : elsewhere;
+  if (pick.empty()) {
+    t.reason = "no free spot beside " + anchor;
+    return t;
+  }
+  t.found = true;
+  t.xy_m = pick.front();
+  t.region = desk_.RegionAt(t.xy_m.x(), t.xy_m.y()).value_or(0);
+  return t;
+}
+
+Target TargetResolver::InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene) const {
+  Target t;
+  const sim::DeskRegion* cell = desk_.Region(region);
+  if (!cell) {
+    t.reason = std::string("no desk region '") + region + "'";
+    return t;
+  }
+  double radius = 0.05;
+  for (const auto& d : scene) {
+    if (d.label == object) radius = d.footprint_radius_m;
+  }
+  const Eigen::Vector2d c = desk_.LetterToCoord().at(region).head<2>();
+  // a spiral of 1.5 cm steps from letter_to_coord, kept inside the cell
+  for (int ring = 0; ring < 12; ++ring) {
+    const int n = ring == 0 ? 1 : 8 * ring;
+    for (int k = 0; k < n; ++k) {
+      const double angle = 2 * M_PI * k / n;
+      const Eigen::Vector2d p = c + 0.015 * ring * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+      if (p.x() < cell->min_xy_m.x() || p.y() < cell->min_xy_m.y() || p.x() > cell->max_xy_m.x() || p.y() > cell->max_xy_m.y()) continue;
+      if (!Free(object, radius, p, scene)) continue;
+      t.found = true;
+      t.xy_m = p;
+      t.region = region;
+      return t;
+    }
+  }
+  t.reason = std::string("region ") + region + " has no free spot";
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------
+// DecisionPipeline
+
+DecisionPipeline::DecisionPipeline(PipelineOptions options, reasoning::Reasoner& reasoner, memory::Store* store, const sim::Desk& desk)
+    : options_(std::move(options)), reasoner_(reasoner), store_(store), desk_(desk), resolver_(desk), tracker_(options_.timing) {
+  if (options_.config == reasoning::AblationConfig::kS3 && !store_) throw InputError("pipeline", "store", "S3 needs a per-user store");
+  if (options_.config != reasoning::AblationConfig::kS3) store_ = nullptr;  // S1 and S2 have no β
+  if (store_) policy_.emplace(*store_);
+}
+
+void DecisionPipeline::StartTask(double sim_time_s) {
+  alpha_.ResetTask();
+  tracker_.StartTask(sim_time_s);
+}
+
+void DecisionPipeline::SwitchUser(const std::optional<std::string>& user) {
+  if (user == user_) return;
+  user_ = user;
+  alpha_.ResetTask();  // the cache is flushed when the user changes
+  if (user) alpha_.Set(memory::keys::kActiveUser, *user);
+  else alpha_.Erase(memory::keys::kActiveUser);
+}
+
+std::vector<SceneEvent> DecisionPipeline::Observe(const perception::Observation& obs, const std::optional<std::string>& active_user) {
+  SwitchUser(active_user);
+  auto events = tracker_.Update(obs);
+  for (const auto& e : events) {
+    alpha_.Set(memory::keys::kSceneEvent, {{"kind", SceneEventKindName(e.kind)}, {"sim_time_s", e.sim_time_s}, {"objects", e.objects}});
+    if (e.kind == SceneEventKind::kInitial) alpha_.Set(memory::keys::kSceneInitial, SnapshotJson(obs, desk_));
+    if (e.kind != SceneEventKind::kChanged || !store_ || !user_) continue;
+    store_->EnsureUser(*user_, *user_);
+    memory::Record r;
+    r.user_id = *user_;
+    r.timestamp_unix_s = kTimestampBase + obs.sim_time_s;
+    r.action_type = memory::ActionType::kSceneSnapshot;
+    r.episode = options_.episode;
+    for (const auto& d : obs.detections) {
+      memory::Item it;
+      it.object_name = d.label;
+      it.tags = d.tags;
+      it.x_m = d.position_world_m.x();
+      it.y_m = d.position_world_m.y();
+      it.z_m = d.position_world_m.z();
+      it.region = desk_.RegionAt(it.x_m, it.y_m).value_or(0);
+      it.bbox_px = d.bbox_px;
+      r.items.push_back(std::move(it));
+    }
+    if (store_->AddRecord(r)) ++snapshots_committed_;
+  }
+  return events;
+}
+
+std::vector<std::string> DecisionPipeline::TidySet(const perception::Observation& obs) const {
+  std::vector<std::string> fresh, known;
+  for (const auto& d : obs.detections) {
+    if (!desk_.RegionAt(d.position_world_m.x(), d.position_world_m.y())) continue;
+    (tracker_.new_objects().count(d.label) ? fresh : known).push_back(d.label);
+  }
+  fresh.insert(fresh.end(), known.begin(), known.end());
+  return fresh;
+}
+
+Decision DecisionPipeline::Decide(const std::string& object, const perception::Observation& obs, const std::optional<std::string>& user) {
+  SwitchUser(user);
+  Decision d;
+  d.object = object;
+  d.user = user.value_or("");
+  d.perception_ms = obs.elapsed_ms;
+  alpha_.Set(memory::keys::kRecommend, 1);
+  const perception::Detection* self = FindDetection(obs, object);
+  if (!self) {
+    d.failure = "not seen on the desk";
+    return d;
+  }
+  const auto current_region = desk_.RegionAt(self->position_world_m.x(), self->position_world_m.y());
+  d.is_new = tracker_.new_objects().count(object) > 0;
+
+  // S3, a known object: the history map, no reasoner
+  if (store_ && user_ && !d.is_new) {
+    const auto t0 = Clock::now();
+    const auto region = policy_->TargetRegion(*user_, object);
+    d.memory_ms = MsSince(t0);
+    if (region) {
+      d.source = "history";
+      d.decided_region = *region;
+    }
+  }
+  if (!d.decided_region) {
+    d.source = "reasoner";
+    reasoning::PlacementQuery q;
+    q.user_id = d.user;
+    for (const auto& other : obs.detections) {
+      if (other.label == object) continue;
+      const auto r = desk_.RegionAt(other.position_world_m.x(), other.position_world_m.y());
+      if (r) q.current_objects.push_back({other.label, other.tags, std::string(1, *r)});
+    }
+    q.new_object = {object, self->tags, ""};
+    for (const auto& [letter, _] : desk_.LetterToCoord()) q.candidates.push_back(std::string(1, letter));
+    if (store_ && user_) {
+      const auto t0 = Clock::now();
+      const auto summary = store_->Summarize(*user_);
+      for (const auto& o : summary.objects) {
+        if (o.modal_region) q.history.push_back({o.object_name, o.tags, std::string(1, o.modal_region)});
+      }
+      q.history_summary = summary.text;
+      d.memory_ms += MsSince(t0);
+    }
+    auto decision = reasoner_.Decide(q, options_.config);
+    d.reasoning_ms = decision.latency_ms;
+    if (decision.ok()) d.decided_region = decision.location[0];
+    else d.failure = "reasoner: " + decision.error;
+    alpha_.Set(memory::keys::kPlacementPrompt, decision.prompt.empty() ? decision.answer_text : decision.prompt);
+    d.reasoning = std::move(decision);
+  }
+  if (!d.decided_region) return d;
+
+  if (current_region && *current_region == d.decided_region) {
+    d.already_in_place = true;
+    d.target = {true, self->position_world_m.head<2>(), d.decided_region, ""};
+  } else {
+    if (d.reasoning && !d.reasoning->next_to.empty()) d.target = resolver_.NextTo(object, d.reasoning->next_to, obs.detections);
+    if (!d.target.found || d.target.region != d.decided_region) {
+      const Target in_region = resolver_.InRegion(object, d.decided_region, obs.detections);
+      if (in_region.found || !d.target.found) d.target = in_region;
+    }
+    if (!d.target.found) d.failure = d.target.reason;
+  }
+  alpha_.Set(memory::keys::kRecommendedPosition, {{"object", object},
+                                                  {"region", std::string(1, d.decided_region)},
+                                                  {"xy_m", {d.target.xy_m.x(), d.target.xy_m.y()}},
+                                                  {"source", d.source}});
+  alpha_.Set(memory::keys::kRecommendedPositionFlag, 1);
+  return d;
+}
+
+void DecisionPipeline::FinishTrigger() {
+  alpha_.Set(memory::keys::kRecommend, 0);
+  alpha_.Set(memory::keys::kRecommendedPositionFlag, 0);
+}
+
+}  // namespace hitf::pipeline

@@ -1,0 +1,155 @@
+// hitf_pipeline: the paper's decision rule wired together. Scene events from perception in
+// simulated time (O_initial, O_new after the grace, O_moved, I_changed after stillness), the
+// exchange cache α, the per-user store β, the history map, the reasoner, and the resolution of
+// "place next to X" or a region into a free spot on the desk.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "memory/memory.h"
+#include "perception/perception.h"
+#include "reasoning/reasoning.h"
+#include "sim/sim.h"
+
+namespace hitf::pipeline {
+
+// ---------------------------------------------------------------------------------------------
+// Scene events
+
+enum class SceneEventKind { kInitial, kNew, kMoved, kChanged };
+std::string_view SceneEventKindName(SceneEventKind kind);
+
+/// An event in simulated time with the objects it concerns (for kChanged: every object seen).
+struct SceneEvent {
+  SceneEventKind kind = SceneEventKind::kInitial;
+  double sim_time_s = 0;
+  std::vector<std::string> objects;
+};
+
+/// The event windows of the paper.
+struct EventTiming {
+  double new_grace_s = 5.0;       // an object first seen this long after the task start is O_new
+  double stillness_s = 3.0;       // I_changed once nothing moved for this long after a change
+  double move_threshold_m = 0.02; // a displacement above this is O_moved
+};
+
+/// Turns observations into scene events. A label is new once per task (object_memory's is_new);
+/// labels first seen inside the grace window join the initial scene.
+class SceneEventTracker {
+ public:
+  explicit SceneEventTracker(EventTiming timing = {}) : timing_(timing) {}
+  /// A new task starts at `sim_time_s`: the per-task object memory is cleared.
+  void StartTask(double sim_time_s);
+  /// Processes one observation; returns the events it caused, in order.
+  std::vector<SceneEvent> Update(const perception::Observation& observation);
+  /// Labels that were O_new in this task.
+  const std::set<std::string>& new_objects() const { return new_objects_; }
+  const EventTiming& timing() const { return timing_; }
+
+ private:
+  EventTiming timing_;
+  double task_start_s_ = 0;
+  bool started_ = false, initial_emitted_ = false, change_pending_ = false;
+  double last_change_s_ = 0;
+  memory::ObjectMemory object_memory_;
+  std::map<std::string, Eigen::Vector2d> last_xy_;
+  std::set<std::string> new_objects_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Targets
+
+/// Where a decided object should go.
+struct Target {
+  bool found = false;
+  Eigen::Vector2d xy_m = Eigen::Vector2d::Zero();
+  char region = 0;
+  std::string reason;  // when !found: why no free spot exists
+};
+
+/// Finds free spots on the desk among the perceived objects.
+class TargetResolver {
+ public:
+  TargetResolver(const sim::Desk& desk, double clearance_m = 0.01, double edge_margin_m = 0.02)
+      : desk_(desk), clearance_m_(clearance_m), edge_margin_m_(edge_margin_m) {}
+  /// A free spot for `object` beside `anchor`: the sides of the anchor at a lateral offset of the
+  /// two footprints plus clearance, the anchor's own region first, then farther rings.
+  Target NextTo(const std::string& object, const std::string& anchor, const std::vector<perception::Detection>& scene) const;
+  /// A free spot in a region (letter_to_coord first, then a spiral inside the region's cell).
+  Target InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene) const;
+
+ private:
+  bool Free(const std::string& object, double radius, const Eigen::Vector2d& xy, const std::vector<perception::Detection>& scene) const;
+  const sim::Desk& desk_;
+  double clearance_m_, edge_margin_m_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// The decision rule
+
+/// One decision for one object at a tidy trigger.
+struct Decision {
+  std::string object, user;
+  bool is_new = false;                   // an O_new of this task
+  std::string source;                    // "history" (argmax freq) or "reasoner"
+  std::optional<reasoning::PlacementDecision> reasoning;  // when the reasoner decided
+  char decided_region = 0;               // the region the decision points to
+  Target target;
+  bool already_in_place = false;         // the object already sits where the decision points
+  std::string failure;                   // no decision or no free target
+  double perception_ms = 0, memory_ms = 0, reasoning_ms = 0;
+  double latency_ms() const { return perception_ms + memory_ms + reasoning_ms; }
+};
+
+struct PipelineOptions {
+  reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
+  EventTiming timing;
+  std::string episode;  // recorded with β snapshots
+};
+
+/// The decision pipeline of one episode run. S3 keeps a β store (history map and summary); S1
+/// and S2 run without one. Not thread-safe.
+class DecisionPipeline {
+ public:
+  /// `store` must outlive the pipeline; pass nullptr for S1/S2 (InputError if S3 has none).
+  DecisionPipeline(PipelineOptions options, reasoning::Reasoner& reasoner, memory::Store* store, const sim::Desk& desk);
+
+  memory::ExchangeCache& alpha() { return alpha_; }
+  const SceneEventTracker& tracker() const { return tracker_; }
+
+  /// A task starts (a user sat down): α's task namespace is reset and the tracker restarts.
+  void StartTask(double sim_time_s);
+  /// One observation with the user identity believes is present. A change of user flushes α's
+  /// task namespace and the history map; I_changed commits a snapshot to β for that user (S3).
+  std::vector<SceneEvent> Observe(const perception::Observation& observation, const std::optional<std::string>& active_user);
+  /// The objects a tidy trigger decides, in order: every object on the desk, new ones first.
+  std::vector<std::string> TidySet(const perception::Observation& observation) const;
+  /// The decision rule for one object: O_new -> reasoner (with the history summary in S3);
+  /// otherwise the history map in S3 (the reasoner if the object has no history); in S1/S2 the
+  /// reasoner with the current scene. Writes α's recommendation keys.
+  Decision Decide(const std::string& object, const perception::Observation& observation, const std::optional<std::string>& user);
+  /// Marks the end of a trigger (α's flags back to 0).
+  void FinishTrigger();
+  int snapshots_committed() const { return snapshots_committed_; }
+
+ private:
+  void SwitchUser(const std::optional<std::string>& user);
+  PipelineOptions options_;
+  reasoning::Reasoner& reasoner_;
+  memory::Store* store_;
+  std::optional<memory::HistoryPolicy> policy_;
+  const sim::Desk& desk_;
+  TargetResolver resolver_;
+  memory::ExchangeCache alpha_;
+  SceneEventTracker tracker_;
+  std::optional<std::string> user_;
+  int snapshots_committed_ = 0;
+};
+
+}  // namespace hitf::pipeline
