@@ -40,3 +40,11 @@ hitf_test(hitf_app_tests app/cli_test.cc)
 target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory SQLite::SQLite3)
 target_compile_definitions(hitf_app_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_app_tests hitf)
+
+hitf_test(hitf_pipeline_tests pipeline/pipeline_test.cc)
+target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory)
+
+hitf_test(hitf_harness_tests harness/harness_test.cc)
+target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim)
+target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
+add_dependencies(hitf_harness_tests hitf)

@@ -209,6 +209,7 @@ void DecisionPipeline::SwitchUser(const std::optional<std::string>& user) {
   alpha_.ResetTask();  // the cache is flushed when the user changes
   if (user) alpha_.Set(memory::keys::kActiveUser, *user);
   else alpha_.Erase(memory::keys::kActiveUser);
+  if (user && store_) store_->EnsureUser(*user, *user);  // a confirmed user has a (possibly empty) history
 }
 
 std::vector<SceneEvent> DecisionPipeline::Observe(const perception::Observation& obs, const std::optional<std::string>& active_user) {

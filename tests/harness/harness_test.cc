@@ -1,0 +1,252 @@
+// The harness: the rater, user and episode files (the shipped ones and bad ones), a determinism
+// check of a small episode, and a --quick ablation end to end through the CLI.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "harness/harness.h"
+
+namespace hitf::harness {
+namespace {
+
+std::filesystem::path TempDir() {
+  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+  auto dir = std::filesystem::temp_directory_path() / ("hitf_harness_" + std::string(info->name()) + "_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+UserProfile Grace() { return UserProfile::FromJsonFile(DataRoot() / "scenes" / "users" / "grace.json"); }
+
+TEST(Rater, MapsGridDistanceToLikert) {
+  EXPECT_EQ(RegionDistance('A', 'A'), 0);
+  EXPECT_EQ(RegionDistance('A', 'B'), 1);
+  EXPECT_EQ(RegionDistance('A', 'E'), 2);
+  EXPECT_EQ(RegionDistance('A', 'F'), 3);
+  EXPECT_EQ(RegionDistance('A', 'I'), 4);
+  EXPECT_EQ(RegionDistance('G', 'C'), 4);
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  const auto grace = Grace();
+  const auto& pen = library.Get("pen_blue_plastic");  // grace: pens at A
+  auto at = [](char region) {
+    sim::ObjectState s;
+    s.on_desk = true;
+    s.upright = true;
+    s.region = region;
+    return s;
+  };
+  EXPECT_EQ(Rate(grace, pen, at('A'), true).likert, 5);
+  EXPECT_EQ(Rate(grace, pen, at('B'), true).likert, 4);
+  EXPECT_EQ(Rate(grace, pen, at('E'), true).likert, 2);
+  EXPECT_EQ(Rate(grace, pen, at('F'), true).likert, 1);
+  EXPECT_EQ(Rate(grace, pen, at('I'), true).likert, 1);
+  EXPECT_EQ(Rate(grace, pen, at('A'), false).likert, 1);  // not placed
+  auto fallen = at('A');
+  fallen.upright = false;
+  EXPECT_EQ(Rate(grace, pen, fallen, true).likert, 1);
+  sim::ObjectState off;
+  EXPECT_EQ(Rate(grace, pen, off, true).likert, 1);
+  EXPECT_EQ(Rate(grace, pen, off, true).reason, "left the desk");
+  // the rules' order matters: a metal pen is a pen first, a red metal lipstick is metal first
+  EXPECT_EQ(grace.PreferredRegion(library.Get("pen_black_metal")), 'A');
+  EXPECT_EQ(grace.PreferredRegion(library.Get("lipstick_red_metal")), 'C');
+  EXPECT_EQ(grace.PreferredRegion(library.Get("book_red_paper")), 'G');
+  EXPECT_EQ(grace.PreferredRegion(library.Get("mug_green_ceramic")), 'E');
+}
+
+TEST(Rater, UniformlyRandomPlacementScoresAbout54Percent) {
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  UserProfile u = Grace();
+  double sum = 0;
+  int n = 0;
+  for (char preferred = 'A'; preferred <= 'I'; ++preferred) {
+    u.rules = {{{}, preferred}};
+    for (char rest = 'A'; rest <= 'I'; ++rest) {
+      sim::ObjectState s;
+      s.on_desk = s.upright = true;
+      s.region = rest;
+      sum += Rate(u, library.Get("cup_white_ceramic"), s, true).likert;
+      ++n;
+    }
+  }
+  EXPECT_NEAR(100 * sum / n / 5, 53.6, 0.1);
+}
+
+TEST(Users, TheShippedSetLoadsWithDifferentLogics) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users");
+  EXPECT_GE(users.size(), 6u);
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  // every two users disagree on where some library object goes
+  for (const auto& [a, ua] : users) {
+    for (const auto& [b, ub] : users) {
+      if (a >= b) continue;
+      int differ = 0;
+      for (const auto& o : library.objects()) differ += ua.PreferredRegion(o) != ub.PreferredRegion(o);
+      EXPECT_GT(differ, 5) << a << " vs " << b;
+    }
+  }
+}
+
+TEST(Users, BadProfilesNameTheFileAndField) {
+  const auto dir = TempDir();
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  auto f = write("a.json", R"({"user_id": "x", "rules": [{"when": {"colour": "red"}, "region": "A"}, {"when": {}, "region": "E"}]})");
+  EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("rules[0].when.colour: unknown attribute (valid: category, color"),
+            std::string::npos)
+      << ErrorOf([&] { UserProfile::FromJsonFile(f); });
+  f = write("b.json", R"({"user_id": "x", "rules": [{"when": {}, "region": "J"}]})");
+  EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("rules[0].region"), std::string::npos);
+  f = write("c.json", R"({"user_id": "x", "rules": [{"when": {"color": "red"}, "region": "A"}]})");
+  EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("last rule must match anything"), std::string::npos);
+  f = write("d.json", R"({"user_id": "x", "rulez": []})");
+  EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("rulez"), std::string::npos);
+  f = write("e.json", R"({"user_id": "x", "rules": [{"when": {}, "region": "E"}],)");
+  EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("e.json"), std::string::npos);
+}
+
+TEST(Episodes, TheShippedSetLoadsAndBadScriptsNameTheStep) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  const auto episodes = LoadEpisodes(DataRoot() / "scenes" / "episodes", users, library);
+  EXPECT_GE(episodes.size(), 20u);
+  int multi_user = 0, dim = 0, with_new = 0;
+  for (const auto& e : episodes) {
+    std::set<std::string> who;
+    bool has_dim = false, has_add = false;
+    for (const auto& s : e.steps) {
+      if (s.kind == "arrive") who.insert(s.user);
+      has_dim |= s.kind == "lighting" && s.preset == "dim";
+      has_add |= s.kind == "add";
+    }
+    multi_user += who.size() > 1;
+    dim += has_dim || e.lighting == "dim";
+    with_new += has_add;
+  }
+  EXPECT_GE(multi_user, 4);
+  EXPECT_GE(dim, 4);
+  EXPECT_GE(with_new, 20);
+
+  const auto dir = TempDir();
+  auto error_of = [&](const std::string& steps, const std::string& objects = R"(["cup_white_ceramic"])") {
+    std::ofstream(dir / "e.json") << R"({"name": "e", "objects": )" << objects << R"(, "steps": )" << steps << "}";
+    return ErrorOf([&] { EpisodeScript::FromJsonFile(dir / "e.json", users, library); });
+  };
+  EXPECT_NE(error_of(R"([{"do": "arrive", "user": "alice"}, {"do": "dance"}])").find("steps[1]: unknown step 'dance' (valid: arrive"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"([{"do": "arrive", "user": "zed"}])").find("steps[0]: unknown user 'zed' (valid: alice"), std::string::npos);
+  EXPECT_NE(error_of(R"([{"do": "tidy"}])").find("steps[0]: 'tidy' needs a seated user"), std::string::npos);
+  EXPECT_NE(error_of(R"([{"do": "add", "object": "cup_white_ceramic"}])").find("already on the desk"), std::string::npos);
+  EXPECT_NE(error_of(R"([{"do": "add", "object": "cup_purple_glass"}])").find("unknown object 'cup_purple_glass' (closest: "),
+            std::string::npos);
+  EXPECT_NE(error_of(R"([{"do": "tidy"}])", R"(["cup_white_ceramic", "cup_white_ceramic"])").find("objects[1]"), std::string::npos);
+  EXPECT_NE(error_of(R"([{"do": "scatter", "fraction": 2}])").find("fraction"), std::string::npos);
+}
+
+// a short episode: arrange, mess, a new object, tidy
+EpisodeScript TinyEpisode(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library) {
+  const auto dir = std::filesystem::temp_directory_path() / ("hitf_tiny_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "tiny.json") << R"({"name": "tiny", "seed": 5,
+    "objects": ["pen_blue_plastic", "watch_silver_metal", "book_red_paper", "mug_green_ceramic"],
+    "steps": [{"do": "arrive", "user": "grace"}, {"do": "arrange"}, {"do": "scatter", "fraction": 0.5},
+              {"do": "add", "object": "pen_red_plastic"}, {"do": "tidy"}, {"do": "leave"}]})";
+  return EpisodeScript::FromJsonFile(dir / "tiny.json", users, library);
+}
+
+TEST(Episode, TheSameSeedGivesTheSameDecisionsAndRatings) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  const auto episode = TinyEpisode(users, library);
+  RunOptions o;
+  o.config = reasoning::AblationConfig::kS3;
+  o.store_dir = TempDir();
+  auto run = [&] {
+    auto reasoner = reasoning::MakeReasoner({});
+    return RunEpisode(episode, users, o, *reasoner, library);
+  };
+  const auto a = run(), b = run();
+  ASSERT_FALSE(a.decisions.empty());
+  ASSERT_EQ(a.decisions.size(), b.decisions.size());
+  EXPECT_GE(a.snapshots_committed, 1);
+  bool saw_new = false;
+  for (size_t i = 0; i < a.decisions.size(); ++i) {
+    auto ja = a.decisions[i].ToJson(), jb = b.decisions[i].ToJson();
+    for (const char* k : {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms"}) ja.erase(k), jb.erase(k);
+    EXPECT_EQ(ja, jb) << i;
+    saw_new |= a.decisions[i].is_new && a.decisions[i].object == "pen_red_plastic";
+  }
+  EXPECT_TRUE(saw_new);  // the added pen is an O_new and goes to the reasoner
+  EXPECT_EQ(a.events, b.events);
+  // another run seed changes the mess
+  o.seed = 1;
+  auto reasoner = reasoning::MakeReasoner({});
+  const auto c = RunEpisode(episode, users, o, *reasoner, library);
+  EXPECT_NE(c.events, a.events);
+}
+
+int RunCommand(const std::string& cmd, std::string& output) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::array<char, 4096> buf;
+  while (size_t n = fread(buf.data(), 1, buf.size(), p)) output.append(buf.data(), n);
+  const int status = pclose(p);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(Ablation, QuickRunWritesTheResultsFolder) {
+  const auto out = TempDir() / "results";
+  std::string output;
+  ASSERT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --out " + out.string(), output), 0) << output;
+  EXPECT_NE(output.find("| S1 |"), std::string::npos) << output;
+  EXPECT_NE(output.find("| S3 |"), std::string::npos) << output;
+  for (const char* f : {"run.json", "decisions.csv", "decisions.jsonl", "summary.json", "summary.md"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  }
+  const auto summary = ReadJsonFile(out / "summary.json");
+  EXPECT_EQ(summary["runs"], 6);
+  for (const char* c : {"S1", "S3"}) {
+    const auto& all = summary["configs"][c]["all_decisions"];
+    EXPECT_GT(all["n"].get<int>(), 0) << c;
+    EXPECT_GE(all["satisfaction_pct"].get<double>(), 20.0) << c;  // Likert >= 1 everywhere
+    EXPECT_LE(all["satisfaction_pct"].get<double>(), 100.0) << c;
+  }
+  const auto run = ReadJsonFile(out / "run.json");
+  EXPECT_EQ(run["backends"]["reasoner"], "embedded");
+  EXPECT_TRUE(run.contains("git_revision"));
+  EXPECT_TRUE(run["config"].contains("configs"));
+  std::ifstream jsonl(out / "decisions.jsonl");
+  std::string line;
+  int rows = 0;
+  while (std::getline(jsonl, line)) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_TRUE(j["likert"].get<int>() >= 1 && j["likert"].get<int>() <= 5);
+    ++rows;
+  }
+  EXPECT_EQ(rows, summary["decisions"].get<int>());
+  // bad input exits 2 naming it
+  output.clear();
+  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --configs S4 --out " + out.string(), output), 2);
+  EXPECT_NE(output.find("S4"), std::string::npos) << output;
+  output.clear();
+  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --users /nonexistent --out " + out.string(), output), 2);
+  EXPECT_NE(output.find("/nonexistent"), std::string::npos) << output;
+}
+
+}  // namespace
+}  // namespace hitf::harness

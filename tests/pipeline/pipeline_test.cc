@@ -1,0 +1,216 @@
+// The decision rule without rendering: scene events from hand-made observations, the target
+// resolver, and the pipeline's use of α, β, the history map and the reasoner.
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "pipeline/pipeline.h"
+
+namespace hitf::pipeline {
+namespace {
+
+perception::Detection Det(const std::string& label, double x, double y, std::map<std::string, std::string> tags = {}) {
+  perception::Detection d;
+  d.label = label;
+  d.tags = std::move(tags);
+  d.position_world_m = {x, y, 0.75};
+  d.footprint_radius_m = 0.04;
+  return d;
+}
+
+perception::Observation Obs(double t, std::vector<perception::Detection> dets) {
+  perception::Observation o;
+  o.sim_time_s = t;
+  o.detections = std::move(dets);
+  return o;
+}
+
+std::vector<SceneEventKind> Kinds(const std::vector<SceneEvent>& events) {
+  std::vector<SceneEventKind> k;
+  for (const auto& e : events) k.push_back(e.kind);
+  return k;
+}
+
+TEST(SceneEventTracker, FollowsThePapersWindows) {
+  SceneEventTracker t;
+  t.StartTask(0);
+  auto e = t.Update(Obs(0, {Det("a", 0, 0), Det("b", 0.2, 0)}));
+  ASSERT_EQ(Kinds(e), std::vector<SceneEventKind>{SceneEventKind::kInitial});
+  EXPECT_EQ(e[0].objects, (std::vector<std::string>{"a", "b"}));
+  // inside the 5 s grace a first sighting joins the initial scene
+  e = t.Update(Obs(2, {Det("a", 0, 0), Det("b", 0.2, 0), Det("c", -0.2, 0)}));
+  EXPECT_TRUE(Kinds(e) == std::vector<SceneEventKind>{} || Kinds(e) == std::vector<SceneEventKind>{SceneEventKind::kInitial}) << e.size();
+  EXPECT_TRUE(t.new_objects().empty());
+  // after it, a first sighting is O_new
+  e = t.Update(Obs(6, {Det("a", 0, 0), Det("b", 0.2, 0), Det("c", -0.2, 0), Det("d", 0, 0.2)}));
+  ASSERT_EQ(Kinds(e), std::vector<SceneEventKind>{SceneEventKind::kNew});
+  EXPECT_EQ(e[0].objects, std::vector<std::string>{"d"});
+  // a 1 cm jitter is no move; 5 cm is
+  e = t.Update(Obs(6.5, {Det("a", 0.01, 0), Det("b", 0.2, 0), Det("c", -0.2, 0), Det("d", 0, 0.2)}));
+  EXPECT_TRUE(e.empty());
+  e = t.Update(Obs(7, {Det("a", 0.06, 0), Det("b", 0.2, 0), Det("c", -0.2, 0), Det("d", 0, 0.2)}));
+  ASSERT_EQ(Kinds(e), std::vector<SceneEventKind>{SceneEventKind::kMoved});
+  EXPECT_EQ(e[0].objects, std::vector<std::string>{"a"});
+  // I_changed only after 3 s of stillness
+  const auto still = std::vector<perception::Detection>{Det("a", 0.06, 0), Det("b", 0.2, 0), Det("c", -0.2, 0), Det("d", 0, 0.2)};
+  EXPECT_TRUE(t.Update(Obs(8, still)).empty());
+  EXPECT_TRUE(t.Update(Obs(9.5, still)).empty());
+  e = t.Update(Obs(10, still));
+  ASSERT_EQ(Kinds(e), std::vector<SceneEventKind>{SceneEventKind::kChanged});
+  EXPECT_EQ(e[0].objects.size(), 4u);
+  EXPECT_TRUE(t.Update(Obs(14, still)).empty());  // once per change
+  // a label is new once per task: gone and back is a move, not O_new
+  t.Update(Obs(15, {Det("a", 0.06, 0), Det("b", 0.2, 0), Det("c", -0.2, 0)}));
+  e = t.Update(Obs(16, still));
+  EXPECT_EQ(Kinds(e), std::vector<SceneEventKind>{SceneEventKind::kMoved});
+  // a new task forgets
+  t.StartTask(20);
+  e = t.Update(Obs(20, still));
+  EXPECT_EQ(Kinds(e), std::vector<SceneEventKind>{SceneEventKind::kInitial});
+  EXPECT_TRUE(t.new_objects().empty());
+}
+
+sim::Desk TestDesk() { return sim::SceneManifest::Resolve("desk_default").desk; }
+
+TEST(TargetResolver, FindsFreeSpotsBesideAnchorsAndInRegions) {
+  const sim::Desk desk = TestDesk();
+  TargetResolver r(desk);
+  const Eigen::Vector2d e = desk.LetterToCoord().at('E').head<2>();
+  std::vector<perception::Detection> scene = {Det("anchor", e.x(), e.y()), Det("obj", -0.45, -0.3)};
+  auto t = r.NextTo("obj", "anchor", scene);
+  ASSERT_TRUE(t.found) << t.reason;
+  EXPECT_EQ(t.region, 'E');
+  EXPECT_NEAR((t.xy_m - e).norm(), 0.04 + 0.04 + 0.01 + 0.005, 1e-9);  // the lateral offset of both widths
+  // block the first side: it takes another
+  scene.push_back(Det("block", t.xy_m.x(), t.xy_m.y()));
+  auto t2 = r.NextTo("obj", "anchor", scene);
+  ASSERT_TRUE(t2.found);
+  EXPECT_GT((t2.xy_m - t.xy_m).norm(), 0.05);
+  EXPECT_FALSE(r.NextTo("obj", "missing", scene).found);
+  // a region: letter_to_coord when free, inside the cell otherwise
+  auto in = r.InRegion("obj", 'A', scene);
+  ASSERT_TRUE(in.found);
+  EXPECT_EQ(desk.RegionAt(in.xy_m.x(), in.xy_m.y()), 'A');
+  auto in_e = r.InRegion("obj", 'E', scene);
+  ASSERT_TRUE(in_e.found);
+  EXPECT_EQ(desk.RegionAt(in_e.xy_m.x(), in_e.xy_m.y()), 'E');
+  for (const auto& d : scene) {
+    if (d.label != "obj") EXPECT_GE((d.position_world_m.head<2>() - in_e.xy_m).norm(), 0.08 + 0.01 - 1e-9);
+  }
+  // a full region has no spot
+  std::vector<perception::Detection> full = {Det("obj", -0.45, -0.3)};
+  const auto* cell = desk.Region('I');
+  for (double x = cell->min_xy_m.x(); x <= cell->max_xy_m.x(); x += 0.05)
+    for (double y = cell->min_xy_m.y(); y <= cell->max_xy_m.y(); y += 0.05) full.push_back(Det("f" + std::to_string(full.size()), x, y));
+  EXPECT_FALSE(r.InRegion("obj", 'I', full).found);
+}
+
+class PipelineTest : public testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = std::filesystem::temp_directory_path() / ("hitf_pipeline_test_" + std::to_string(getpid()) + ".db");
+    for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path_.string() + s);
+    store_.emplace(memory::Store::Open(path_));
+    reasoner_ = reasoning::MakeReasoner({});
+  }
+  void TearDown() override {
+    store_.reset();
+    for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path_.string() + s);
+  }
+  // a desk arranged by colour: red at A, blue at I
+  std::vector<perception::Detection> Arranged() {
+    const auto coords = desk_.LetterToCoord();
+    return {Det("red_mug", coords.at('A').x(), coords.at('A').y(), {{"color", "red"}, {"category", "mug"}}),
+            Det("red_book", coords.at('A').x() + 0.1, coords.at('A').y(), {{"color", "red"}, {"category", "book"}}),
+            Det("blue_pen", coords.at('I').x(), coords.at('I').y(), {{"color", "blue"}, {"category", "pen"}}),
+            Det("blue_cup", coords.at('I').x() - 0.1, coords.at('I').y(), {{"color", "blue"}, {"category", "cup"}})};
+  }
+  // observe until I_changed has committed the arrangement for `user`
+  void Settle(DecisionPipeline& p, std::vector<perception::Detection> scene, const std::string& user, double& t) {
+    auto before = scene;  // everything 5 cm off first, so the arrangement is a change
+    for (auto& d : before) d.position_world_m.y() -= 0.05;
+    p.Observe(Obs(t, before), user);
+    for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, scene), user);
+  }
+  sim::Desk desk_ = TestDesk();
+  std::filesystem::path path_;
+  std::optional<memory::Store> store_;
+  std::unique_ptr<reasoning::Reasoner> reasoner_;
+};
+
+TEST_F(PipelineTest, S3UsesTheHistoryForKnownObjectsAndTheReasonerForNewOnes) {
+  DecisionPipeline p({reasoning::AblationConfig::kS3, {}, "test"}, *reasoner_, &*store_, desk_);
+  double t = 0;
+  p.StartTask(t);
+  auto scene = Arranged();
+  Settle(p, scene, "u1", t);
+  ASSERT_GE(p.snapshots_committed(), 1);
+  EXPECT_EQ(store_->History("u1").back().items.size(), 4u);
+  // the mug is knocked to E; a red stapler appears after the grace
+  scene[0].position_world_m.head<2>() = desk_.LetterToCoord().at('E').head<2>();
+  scene.push_back(Det("red_stapler", 0.0, -0.25, {{"color", "red"}, {"category", "stapler"}}));
+  t = std::max(t, 6.0);
+  const auto obs = Obs(t += 0.5, scene);
+  p.Observe(obs, "u1");
+  ASSERT_TRUE(p.tracker().new_objects().count("red_stapler"));
+  EXPECT_EQ(p.TidySet(obs).front(), "red_stapler");  // new ones first
+
+  const auto mug = p.Decide("red_mug", obs, "u1");
+  EXPECT_EQ(mug.source, "history");
+  EXPECT_EQ(mug.decided_region, 'A');
+  EXPECT_FALSE(mug.reasoning.has_value());
+  ASSERT_TRUE(mug.target.found) << mug.target.reason;
+  EXPECT_EQ(desk_.RegionAt(mug.target.xy_m.x(), mug.target.xy_m.y()), 'A');
+
+  const auto stapler = p.Decide("red_stapler", obs, "u1");
+  EXPECT_TRUE(stapler.is_new);
+  EXPECT_EQ(stapler.source, "reasoner");
+  ASSERT_TRUE(stapler.reasoning.has_value());
+  EXPECT_EQ(stapler.decided_region, 'A') << stapler.reasoning->rationale;  // red things live at A
+  EXPECT_EQ(p.alpha().Get(memory::keys::kRecommendedPositionFlag), nlohmann::json(1));
+  EXPECT_EQ((*p.alpha().Get(memory::keys::kRecommendedPosition))["object"], "red_stapler");
+  p.FinishTrigger();
+  EXPECT_EQ(p.alpha().Get(memory::keys::kRecommend), nlohmann::json(0));
+
+  const auto blue = p.Decide("blue_pen", obs, "u1");
+  EXPECT_TRUE(blue.already_in_place);
+}
+
+TEST_F(PipelineTest, S1AndS2HaveNoHistoryAndAskTheReasonerForEverything) {
+  for (auto config : {reasoning::AblationConfig::kS1, reasoning::AblationConfig::kS2}) {
+    DecisionPipeline p({config, {}, "test"}, *reasoner_, &*store_, desk_);  // a store given to S1/S2 is not used
+    double t = 0;
+    p.StartTask(t);
+    Settle(p, Arranged(), "u1", t);
+    EXPECT_EQ(p.snapshots_committed(), 0);
+    const auto obs = Obs(t += 0.5, Arranged());
+    const auto d = p.Decide("red_mug", obs, "u1");
+    EXPECT_EQ(d.source, "reasoner");
+    ASSERT_TRUE(d.reasoning.has_value());
+    EXPECT_EQ(d.memory_ms, 0);
+    if (config == reasoning::AblationConfig::kS2) EXPECT_EQ(d.decided_region, 'A') << d.reasoning->rationale;  // colour is visible
+  }
+  EXPECT_FALSE(store_->FindUser("u1").has_value());  // nothing was ever stored
+}
+
+TEST_F(PipelineTest, AUserChangeFlushesTheCacheAndSwitchesHistories) {
+  DecisionPipeline p({reasoning::AblationConfig::kS3, {}, "test"}, *reasoner_, &*store_, desk_);
+  double t = 0;
+  p.StartTask(t);
+  Settle(p, Arranged(), "u1", t);
+  // u2 keeps the mug at G
+  auto other = Arranged();
+  other[0].position_world_m.head<2>() = desk_.LetterToCoord().at('G').head<2>();
+  Settle(p, other, "u2", t);
+  p.alpha().Set(memory::keys::kRecommend, 1);
+  p.Observe(Obs(t += 0.5, other), "u1");
+  EXPECT_FALSE(p.alpha().Has(memory::keys::kRecommend));  // flushed by the change of user
+  EXPECT_EQ(p.alpha().Get(memory::keys::kActiveUser), nlohmann::json("u1"));
+  const auto obs = Obs(t += 0.5, other);
+  EXPECT_EQ(p.Decide("red_mug", obs, "u1").decided_region, 'A');
+  EXPECT_EQ(p.Decide("red_mug", obs, "u2").decided_region, 'G');
+  EXPECT_EQ(p.alpha().Get(memory::keys::kActiveUser), nlohmann::json("u2"));
+}
+
+}  // namespace
+}  // namespace hitf::pipeline
