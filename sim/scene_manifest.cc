@@ -28,6 +28,13 @@ bool Desk::Contains(double x_m, double y_m, double margin_m) const {
          std::abs(y_m - center_xy_m.y()) <= half.y() - margin_m;
 }
 
+bool Desk::Contains(const Footprint& footprint, double margin_m) const {
+  for (const auto& c : footprint.Corners()) {
+    if (!Contains(c.x(), c.y(), margin_m)) return false;
+  }
+  return true;
+}
+
 std::optional<char> Desk::RegionAt(double x_m, double y_m) const {
   if (!Contains(x_m, y_m)) return std::nullopt;
   for (const auto& r : regions) {

@@ -66,6 +66,19 @@ struct ObjectPart {
   std::string material;  // a material name from the vocabulary
 };
 
+/// An oriented rectangle on the desk top (world frame): what an object covers.
+struct Footprint {
+  Eigen::Vector2d center_xy_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d half_extents_m = Eigen::Vector2d::Zero();  // along the rectangle's own x and y
+  double yaw_rad = 0;
+  /// True if the rectangles, each grown by clearance / 2 on every side, intersect (separating axes).
+  bool Overlaps(const Footprint& other, double clearance_m = 0) const;
+  /// How far the rectangle reaches from its centre along the unit direction `d`.
+  double Reach(const Eigen::Vector2d& d) const;
+  /// The four corners.
+  std::array<Eigen::Vector2d, 4> Corners() const;
+};
+
 /// Ground truth of one library object: its attributes and its build.
 struct ObjectInfo {
   std::string name, category, color, accent_color, shape, material, function;
@@ -75,6 +88,8 @@ struct ObjectInfo {
   std::vector<ObjectPart> parts;
   /// Radius of the smallest circle about the object origin that holds its footprint, metres.
   double FootprintRadius() const;
+  /// The footprint when the object's origin stands at `xy_m` with yaw `yaw_rad`.
+  Footprint FootprintAt(const Eigen::Vector2d& xy_m, double yaw_rad) const;
   /// The attributes as key/value pairs (category, color, shape, material, function).
   std::map<std::string, std::string> Attributes() const;
 };
@@ -131,6 +146,8 @@ struct Desk {
   /// The region with this letter; nullptr if there is none.
   const DeskRegion* Region(char letter) const;
   bool Contains(double x_m, double y_m, double margin_m = 0) const;
+  /// True if the whole footprint lies on the desk top at least `margin_m` inside its edges.
+  bool Contains(const Footprint& footprint, double margin_m = 0) const;
 };
 
 /// A named lighting preset: scene lights scaled and tinted, headlight levels set.

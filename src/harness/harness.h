@@ -116,6 +116,7 @@ struct DecisionRow {
   int step = 0;
   bool is_new = false, fallback = false, already_in_place = false;
   std::string next_to, decided_region, target_region, status, failure, fallback_reason;
+  std::string analysis, rationale;  // the reasoner's lines 1 and 3 (empty for history decisions)
   double target_x_m = 0, target_y_m = 0, rest_x_m = 0, rest_y_m = 0;
   std::string rest_region, preferred_region;
   int likert = 1, distance = -1;

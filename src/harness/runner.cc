@@ -18,6 +18,11 @@ constexpr double kSettleAfterHumanS = 4.0;  // after a user's burst of moves: pa
 constexpr double kAddedObjectLookS = 1.0;
 
 std::string Letter(char c) { return c ? std::string(1, c) : std::string(); }
+std::string Clock(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", t);
+  return buf;
+}
 
 // everything one run holds
 class EpisodeRun {
@@ -70,8 +75,7 @@ class EpisodeRun {
   perception::Observation Look() {
     auto obs = perception_->Observe(*world_, *renderer_);
     for (const auto& e : pipeline_->Observe(obs, Believed())) {
-      std::string line = std::to_string(e.sim_time_s).substr(0, std::to_string(e.sim_time_s).find('.') + 2) + " " +
-                         std::string(pipeline::SceneEventKindName(e.kind));
+      std::string line = Clock(e.sim_time_s) + " " + std::string(pipeline::SceneEventKindName(e.kind));
       if (e.kind != pipeline::SceneEventKind::kChanged) {
         for (const auto& o : e.objects) line += " " + o;
       } else {
@@ -92,40 +96,48 @@ class EpisodeRun {
     }
   }
 
-  double Radius(const std::string& name) const { return library_.Get(name).FootprintRadius(); }
-
-  bool FreeAt(const std::string& name, const Eigen::Vector2d& xy) const {
+  // is there room for `name` with its origin at `xy` and yaw `yaw` (ground truth, 1 cm apart)?
+  bool FreeAt(const std::string& name, const Eigen::Vector2d& xy, double yaw) const {
     const auto& desk = world_->manifest().desk;
-    if (!desk.Contains(xy.x(), xy.y(), Radius(name) + 0.01)) return false;
+    const sim::Footprint mine = library_.Get(name).FootprintAt(xy, yaw);
+    if (!desk.Contains(mine, 0.01)) return false;
     for (const auto& s : world_->ObjectStates()) {
       if (s.name == name || !s.on_desk) continue;
-      if ((s.position_world_m.head<2>() - xy).norm() < Radius(s.name) + Radius(name) + 0.01) return false;
+      if (mine.Overlaps(library_.Get(s.name).FootprintAt(s.position_world_m.head<2>(), s.yaw_rad), 0.01)) return false;
     }
     return true;
   }
 
-  // where a user puts an object inside a region: near its middle with the user's jitter
-  std::optional<Eigen::Vector2d> SpotInRegion(const std::string& name, char region, double jitter) {
+  struct Spot {
+    Eigen::Vector2d xy;
+    double yaw;
+  };
+
+  // where a user puts an object inside a region: near its middle with the user's jitter, roughly
+  // square to the desk
+  std::optional<Spot> SpotInRegion(const std::string& name, char region, double jitter) {
     const auto* cell = world_->manifest().desk.Region(region);
-    std::normal_distribution<double> n(0, std::max(jitter, 1e-4));
+    std::normal_distribution<double> n(0, std::max(jitter, 1e-4)), turn(0, 8 * M_PI / 180);
     std::uniform_real_distribution<double> ux(cell->min_xy_m.x(), cell->max_xy_m.x()), uy(cell->min_xy_m.y(), cell->max_xy_m.y());
-    for (int attempt = 0; attempt < 200; ++attempt) {
+    for (int attempt = 0; attempt < 300; ++attempt) {
       // first near the middle, then anywhere in the cell
       const Eigen::Vector2d p = attempt < 40 ? Eigen::Vector2d(cell->center_xy_m + Eigen::Vector2d(n(rng_), n(rng_)))
                                              : Eigen::Vector2d(ux(rng_), uy(rng_));
+      const double yaw = (attempt % 2) * M_PI / 2 + turn(rng_);
       if (p.x() < cell->min_xy_m.x() || p.x() > cell->max_xy_m.x() || p.y() < cell->min_xy_m.y() || p.y() > cell->max_xy_m.y()) continue;
-      if (FreeAt(name, p)) return p;
+      if (FreeAt(name, p, yaw)) return Spot{p, yaw};
     }
     return std::nullopt;
   }
 
-  std::optional<Eigen::Vector2d> SpotAnywhere(const std::string& name) {
+  std::optional<Spot> SpotAnywhere(const std::string& name) {
     const auto& desk = world_->manifest().desk;
     std::uniform_real_distribution<double> ux(desk.center_xy_m.x() - desk.size_xy_m.x() / 2, desk.center_xy_m.x() + desk.size_xy_m.x() / 2);
     std::uniform_real_distribution<double> uy(desk.center_xy_m.y() - desk.size_xy_m.y() / 2, desk.center_xy_m.y() + desk.size_xy_m.y() / 2);
     for (int attempt = 0; attempt < 400; ++attempt) {
       const Eigen::Vector2d p(ux(rng_), uy(rng_));
-      if (FreeAt(name, p)) return p;
+      const double yaw = Yaw();
+      if (FreeAt(name, p, yaw)) return Spot{p, yaw};
     }
     return std::nullopt;
   }
@@ -159,8 +171,10 @@ class EpisodeRun {
         const auto s = world_->ObjectStateOf(name);
         if (s.region && *s.region == want && s.upright) continue;
         if (auto spot = SpotInRegion(name, want, u.arrange_jitter_m)) {
-          world_->SetObjectPose(name, *spot, Yaw());
+          world_->SetObjectPose(name, spot->xy, spot->yaw);
           Wait(options_.human_move_s);
+        } else {
+          result_.events.push_back(Clock(world_->time_s()) + " " + u.user_id + " finds no room for " + name + " in " + std::string(1, want));
         }
       }
       Wait(kSettleAfterHumanS);
@@ -169,12 +183,12 @@ class EpisodeRun {
       std::shuffle(names.begin(), names.end(), rng_);
       const size_t k = size_t(std::lround(step.fraction * double(names.size())));
       for (size_t i = 0; i < k && i < names.size(); ++i) {
-        if (auto spot = SpotAnywhere(names[i])) world_->SetObjectPose(names[i], *spot, Yaw());
+        if (auto spot = SpotAnywhere(names[i])) world_->SetObjectPose(names[i], spot->xy, spot->yaw);
         Wait(0.5);
       }
       Wait(kSettleAfterHumanS);
     } else if (step.kind == "add") {
-      if (auto spot = SpotAnywhere(step.object)) world_->SetObjectPose(step.object, *spot, Yaw());
+      if (auto spot = SpotAnywhere(step.object)) world_->SetObjectPose(step.object, spot->xy, spot->yaw);
       Wait(kAddedObjectLookS);
     } else if (step.kind == "remove") {
       world_->ParkObject(step.object);
@@ -215,6 +229,8 @@ class EpisodeRun {
         row.next_to = d.reasoning->next_to;
         row.fallback = d.reasoning->fallback;
         row.fallback_reason = d.reasoning->fallback_reason;
+        row.analysis = d.reasoning->analysis;
+        row.rationale = d.reasoning->rationale;
       } else {
         row.backend = "history";
       }
@@ -232,7 +248,7 @@ class EpisodeRun {
         placed = true;
         row.status = "already_in_place";
       } else if (d.target.found) {
-        const auto outcome = executor_->Place(*world_, {object, d.target.xy_m, world_->ObjectStateOf(object).yaw_rad});
+        const auto outcome = executor_->Place(*world_, {object, d.target.xy_m, d.target.yaw_rad, d.target.half_extents_m});
         placed = outcome.ok();
         row.status = std::string(planning::ExecutionStatusName(outcome.status));
         if (!outcome.ok()) row.failure = outcome.detail;
@@ -278,7 +294,7 @@ nlohmann::json DecisionRow::ToJson() const {
           {"fallback_reason", fallback_reason}, {"next_to", next_to}, {"decided_region", decided_region},
           {"target_region", target_region}, {"target_xy_m", {target_x_m, target_y_m}}, {"status", status}, {"failure", failure},
           {"already_in_place", already_in_place}, {"rest_xy_m", {rest_x_m, rest_y_m}}, {"rest_region", rest_region},
-          {"preferred_region", preferred_region}, {"likert", likert}, {"distance", distance}, {"lighting", lighting},
+          {"preferred_region", preferred_region}, {"analysis", analysis}, {"rationale", rationale}, {"likert", likert}, {"distance", distance}, {"lighting", lighting},
           {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms}};
 }
 

@@ -21,9 +21,9 @@ namespace hitf::perception {
 struct Detection {
   std::string label;                          // the object's name
   std::map<std::string, std::string> tags;    // category, color, shape, material, function
-  Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // footprint centre on the desk (world frame)
+  Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // footprint centre on the desk top (world frame)
+  sim::Footprint footprint;                   // the oriented rectangle the object covers on the desk
   std::array<double, 4> bbox_px{};            // u0, v0, u1, v1 in the desk image
-  double footprint_radius_m = 0;              // how much desk the object takes (for placing things beside it)
   int pixels = 0;                             // segmentation pixels seen
   double confidence = 1;
 };

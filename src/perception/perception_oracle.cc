@@ -3,6 +3,9 @@
 // object library. Occluded objects (too few pixels) are not detected.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
 
 #include "perception/perception.h"
 
@@ -50,20 +53,18 @@ class OraclePerception : public Perception {
       if (count < kMinPixels || points[label].empty()) continue;
       const std::string& name = labels[size_t(label)];
       const sim::ObjectInfo& info = world.library().Get(name);
-      auto& pts = points[label];
-      // the footprint centre: the middle of the seen points' extent in x and y (robust to which
-      // faces the camera sees), on the desk top
-      std::vector<double> xs, ys;
-      for (const auto& p : pts) xs.push_back(p.x()), ys.push_back(p.y());
-      std::sort(xs.begin(), xs.end());
-      std::sort(ys.begin(), ys.end());
-      auto pct = [](const std::vector<double>& v, double q) { return v[size_t(q * double(v.size() - 1))]; };
+      // the footprint: the smallest rotated rectangle around the seen points, projected on the desk
+      std::vector<cv::Point2f> xy;
+      for (const auto& p : points[label]) xy.emplace_back(float(p.x()), float(p.y()));
+      const cv::RotatedRect rect = cv::minAreaRect(xy);
       Detection d;
       d.label = name;
       d.tags = info.Attributes();
-      d.position_world_m = {0.5 * (pct(xs, 0.05) + pct(xs, 0.95)), 0.5 * (pct(ys, 0.05) + pct(ys, 0.95)), desk_top};
+      d.footprint.center_xy_m = {rect.center.x, rect.center.y};
+      d.footprint.half_extents_m = {rect.size.width / 2.0, rect.size.height / 2.0};
+      d.footprint.yaw_rad = rect.angle * M_PI / 180.0;
+      d.position_world_m = {rect.center.x, rect.center.y, desk_top};
       d.bbox_px = boxes[label];
-      d.footprint_radius_m = info.FootprintRadius();
       d.pixels = count;
       obs.detections.push_back(std::move(d));
     }

@@ -96,7 +96,8 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
   }
   if (!fresh.objects.empty()) events.push_back(fresh);
   if (!moved.objects.empty()) events.push_back(moved);
-  if (!fresh.objects.empty() || !moved.objects.empty() || vanished) {
+  // I_changed follows moves (and removals); a new object alone is the reasoner's business (O_new)
+  if (!moved.objects.empty() || vanished) {
     change_pending_ = true;
     last_change_s_ = t;
   } else if (change_pending_ && t - last_change_s_ >= timing_.stillness_s) {
@@ -111,49 +112,79 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
 // ---------------------------------------------------------------------------------------------
 // TargetResolver
 
-bool TargetResolver::Free(const std::string& object, double radius, const Eigen::Vector2d& xy,
-                          const std::vector<perception::Detection>& scene) const {
-  if (!desk_.Contains(xy.x(), xy.y(), radius + edge_margin_m_)) return false;
+sim::Footprint TargetResolver::Shape(const std::string& object, const std::vector<perception::Detection>& scene) {
   for (const auto& d : scene) {
-    if (d.label == object) continue;
-    if ((d.position_world_m.head<2>() - xy).norm() < d.footprint_radius_m + radius + clearance_m_) return false;
+    if (d.label == object) return d.footprint;
+  }
+  sim::Footprint unknown;
+  unknown.half_extents_m = {0.05, 0.05};
+  return unknown;
+}
+
+bool TargetResolver::Free(const std::string& object, const sim::Footprint& candidate, const std::vector<perception::Detection>& scene) const {
+  if (!desk_.Contains(candidate, edge_margin_m_)) return false;
+  for (const auto& d : scene) {
+    if (d.label != object && candidate.Overlaps(d.footprint, clearance_m_)) return false;
   }
   return true;
 }
 
+namespace {
+// the object's footprint set down square to the desk at `xy` (its long side along x, or along y)
+std::array<sim::Footprint, 2> SquareShapes(const sim::Footprint& shape, const Eigen::Vector2d& xy) {
+  std::array<sim::Footprint, 2> out;
+  for (int k = 0; k < 2; ++k) {
+    out[size_t(k)].center_xy_m = xy;
+    out[size_t(k)].half_extents_m = shape.half_extents_m;
+    out[size_t(k)].yaw_rad = k * M_PI / 2;
+  }
+  return out;
+}
+}  // namespace
+
 Target TargetResolver::NextTo(const std::string& object, const std::string& anchor, const std::vector<perception::Detection>& scene) const {
   Target t;
-  const perception::Detection *self = nullptr, *other = nullptr;
+  const perception::Detection* other = nullptr;
   for (const auto& d : scene) {
-    if (d.label == object) self = &d;
     if (d.label == anchor) other = &d;
   }
   if (!other) {
     t.reason = "the anchor " + anchor + " is not on the desk";
     return t;
   }
-  const double radius = self ? self->footprint_radius_m : 0.05;
-  const Eigen::Vector2d a = other->position_world_m.head<2>();
+  const sim::Footprint shape = Shape(object, scene);
+  const Eigen::Vector2d a = other->footprint.center_xy_m;
   const auto anchor_region = desk_.RegionAt(a.x(), a.y());
-  // rings of candidate spots around the anchor: the lateral offset from both widths, then farther
-  std::vector<Eigen::Vector2d> in_region, elsewhere;
+  // rings of spots around the anchor: its reach and the object's along each direction, plus clearance
+  std::optional<sim::Footprint> elsewhere;
   for (int ring = 0; ring < 4; ++ring) {
-    const double distance = other->footprint_radius_m + radius + clearance_m_ + 0.005 + 0.03 * ring;
     for (int k = 0; k < 8; ++k) {
-      const double angle = M_PI * (k % 2 == 0 ? k / 2 : 4 + k / 2) / 4.0;  // sides first (0, 90, 180, 270), then diagonals
-      const Eigen::Vector2d p = a + distance * Eigen::Vector2d(std::cos(angle), std::sin(angle));
-      if (!Free(object, radius, p, scene)) continue;
-      (desk_.RegionAt(p.x(), p.y()) == anchor_region ? in_region : elsewhere).push_back(p);
+      const double angle = M_PI * (k < 4 ? k : k - 4 + 0.5) / 2.0;  // the four sides first, then the diagonals
+      const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
+      for (const auto& candidate : SquareShapes(shape, a)) {
+        sim::Footprint c = candidate;
+        c.center_xy_m = a + dir * (other->footprint.Reach(dir) + c.Reach(dir) + clearance_m_ + 0.005 + 0.03 * ring);
+        if (!Free(object, c, scene)) continue;
+        if (desk_.RegionAt(c.center_xy_m.x(), c.center_xy_m.y()) == anchor_region) {
+          t.found = true;
+          t.xy_m = c.center_xy_m;
+          t.yaw_rad = c.yaw_rad;
+          t.half_extents_m = c.half_extents_m;
+          t.region = anchor_region.value_or(0);
+          return t;
+        }
+        if (!elsewhere) elsewhere = c;
+      }
     }
-    if (!in_region.empty()) break;
   }
-  const auto& pick = !in_region.empty() ? in_region : elsewhere;
-  if (pick.empty()) {
+  if (!elsewhere) {
     t.reason = "no free spot beside " + anchor;
     return t;
   }
   t.found = true;
-  t.xy_m = pick.front();
+  t.xy_m = elsewhere->center_xy_m;
+  t.yaw_rad = elsewhere->yaw_rad;
+  t.half_extents_m = elsewhere->half_extents_m;
   t.region = desk_.RegionAt(t.xy_m.x(), t.xy_m.y()).value_or(0);
   return t;
 }
@@ -165,23 +196,24 @@ Target TargetResolver::InRegion(const std::string& object, char region, const st
     t.reason = std::string("no desk region '") + region + "'";
     return t;
   }
-  double radius = 0.05;
-  for (const auto& d : scene) {
-    if (d.label == object) radius = d.footprint_radius_m;
-  }
+  const sim::Footprint shape = Shape(object, scene);
   const Eigen::Vector2d c = desk_.LetterToCoord().at(region).head<2>();
-  // a spiral of 1.5 cm steps from letter_to_coord, kept inside the cell
-  for (int ring = 0; ring < 12; ++ring) {
+  // a spiral of 1.5 cm steps from letter_to_coord, with the footprint centre inside the cell
+  for (int ring = 0; ring < 16; ++ring) {
     const int n = ring == 0 ? 1 : 8 * ring;
     for (int k = 0; k < n; ++k) {
       const double angle = 2 * M_PI * k / n;
       const Eigen::Vector2d p = c + 0.015 * ring * Eigen::Vector2d(std::cos(angle), std::sin(angle));
       if (p.x() < cell->min_xy_m.x() || p.y() < cell->min_xy_m.y() || p.x() > cell->max_xy_m.x() || p.y() > cell->max_xy_m.y()) continue;
-      if (!Free(object, radius, p, scene)) continue;
-      t.found = true;
-      t.xy_m = p;
-      t.region = region;
-      return t;
+      for (const auto& candidate : SquareShapes(shape, p)) {
+        if (!Free(object, candidate, scene)) continue;
+        t.found = true;
+        t.xy_m = p;
+        t.yaw_rad = candidate.yaw_rad;
+        t.half_extents_m = candidate.half_extents_m;
+        t.region = region;
+        return t;
+      }
     }
   }
   t.reason = std::string("region ") + region + " has no free spot";
@@ -290,8 +322,11 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
     if (store_ && user_) {
       const auto t0 = Clock::now();
       const auto summary = store_->Summarize(*user_);
+      // each object at its modal region as often as it was seen there, so that a long history
+      // outweighs a single messy look at the desk
       for (const auto& o : summary.objects) {
-        if (o.modal_region) q.history.push_back({o.object_name, o.tags, std::string(1, o.modal_region)});
+        if (!o.modal_region) continue;
+        for (int k = 0; k < std::max(1, o.modal_count); ++k) q.history.push_back({o.object_name, o.tags, std::string(1, o.modal_region)});
       }
       q.history_summary = summary.text;
       d.memory_ms += MsSince(t0);
@@ -307,7 +342,7 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
 
   if (current_region && *current_region == d.decided_region) {
     d.already_in_place = true;
-    d.target = {true, self->position_world_m.head<2>(), d.decided_region, ""};
+    d.target = {true, self->footprint.center_xy_m, self->footprint.yaw_rad, self->footprint.half_extents_m, d.decided_region, ""};
   } else {
     if (d.reasoning && !d.reasoning->next_to.empty()) d.target = resolver_.NextTo(object, d.reasoning->next_to, obs.detections);
     if (!d.target.found || d.target.region != d.decided_region) {

@@ -40,7 +40,9 @@ struct EventTiming {
 };
 
 /// Turns observations into scene events. A label is new once per task (object_memory's is_new);
-/// labels first seen inside the grace window join the initial scene.
+/// labels first seen inside the grace window join the initial scene. I_changed follows O_moved
+/// (or an object leaving the view) once the scene has been still for the stillness window; an
+/// O_new alone does not make one.
 class SceneEventTracker {
  public:
   explicit SceneEventTracker(EventTiming timing = {}) : timing_(timing) {}
@@ -68,24 +70,28 @@ class SceneEventTracker {
 /// Where a decided object should go.
 struct Target {
   bool found = false;
-  Eigen::Vector2d xy_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d xy_m = Eigen::Vector2d::Zero();  // where the object's footprint centre goes
+  double yaw_rad = 0;                              // the footprint's orientation there
+  Eigen::Vector2d half_extents_m = Eigen::Vector2d::Zero();  // the footprint as perceived
   char region = 0;
   std::string reason;  // when !found: why no free spot exists
 };
 
-/// Finds free spots on the desk among the perceived objects.
+/// Finds free spots on the desk among the perceived objects' footprints. Objects are set down
+/// square to the desk (footprint yaw 0 or 90 degrees), whichever fits.
 class TargetResolver {
  public:
-  TargetResolver(const sim::Desk& desk, double clearance_m = 0.01, double edge_margin_m = 0.02)
+  TargetResolver(const sim::Desk& desk, double clearance_m = 0.015, double edge_margin_m = 0.03)
       : desk_(desk), clearance_m_(clearance_m), edge_margin_m_(edge_margin_m) {}
   /// A free spot for `object` beside `anchor`: the sides of the anchor at a lateral offset of the
-  /// two footprints plus clearance, the anchor's own region first, then farther rings.
+  /// two footprints' reaches plus clearance, the anchor's own region first, then farther rings.
   Target NextTo(const std::string& object, const std::string& anchor, const std::vector<perception::Detection>& scene) const;
   /// A free spot in a region (letter_to_coord first, then a spiral inside the region's cell).
   Target InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene) const;
 
  private:
-  bool Free(const std::string& object, double radius, const Eigen::Vector2d& xy, const std::vector<perception::Detection>& scene) const;
+  bool Free(const std::string& object, const sim::Footprint& candidate, const std::vector<perception::Detection>& scene) const;
+  static sim::Footprint Shape(const std::string& object, const std::vector<perception::Detection>& scene);
   const sim::Desk& desk_;
   double clearance_m_, edge_margin_m_;
 };

@@ -2,6 +2,8 @@
 // then puts the object there and lets physics settle.
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "planning/planning.h"
 
 namespace hitf::planning {
@@ -24,37 +26,45 @@ class KinematicExecutor : public Executor {
     }
     out.final_state = world.ObjectStateOf(request.object);
     const sim::Desk& desk = world.manifest().desk;
-    const double radius = info->FootprintRadius();
     const Eigen::Vector2d t = request.target_xy_m;
+    // the object's yaw that lays its long side along the requested footprint's long side
+    double yaw = request.yaw_rad;
+    if (request.half_extents_m) {
+      const bool long_x = info->size_m[0] >= info->size_m[1];
+      const bool want_long_x = request.half_extents_m->x() >= request.half_extents_m->y();
+      if (long_x != want_long_x) yaw += M_PI / 2;
+    }
+    // the object's origin for its footprint centre at the target
+    const Eigen::Vector2d origin = t - Eigen::Rotation2Dd(yaw) * Eigen::Vector2d(info->bbox_center_m[0], info->bbox_center_m[1]);
+    const sim::Footprint footprint = info->FootprintAt(origin, yaw);
     if (!desk.Contains(t.x(), t.y())) {
       out.status = ExecutionStatus::kOffDesk;
       out.detail = "target is off the desk";
       return out;
     }
-    if (!desk.Contains(t.x(), t.y(), radius + config_.workspace_margin_m)) {
+    if (!desk.Contains(footprint, config_.workspace_margin_m)) {
       out.status = ExecutionStatus::kOutsideWorkspace;
-      out.detail = "target is within " + std::to_string(int(std::lround(1000 * (radius + config_.workspace_margin_m)))) +
+      out.detail = "the object would reach within " + std::to_string(int(std::lround(1000 * config_.workspace_margin_m))) +
                    " mm of the desk edge";
       return out;
     }
     for (const auto& other : world.ObjectStates()) {
       if (other.name == request.object || !other.on_desk) continue;
-      const double r = world.library().Get(other.name).FootprintRadius();
-      const double gap = (other.position_world_m.head<2>() - t).norm() - r - radius;
-      if (gap < config_.clearance_m) {
+      const sim::Footprint theirs = world.library().Get(other.name).FootprintAt(other.position_world_m.head<2>(), other.yaw_rad);
+      if (footprint.Overlaps(theirs, config_.clearance_m)) {
         out.status = ExecutionStatus::kTargetOccupied;
         out.detail = "target is taken by " + other.name;
         return out;
       }
     }
-    world.SetObjectPose(request.object, t, request.yaw_rad);
+    world.SetObjectPose(request.object, origin, yaw);
     world.Step(std::max(1, int(std::lround(config_.settle_s / world.timestep_s()))));
     out.final_state = world.ObjectStateOf(request.object);
     out.sim_time_s = world.time_s() - start;
     if (!out.final_state.on_desk || !out.final_state.upright) {
       out.status = ExecutionStatus::kFellOver;
       out.detail = out.final_state.on_desk ? "not upright after settling" : "left the desk";
-    } else if ((out.final_state.position_world_m.head<2>() - t).norm() > config_.max_target_error_m) {
+    } else if ((out.final_state.position_world_m.head<2>() - origin).norm() > config_.max_target_error_m) {
       out.status = ExecutionStatus::kMissedTarget;
       out.detail = "came to rest away from the target";
     }

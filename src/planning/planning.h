@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,11 +16,15 @@
 
 namespace hitf::planning {
 
-/// Where to put an object (world frame, on the desk top).
+/// Where to put an object (world frame, on the desk top): its footprint's centre and orientation.
+/// With `half_extents_m` (the footprint as perceived), the yaw is that of the footprint's x axis
+/// and the executor turns the object so that its long side lies along the footprint's long side;
+/// without, `yaw_rad` is the object's own yaw.
 struct PlaceRequest {
   std::string object;
-  Eigen::Vector2d target_xy_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d target_xy_m = Eigen::Vector2d::Zero();  // where the footprint's centre goes
   double yaw_rad = 0;
+  std::optional<Eigen::Vector2d> half_extents_m;
 };
 
 /// How a placement ended. Anything but kPlaced leaves the object where it was, except

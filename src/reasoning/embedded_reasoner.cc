@@ -103,6 +103,7 @@ using Feature = uint64_t;
 
 struct ObjectFeatures {
   std::vector<Feature> features;  // sorted, unique
+  std::vector<double> weights;    // per feature: 1, or for a synset its depth relative to the deepest of the object's
 };
 
 struct EvidenceObject {
@@ -111,6 +112,7 @@ struct EvidenceObject {
   std::map<std::string, int> location_counts;
   int last_seen = -1;
   std::string last_location;
+  bool from_history = false;
   size_t home = 0;  // index into the location list
   const ObjectFeatures* features = nullptr;
   std::vector<uint32_t> slots;  // each feature's row in the count table
@@ -216,10 +218,8 @@ const ObjectFeatures& EmbeddedReasoner::FeaturesOf(const std::string& name, cons
     features.insert(Pack(semantic, ValueId(entry.words.back())));
   }
   // the words in front of the name: what a tag of the same family would say, unless a tag says it
+  // (with a category tag, the kind is the category's; the name adds only its modifiers)
   const LexicalEntry& name_entry = category.empty() ? entry : lexicon_->Lookup(name);
-  if (!category.empty() && !name_entry.lemma.empty()) {
-    for (uint32_t s : name_entry.synsets) features.insert(Pack(semantic, s | 0x80000000u));
-  }
   for (const auto& word : name_entry.modifiers) {
     std::string value;
     const std::string family = ModifierFamily(word, value);
@@ -228,6 +228,14 @@ const ObjectFeatures& EmbeddedReasoner::FeaturesOf(const std::string& name, cons
   }
   auto object = std::make_unique<ObjectFeatures>();
   object->features.assign(features.begin(), features.end());
+  // a shared synset says as much as it is specific (like Wu-Palmer): "writing implement" more
+  // than "artifact", and far more than "abstraction" from some rare sense
+  size_t deepest = 1;
+  for (Feature f : object->features) deepest = std::max(deepest, Specificity(f));
+  for (Feature f : object->features) {
+    const size_t depth = Specificity(f);
+    object->weights.push_back(depth ? double(depth) / double(deepest) : 1.0);
+  }
   return *feature_cache_.emplace(key, std::move(object)).first->second;
 }
 
@@ -258,26 +266,30 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
     return decision;
   };
 
-  // evidence objects, unique by name and tags, at their most frequent location (ties: latest)
+  // evidence objects, unique by name and tags, at their most frequent location in the history
+  // (ties: latest); an object the history does not know counts where it is on the desk. The
+  // history is the user's own record, while the desk may show someone else's arrangement or a mess.
   std::vector<EvidenceObject> objects;
   std::unordered_map<std::string, size_t> object_index;
   int order = 0;
   std::string key;
-  auto add = [&](const ObjectView& o) {
+  auto add = [&](const ObjectView& o, bool from_history) {
     if (o.location.empty()) return;
     key = o.name;
     for (const auto& [k, v] : tags_of(o)) key.append("\x1f").append(k).append("=").append(v);
     auto [it, inserted] = object_index.emplace(key, objects.size());
-    if (inserted) objects.push_back({o.name, tags_of(o), {}, -1, "", 0, nullptr});
+    if (inserted) objects.push_back({o.name, tags_of(o), {}, -1, "", false, 0, nullptr, {}});
     auto& e = objects[it->second];
+    if (!from_history && e.from_history) return;
+    e.from_history = from_history;
     ++e.location_counts[o.location];
     e.last_seen = order++;
     e.last_location = o.location;
   };
   if (see_history) {
-    for (const auto& h : query.history) add(h);
+    for (const auto& h : query.history) add(h, true);
   }
-  for (const auto& c : query.current_objects) add(c);
+  for (const auto& c : query.current_objects) add(c, false);
 
   std::vector<std::string> locations;
   std::unordered_map<std::string, size_t> location_index;
@@ -325,7 +337,8 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
       at[size_t(it->second) * L + e.home] += 1;
     }
   }
-  const auto& query_features = FeaturesOf(query.new_object.name, tags_of(query.new_object)).features;
+  const ObjectFeatures& query_object = FeaturesOf(query.new_object.name, tags_of(query.new_object));
+  const auto& query_features = query_object.features;
 
   // reliability of each family: leave-one-object-out accuracy of its own prediction
   const size_t F = family_names_.size();
@@ -350,9 +363,10 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
         if (others <= 0) continue;
         any = true;
         const double* at_slot = &at[size_t(slot) * L];
+        const double w = e.features->weights[j];
         for (size_t l = 0; l < L; ++l) {
           const double n = at_slot[l] - (l == e.home ? 1 : 0);
-          best[l] = std::max(best[l], (n + kM * prior[l]) / (others + kM));
+          best[l] = std::max(best[l], prior[l] + w * ((n + kM * prior[l]) / (others + kM) - prior[l]));
         }
       }
       i = j;
@@ -387,8 +401,9 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
       auto it = slot_of.find(query_features[j]);
       if (it == slot_of.end()) continue;
       const double* at_slot = &at[size_t(it->second) * L];
+      const double w = query_object.weights[j];
       for (size_t l = 0; l < L; ++l) {
-        const double s = (at_slot[l] + kM * prior[l]) / (total[it->second] + kM);
+        const double s = prior[l] + w * ((at_slot[l] + kM * prior[l]) / (total[it->second] + kM) - prior[l]);
         const bool more_specific = s == support[l] && family == semantic && family_best_feature[family][l] != 0 &&
                                    Specificity(query_features[j]) > Specificity(family_best_feature[family][l]);
         if (at_slot[l] > 0 && (family_best_feature[family][l] == 0 || s > support[l] || more_specific)) {

@@ -14,8 +14,14 @@ perception::Detection Det(const std::string& label, double x, double y, std::map
   d.label = label;
   d.tags = std::move(tags);
   d.position_world_m = {x, y, 0.75};
-  d.footprint_radius_m = 0.04;
+  d.footprint.center_xy_m = {x, y};
+  d.footprint.half_extents_m = {0.04, 0.04};
   return d;
+}
+
+void MoveTo(perception::Detection& d, const Eigen::Vector2d& xy) {
+  d.position_world_m.head<2>() = xy;
+  d.footprint.center_xy_m = xy;
 }
 
 perception::Observation Obs(double t, std::vector<perception::Detection> dets) {
@@ -80,7 +86,7 @@ TEST(TargetResolver, FindsFreeSpotsBesideAnchorsAndInRegions) {
   auto t = r.NextTo("obj", "anchor", scene);
   ASSERT_TRUE(t.found) << t.reason;
   EXPECT_EQ(t.region, 'E');
-  EXPECT_NEAR((t.xy_m - e).norm(), 0.04 + 0.04 + 0.01 + 0.005, 1e-9);  // the lateral offset of both widths
+  EXPECT_NEAR((t.xy_m - e).norm(), 0.04 + 0.04 + 0.015 + 0.005, 1e-9);  // the lateral offset of both widths
   // block the first side: it takes another
   scene.push_back(Det("block", t.xy_m.x(), t.xy_m.y()));
   auto t2 = r.NextTo("obj", "anchor", scene);
@@ -95,7 +101,7 @@ TEST(TargetResolver, FindsFreeSpotsBesideAnchorsAndInRegions) {
   ASSERT_TRUE(in_e.found);
   EXPECT_EQ(desk.RegionAt(in_e.xy_m.x(), in_e.xy_m.y()), 'E');
   for (const auto& d : scene) {
-    if (d.label != "obj") EXPECT_GE((d.position_world_m.head<2>() - in_e.xy_m).norm(), 0.08 + 0.01 - 1e-9);
+    if (d.label != "obj") EXPECT_GE((d.position_world_m.head<2>() - in_e.xy_m).norm(), 0.08 + 0.015 - 1e-9);
   }
   // a full region has no spot
   std::vector<perception::Detection> full = {Det("obj", -0.45, -0.3)};
@@ -128,7 +134,7 @@ class PipelineTest : public testing::Test {
   // observe until I_changed has committed the arrangement for `user`
   void Settle(DecisionPipeline& p, std::vector<perception::Detection> scene, const std::string& user, double& t) {
     auto before = scene;  // everything 5 cm off first, so the arrangement is a change
-    for (auto& d : before) d.position_world_m.y() -= 0.05;
+    for (auto& d : before) MoveTo(d, d.position_world_m.head<2>() - Eigen::Vector2d(0, 0.05));
     p.Observe(Obs(t, before), user);
     for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, scene), user);
   }
@@ -147,7 +153,7 @@ TEST_F(PipelineTest, S3UsesTheHistoryForKnownObjectsAndTheReasonerForNewOnes) {
   ASSERT_GE(p.snapshots_committed(), 1);
   EXPECT_EQ(store_->History("u1").back().items.size(), 4u);
   // the mug is knocked to E; a red stapler appears after the grace
-  scene[0].position_world_m.head<2>() = desk_.LetterToCoord().at('E').head<2>();
+  MoveTo(scene[0], desk_.LetterToCoord().at('E').head<2>());
   scene.push_back(Det("red_stapler", 0.0, -0.25, {{"color", "red"}, {"category", "stapler"}}));
   t = std::max(t, 6.0);
   const auto obs = Obs(t += 0.5, scene);
@@ -200,7 +206,7 @@ TEST_F(PipelineTest, AUserChangeFlushesTheCacheAndSwitchesHistories) {
   Settle(p, Arranged(), "u1", t);
   // u2 keeps the mug at G
   auto other = Arranged();
-  other[0].position_world_m.head<2>() = desk_.LetterToCoord().at('G').head<2>();
+  MoveTo(other[0], desk_.LetterToCoord().at('G').head<2>());
   Settle(p, other, "u2", t);
   p.alpha().Set(memory::keys::kRecommend, 1);
   p.Observe(Obs(t += 0.5, other), "u1");
