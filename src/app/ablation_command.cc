@@ -26,8 +26,8 @@ std::vector<std::string> SplitList(const std::string& s) {
 int AblationCommand(int argc, char** argv, int first) {
   const std::vector<OptionSpec> specs = {
       {"configs", "LIST", "ablation configs to run", "S1,S2,S3"},
-      {"users", "DIR|FILE", "simulated user profiles", "scenes/users"},
-      {"episodes", "DIR|FILE", "episode scripts", "scenes/episodes"},
+      {"users", "DIR|FILE", "simulated user profiles (default: the shipped scenes/users)", ""},
+      {"episodes", "DIR|FILE", "episode scripts (default: the shipped scenes/episodes)", ""},
       {"seeds", "N", "seeds per episode (0..N-1)", "1"},
       {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
       {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()), "embedded"},
