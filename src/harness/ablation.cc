@@ -147,6 +147,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   const auto wall_start = std::chrono::steady_clock::now();
 
   std::vector<DecisionRow> rows;
+  std::string renderer;
   nlohmann::json runs = nlohmann::json::array();
   const int total = int(options.configs.size() * size_t(options.seeds) * lightings.size() * episodes.size());
   int done = 0;
@@ -168,6 +169,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                           {"lighting", lighting.value_or(e.lighting)}, {"decisions", result.decisions.size()},
                           {"sim_time_s", result.sim_time_s}, {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed}});
           rows.insert(rows.end(), result.decisions.begin(), result.decisions.end());
+          renderer = result.renderer;
           ++done;
           if (progress) progress(done, total, std::string(reasoning::AblationConfigName(config)) + " " + e.name);
         }
@@ -217,7 +219,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                               {"seeds", seeds}, {"episode_seeds", episode_seeds},
                               {"backends", {{"reasoner", options.reasoner.backend}, {"perception", options.perception},
                                             {"identity", options.identity}, {"executor", options.executor},
-                                            {"gl", std::getenv("HITF_GL") ? std::getenv("HITF_GL") : "auto"}}},
+                                            {"gl", renderer}}},
                               {"config", options.ToJson()}, {"started", started}, {"finished", NowIso()}, {"wall_s", wall_s},
                               {"runs", runs}};
   sim::WriteTextFile(options.out / "run.json", run.dump(2) + "\n");

@@ -130,6 +130,7 @@ struct EpisodeResult {
   double sim_time_s = 0, wall_s = 0;
   int snapshots_committed = 0;
   std::vector<std::string> events;  // "12.5 O_new perfume_pink_glass", for inspection
+  std::string renderer;             // the GL backend and renderer the perception used
 };
 
 /// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and

@@ -45,6 +45,7 @@ class EpisodeRun {
       if (std::find(script_.objects.begin(), script_.objects.end(), name) == script_.objects.end()) world_->ParkObject(name);
     }
     renderer_ = sim::Renderer::Create(*world_, sim::GlBackendFromEnvironment());
+    result_.renderer = renderer_->description();
     perception_ = perception::MakePerception(options_.perception);
     identity_ = identity::MakeIdentifier(options_.identity);
     executor_ = planning::MakeExecutor(options_.executor);
