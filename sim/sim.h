@@ -227,7 +227,7 @@ struct ObjectState {
   Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // body origin (footprint centre)
   Eigen::Quaterniond orientation_world = Eigen::Quaterniond::Identity();
   double yaw_rad = 0;
-  std::optional<char> region;  // the desk region under the object, if it is on the desk top
+  std::optional<char> region;  // the desk region under the footprint's centre, if it is on the desk top
   bool on_desk = false;        // origin over the desk top, between 2 cm below its surface and
                                // the object's largest extent + 2 cm above (so stacked counts)
   bool upright = false;        // object z axis within 30 degrees of world z

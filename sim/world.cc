@@ -433,7 +433,9 @@ ObjectState World::ObjectStateOf(std::string_view name) const {
   const double height = s.position_world_m.z() - desk.top_z_m;
   const double tallest = std::max({info.size_m[0], info.size_m[1], info.size_m[2]});
   s.on_desk = desk.Contains(s.position_world_m.x(), s.position_world_m.y()) && height > -0.02 && height < tallest + 0.02;
-  if (s.on_desk) s.region = desk.RegionAt(s.position_world_m.x(), s.position_world_m.y());
+  // the region is where the footprint's centre lies (what a camera sees), not the body origin
+  const Eigen::Vector2d centre = info.FootprintAt(s.position_world_m.head<2>(), s.yaw_rad).center_xy_m;
+  if (s.on_desk) s.region = desk.RegionAt(centre.x(), centre.y());
   return s;
 }
 

@@ -258,7 +258,7 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
     md << "\n";
     for (const auto& [name, c] : summary["configs"].items()) {
       md << "| " << name << " |";
-      for (const auto& l : lightings) md << " " << (c["by_lighting"].contains(l) ? sat(c["by_lighting"][l]) : "-") << " |";
+      for (const auto& l : lightings) md << " " << (c.contains("by_lighting") && c["by_lighting"].contains(l) ? sat(c["by_lighting"][l]) : "-") << " |";
       md << "\n";
     }
   }

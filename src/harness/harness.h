@@ -103,7 +103,7 @@ struct RunOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
   std::string perception = "oracle", identity = "oracle", executor = "kinematic";
   uint64_t seed = 0;                    // the run's seed, combined with the script's
-  std::optional<std::string> lighting;  // overrides the script's starting lighting
+  std::optional<std::string> lighting;  // a fixed lighting for the whole run (the script's own switches are skipped)
   double observe_period_s = 0.5;        // how often the system looks at the desk (simulated time)
   double human_move_s = 1.5;            // simulated time a user takes per object moved
   std::filesystem::path store_dir;      // where S3 keeps each run's β file
@@ -146,7 +146,7 @@ struct AblationOptions {
                                                     reasoning::AblationConfig::kS3};
   std::filesystem::path users, episodes;   // empty: the shipped scenes/users and scenes/episodes
   int seeds = 1;
-  std::vector<std::string> lighting;       // empty: each script's own; else every episode under each
+  std::vector<std::string> lighting;       // empty: each script's own; else every episode under each, held fixed
   reasoning::ReasonerOptions reasoner;
   std::string perception = "oracle", identity = "oracle", executor = "kinematic";
   std::filesystem::path out;               // the results folder

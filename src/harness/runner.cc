@@ -51,7 +51,8 @@ class EpisodeRun {
     executor_ = planning::MakeExecutor(options_.executor);
     if (options_.config == reasoning::AblationConfig::kS3) {
       std::filesystem::create_directories(options_.store_dir);
-      const auto path = options_.store_dir / (script_.name + "_seed" + std::to_string(options_.seed) + ".db");
+      const auto path = options_.store_dir / (script_.name + "_seed" + std::to_string(options_.seed) +
+                                              (options_.lighting ? "_" + *options_.lighting : "") + ".db");
       for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
       store_.emplace(memory::Store::Open(path));
     }
@@ -125,7 +126,9 @@ class EpisodeRun {
       const Eigen::Vector2d p = attempt < 40 ? Eigen::Vector2d(cell->center_xy_m + Eigen::Vector2d(n(rng_), n(rng_)))
                                              : Eigen::Vector2d(ux(rng_), uy(rng_));
       const double yaw = (attempt % 2) * M_PI / 2 + turn(rng_);
-      if (p.x() < cell->min_xy_m.x() || p.x() > cell->max_xy_m.x() || p.y() < cell->min_xy_m.y() || p.y() > cell->max_xy_m.y()) continue;
+      // the footprint's centre (where the object counts as being) goes inside the cell
+      const Eigen::Vector2d c = library_.Get(name).FootprintAt(p, yaw).center_xy_m;
+      if (c.x() < cell->min_xy_m.x() || c.x() > cell->max_xy_m.x() || c.y() < cell->min_xy_m.y() || c.y() > cell->max_xy_m.y()) continue;
       if (FreeAt(name, p, yaw)) return Spot{p, yaw};
     }
     return std::nullopt;
@@ -195,7 +198,8 @@ class EpisodeRun {
       world_->ParkObject(step.object);
       Wait(kAddedObjectLookS);
     } else if (step.kind == "lighting") {
-      world_->SetLighting(step.preset);
+      // a run under a fixed lighting (--lighting) keeps it: the script's own switches are skipped
+      if (!options_.lighting) world_->SetLighting(step.preset);
       Wait(0.5);
     } else if (step.kind == "wait") {
       Wait(step.seconds);
@@ -250,7 +254,9 @@ class EpisodeRun {
         row.status = "already_in_place";
       } else if (d.target.found) {
         const auto outcome = executor_->Place(*world_, {object, d.target.xy_m, d.target.yaw_rad, d.target.half_extents_m});
-        placed = outcome.ok();
+        // a missed target or a fall still put the object somewhere: the rater judges where it is
+        placed = outcome.ok() || outcome.status == planning::ExecutionStatus::kMissedTarget ||
+                 outcome.status == planning::ExecutionStatus::kFellOver;
         row.status = std::string(planning::ExecutionStatusName(outcome.status));
         if (!outcome.ok()) row.failure = outcome.detail;
       } else {

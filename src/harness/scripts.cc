@@ -126,7 +126,12 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
   e.scene = r.String("scene", e.scene);
   e.lighting = r.String("lighting", e.lighting);
   e.seed = uint64_t(r.Integer("seed", 0));
-  const auto manifest = sim::SceneManifest::Resolve(e.scene);
+  sim::SceneManifest manifest;
+  try {
+    manifest = sim::SceneManifest::Resolve(e.scene);
+  } catch (const InputError& err) {
+    r.Fail("scene", err.what());
+  }
   if (!manifest.lighting_presets.count(e.lighting)) {
     r.Fail("lighting", "unknown preset '" + e.lighting + "' (valid: " + JoinNames(KeysOf(manifest.lighting_presets)) + ")");
   }
@@ -164,6 +169,12 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
       s.RejectUnknownKeys({"do", "user"});
       step.user = s.String("user");
       if (!users.count(step.user)) fail("unknown user '" + step.user + "' (valid: " + JoinNames(KeysOf(users)) + ")");
+      for (const auto& rule : users.at(step.user).rules) {
+        if (!manifest.desk.Region(rule.region)) {
+          fail("user '" + step.user + "' (" + users.at(step.user).source + ") wants region " + std::string(1, rule.region) +
+               ", which scene '" + e.scene + "' does not have");
+        }
+      }
       if (seated) fail("'" + step.user + "' arrives while '" + *seated + "' is still seated (add a leave step)");
       seated = step.user;
     } else if (step.kind == "leave") {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace hitf::pipeline {
 namespace {
@@ -90,7 +91,8 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
       ++it;
     }
   }
-  if (!initial_emitted_) {
+  // the first look, and objects first seen later inside the grace window, are O_initial
+  if (!initial_emitted_ || !initial.objects.empty()) {
     initial_emitted_ = true;
     events.push_back(initial);
   }
@@ -321,10 +323,15 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
     for (const auto& [letter, _] : desk_.LetterToCoord()) q.candidates.push_back(std::string(1, letter));
     if (store_ && user_) {
       const auto t0 = Clock::now();
+      // the evidence: every object the user was seen with (no caps), each at its modal region as
+      // often as it was seen there, so that a long history outweighs a single messy look at the
+      // desk; the prompt text keeps the capped summary
       const auto summary = store_->Summarize(*user_);
-      // each object at its modal region as often as it was seen there, so that a long history
-      // outweighs a single messy look at the desk
-      for (const auto& o : summary.objects) {
+      memory::SummaryLimits everything;
+      everything.max_objects = std::numeric_limits<size_t>::max();
+      everything.max_chars = std::numeric_limits<size_t>::max();
+      const auto all = store_->Summarize(*user_, everything);
+      for (const auto& o : all.objects) {
         if (!o.modal_region) continue;
         for (int k = 0; k < std::max(1, o.modal_count); ++k) q.history.push_back({o.object_name, o.tags, std::string(1, o.modal_region)});
       }
@@ -346,8 +353,8 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
   } else {
     if (d.reasoning && !d.reasoning->next_to.empty()) d.target = resolver_.NextTo(object, d.reasoning->next_to, obs.detections);
     if (!d.target.found || d.target.region != d.decided_region) {
-      const Target in_region = resolver_.InRegion(object, d.decided_region, obs.detections);
-      if (in_region.found || !d.target.found) d.target = in_region;
+      // beside the neighbour but outside the decided region is not what was decided
+      d.target = resolver_.InRegion(object, d.decided_region, obs.detections);
     }
     if (!d.target.found) d.failure = d.target.reason;
   }

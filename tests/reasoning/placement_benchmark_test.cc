@@ -36,8 +36,8 @@ std::vector<Case> LoadBenchmark() {
 
 // accuracy per grouping kind when the floors were set (2026-12-13); the test fails below them
 const std::map<std::string, double> kFloor = {
-    {"category", 32 / 32.0}, {"color", 22 / 22.0}, {"material", 23 / 23.0}, {"function", 22 / 25.0}, {"mixed", 23 / 25.0}};
-constexpr double kOverallFloor = 122 / 127.0;
+    {"category", 32 / 32.0}, {"color", 22 / 22.0}, {"material", 23 / 23.0}, {"function", 22 / 25.0}, {"mixed", 24 / 25.0}};
+constexpr double kOverallFloor = 123 / 127.0;
 
 TEST(PlacementBenchmark, EmbeddedAccuracyPerGroupingStaysAtItsFloor) {
   const auto cases = LoadBenchmark();
