@@ -28,6 +28,7 @@ namespace {
 constexpr double kM = 1.0;              // m-estimate weight
 constexpr double kPriorWeight = 1.0;    // pseudo-count of the prior accuracy in a reliability
 constexpr double kIdentityReliability = 1.0;
+constexpr double kSpecific = 0.5;       // a synset at least half as deep as the object's deepest
 
 // families with their prior accuracy (used when the evidence cannot tell)
 struct FamilyPrior {
@@ -354,8 +355,10 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   const std::vector<double>& loo_prior = prior;
   for (const auto& e : objects) ++objects_at[e.home];
   for (const auto& e : objects) {
-    // an object alone at its location cannot be predicted from the others by any family
-    if (objects_at[e.home] < 2) continue;
+    // an object alone at its location cannot be predicted from the others; it still speaks
+    // against a family in which it shares a specific feature (weight >= kSpecific) with objects
+    // kept elsewhere
+    const bool alone = objects_at[e.home] < 2;
     const auto& fs = e.features->features;
     for (size_t i = 0; i < fs.size();) {
       const uint32_t family = FamilyOf(fs[i]);
@@ -365,7 +368,7 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
       for (; j < fs.size() && FamilyOf(fs[j]) == family; ++j) {
         const uint32_t slot = e.slots[j];
         const double others = total[slot] - 1;
-        if (others <= 0) continue;
+        if (others <= 0 || (alone && e.features->weights[j] < kSpecific)) continue;
         any = true;
         const double* at_slot = &at[size_t(slot) * L];
         const double w = e.features->weights[j];
