@@ -20,7 +20,8 @@ hitf_test(hitf_sim_tests
   sim/scene_manifest_test.cc
   sim/world_test.cc
   sim/renderer_test.cc
-  sim/frame_io_test.cc)
+  sim/frame_io_test.cc
+  sim/footprint_test.cc)
 target_link_libraries(hitf_sim_tests PRIVATE hitf_sim mujoco::mujoco opencv_imgcodecs)
 
 # OSMesa gets its own binary: a process can use only one GL library (see sim/internal/gl_context.h)
@@ -48,3 +49,6 @@ hitf_test(hitf_harness_tests harness/harness_test.cc)
 target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim)
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_harness_tests hitf)
+
+hitf_test(hitf_planning_tests planning/executor_test.cc)
+target_link_libraries(hitf_planning_tests PRIVATE hitf_planning hitf_sim)

@@ -186,6 +186,19 @@ TEST(EmbeddedReasoner, AnswersOnlyWithACandidateAndUsesWordNetForNames) {
   EXPECT_NE(d.error.find("candidate"), std::string::npos) << d.error;
 }
 
+TEST(EmbeddedReasoner, TheHistoryOutranksTheDeskForObjectsItKnows) {
+  auto r = MakeReasoner({});
+  PlacementQuery q;
+  // this user keeps drinkware at A and writing things at C; someone else left the desk otherwise
+  q.history = {{"mug", {}, "A"}, {"teacup", {}, "A"}, {"pen", {}, "C"}, {"pencil", {}, "C"}};
+  q.current_objects = {{"mug", {}, "E"}, {"teacup", {}, "E"}, {"pen", {}, "G"}, {"pencil", {}, "G"}};
+  q.new_object = {"coffee cup", {}, ""};
+  const auto s3 = r->Decide(q, AblationConfig::kS3);
+  EXPECT_EQ(s3.location, "A") << s3.rationale;
+  // without the history only the desk is evidence
+  EXPECT_EQ(r->Decide(q, AblationConfig::kS2).location, "E");
+}
+
 TEST(EmbeddedReasoner, AnObjectSeenBeforeGoesWhereItWas) {
   auto r = MakeReasoner({});
   PlacementQuery q;
