@@ -41,6 +41,7 @@ int AblationCommand(int argc, char** argv, int first) {
       {"executor", "NAME", "executor backend", "kinematic"},
       {"out", "DIR", "results folder", "out/ablation"},
       {"quick", "", "the first 3 episodes with 1 seed (a smoke run for tests)", ""},
+      {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
   };
   Args args(specs, argc, argv, first);
   if (args.help()) {
@@ -72,6 +73,7 @@ int AblationCommand(int argc, char** argv, int first) {
   o.executor = args.Require("executor");
   o.out = args.Require("out");
   o.quick = args.Flag("quick");
+  o.pictures = args.Flag("pictures");
   const bool tty = isatty(STDERR_FILENO);
   const auto summary = harness::RunAblation(o, [&](int done, int total, const std::string& what) {
     if (tty) std::cerr << "\r[" << done << "/" << total << "] " << what << "\x1b[K" << std::flush;

@@ -2,4 +2,4 @@
 add_library(hitf_harness scripts.cc runner.cc ablation.cc)
 target_include_directories(hitf_harness PUBLIC ${HITF_SOURCE_ROOT}/src ${HITF_SOURCE_ROOT})
 target_link_libraries(hitf_harness PUBLIC hitf_common hitf_sim hitf_reasoning PRIVATE hitf_pipeline hitf_perception
-  hitf_identity hitf_planning hitf_memory)
+  hitf_identity hitf_planning hitf_memory opencv_imgcodecs opencv_imgproc)

@@ -115,7 +115,7 @@ nlohmann::json AblationOptions::ToJson() const {
   for (auto cfg : configs) c.push_back(std::string(reasoning::AblationConfigName(cfg)));
   return {{"configs", c}, {"users", users.string()}, {"episodes", episodes.string()}, {"seeds", seeds}, {"lighting", lighting},
           {"reasoner", reasoner.ToJson()}, {"perception", perception}, {"identity", identity}, {"executor", executor},
-          {"out", out.string()}, {"quick", quick}};
+          {"out", out.string()}, {"quick", quick}, {"pictures", pictures}};
 }
 
 nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& progress) {
@@ -163,6 +163,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           ro.identity = options.identity;
           ro.executor = options.executor;
           ro.store_dir = options.out / "stores" / std::string(reasoning::AblationConfigName(config));
+          if (options.pictures) ro.pictures_dir = options.out / "pictures" / std::string(reasoning::AblationConfigName(config));
           reasoner = reasoning::MakeReasoner(options.reasoner);
           auto result = RunEpisode(e, users, ro, *reasoner, library);
           runs.push_back({{"episode", e.name}, {"config", reasoning::AblationConfigName(config)}, {"seed", seed},

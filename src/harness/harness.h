@@ -107,6 +107,7 @@ struct RunOptions {
   double observe_period_s = 0.5;        // how often the system looks at the desk (simulated time)
   double human_move_s = 1.5;            // simulated time a user takes per object moved
   std::filesystem::path store_dir;      // where S3 keeps each run's β file
+  std::filesystem::path pictures_dir;   // if set: overview pictures before and after each tidy
 };
 
 /// One placement decision with everything the results files report.
@@ -151,6 +152,7 @@ struct AblationOptions {
   std::string perception = "oracle", identity = "oracle", executor = "kinematic";
   std::filesystem::path out;               // the results folder
   bool quick = false;                      // the first 3 episodes, 1 seed
+  bool pictures = false;                   // overview PNGs before and after each tidy, in out/pictures/
   nlohmann::json ToJson() const;
 };
 

@@ -5,6 +5,9 @@
 #include <cmath>
 #include <random>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "harness/harness.h"
 #include "identity/identity.h"
 #include "perception/perception.h"
@@ -208,8 +211,21 @@ class EpisodeRun {
     }
   }
 
+  // the overview camera as a PNG (for looking at what a tidy did)
+  void Picture(int index, const char* when) {
+    if (options_.pictures_dir.empty()) return;
+    std::filesystem::create_directories(options_.pictures_dir);
+    const sim::Frame f = renderer_->Render(*world_, "overview", {true, false, false});
+    if (f.rgb.empty()) return;
+    cv::Mat bgr;
+    cv::cvtColor(f.rgb, bgr, cv::COLOR_RGB2BGR);
+    const auto path = options_.pictures_dir / (script_.name + "_seed" + std::to_string(options_.seed) + "_step" + std::to_string(index) + "_" + when + ".png");
+    if (!cv::imwrite(path.string(), bgr)) throw std::runtime_error("cannot write " + path.string());
+  }
+
   void Tidy(int index) {
     const UserProfile& rater = users_.at(*seated_);
+    Picture(index, "before");
     const auto first = Look();
     for (const auto& object : pipeline_->TidySet(first)) {
       const auto obs = Look();
@@ -273,6 +289,7 @@ class EpisodeRun {
       result_.decisions.push_back(std::move(row));
     }
     pipeline_->FinishTrigger();
+    Picture(index, "after");
     Wait(kSettleAfterHumanS);
   }
 
