@@ -30,7 +30,7 @@ int AblationCommand(int argc, char** argv, int first) {
       {"episodes", "DIR|FILE", "episode scripts (default: the shipped scenes/episodes)", ""},
       {"seeds", "N", "seeds per episode (0..N-1)", "1"},
       {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
-      {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()), "embedded"},
+      {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()) + " (default: embedded, or the reasoner config's)", ""},
       {"reasoner-config", "FILE", "reasoner options as JSON (llm, llm_cache, cache_mode, replay_file, ...)", ""},
       {"llm-url", "URL", "OpenAI-compatible base URL (openai backend)", ""},
       {"llm-model", "NAME", "model name (openai backend)", ""},

@@ -29,7 +29,8 @@ nlohmann::json Answer(PlaceSession& s, const nlohmann::json& json, const std::st
   const auto decision = s.reasoner->Decide(query, s.config);
   nlohmann::json answer = reasoning::PlacementDecisionToJson(decision);
   if (json.contains("id")) answer["id"] = json["id"];
-  if (s.record.is_open() && decision.ok()) {
+  // a fallback's answer is the embedded reasoner's, not the model's: it is not recorded as one
+  if (s.record.is_open() && decision.ok() && !decision.fallback) {
     const std::string prompt = !decision.prompt.empty() ? decision.prompt
                                                         : reasoning::BuildPrompt(*s.prompt_template, reasoning::VisibleQuery(query, s.config), s.config);
     s.record << reasoning::ReplayLine(prompt, decision.answer_text) << "\n" << std::flush;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <mutex>
 #include <cstdlib>
 #include <random>
 #include <thread>
@@ -102,6 +103,9 @@ LlmResult OpenAiClient::Complete(const std::string& prompt) {
     result.attempts = attempt;
     Attempt a;
     {
+      // libcurl's global init is process-wide and not thread-safe before 7.84: once per process
+      static std::once_flag curl_global;
+      std::call_once(curl_global, [] { curl_global_init(CURL_GLOBAL_DEFAULT); });
       std::unique_ptr<CURL, void (*)(CURL*)> curl(curl_easy_init(), curl_easy_cleanup);
       std::unique_ptr<curl_slist, void (*)(curl_slist*)> headers(nullptr, curl_slist_free_all);
       if (!curl) {

@@ -1,5 +1,6 @@
 // What every backend shares: the ablation view of a query, the query and decision JSON, the
 // anchors a recommendation may name, the options, and the factory table.
+#include <algorithm>
 #include <fstream>
 #include <unordered_map>
 
@@ -149,6 +150,10 @@ ReasonerOptions ReasonerOptions::FromJson(const nlohmann::json& json, const std:
   r.RejectUnknownKeys({"backend", "llm", "llm_cache", "cache_mode", "replay_file", "prompt_template", "fallback_to_embedded"});
   ReasonerOptions o;
   o.backend = r.String("backend", o.backend);
+  const auto names = ReasonerBackendNames();
+  if (std::find(names.begin(), names.end(), o.backend) == names.end()) {
+    r.Fail("backend", "unknown reasoner backend '" + o.backend + "' (valid: " + JoinNames(names) + ")");
+  }
   o.llm_cache = r.String("llm_cache", "");
   if (r.Has("cache_mode")) {
     try {
@@ -168,17 +173,25 @@ ReasonerOptions ReasonerOptions::FromJson(const nlohmann::json& json, const std:
     c.base_url = l.String("base_url", c.base_url);
     c.model = l.String("model", c.model);
     c.temperature = l.Number("temperature", c.temperature);
-    c.max_tokens = int(l.Integer("max_tokens", c.max_tokens));
-    c.connect_timeout_s = l.Number("connect_timeout_s", c.connect_timeout_s);
-    c.request_timeout_s = l.Number("request_timeout_s", c.request_timeout_s);
-    c.total_budget_s = l.Number("total_budget_s", c.total_budget_s);
-    c.max_attempts = int(l.Integer("max_attempts", c.max_attempts));
-    c.backoff_initial_s = l.Number("backoff_initial_s", c.backoff_initial_s);
-    c.backoff_max_s = l.Number("backoff_max_s", c.backoff_max_s);
-    c.max_response_bytes = size_t(l.Integer("max_response_bytes", int64_t(c.max_response_bytes)));
-    if (c.max_tokens <= 0) l.Fail("max_tokens", "must be positive");
-    if (c.max_attempts <= 0) l.Fail("max_attempts", "must be positive");
-    if (c.total_budget_s <= 0 || c.request_timeout_s <= 0 || c.connect_timeout_s <= 0) l.Fail("total_budget_s", "timeouts must be positive");
+    auto integer = [&](const char* key, int64_t fallback, int64_t lo, int64_t hi) {
+      const int64_t v = l.Integer(key, fallback);
+      if (v < lo || v > hi) l.Fail(key, "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      return v;
+    };
+    auto seconds = [&](const char* key, double fallback, double lo, double hi) {
+      const double v = l.Number(key, fallback);
+      if (!(v >= lo && v <= hi)) l.Fail(key, "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] seconds");
+      return v;
+    };
+    c.max_tokens = int(integer("max_tokens", c.max_tokens, 1, 1 << 20));
+    c.max_attempts = int(integer("max_attempts", c.max_attempts, 1, 100));
+    c.max_response_bytes = size_t(integer("max_response_bytes", int64_t(c.max_response_bytes), 1024, int64_t(1) << 30));
+    c.connect_timeout_s = seconds("connect_timeout_s", c.connect_timeout_s, 0.01, 3600);
+    c.request_timeout_s = seconds("request_timeout_s", c.request_timeout_s, 0.01, 3600);
+    c.total_budget_s = seconds("total_budget_s", c.total_budget_s, 0.01, 86400);
+    c.backoff_initial_s = seconds("backoff_initial_s", c.backoff_initial_s, 0, 3600);
+    c.backoff_max_s = seconds("backoff_max_s", c.backoff_max_s, 0, 3600);
+    if (!(c.temperature >= 0 && c.temperature <= 2)) l.Fail("temperature", "must lie in [0, 2]");
   }
   return o;
 }

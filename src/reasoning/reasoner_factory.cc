@@ -1,4 +1,5 @@
 // The one table of reasoner backends (default first).
+#include <iostream>
 #include <memory>
 #include <unordered_map>
 
@@ -27,11 +28,16 @@ std::unique_ptr<Reasoner> MakeOpenAi(const ReasonerOptions& o) {
   internal::AnswerSource source = [client, cache, parameters](const std::string& prompt) {
     internal::SourcedAnswer a;
     const memory::CacheKey key{client->config().base_url, client->config().model, parameters, prompt};
+    // a cache that fails (busy, full disk, corrupt page) is a miss, never a failed decision
     if (cache) {
-      if (auto hit = cache->Find(key)) {
-        a.text = *hit;
-        a.cache_hit = true;
-        return a;
+      try {
+        if (auto hit = cache->Find(key)) {
+          a.text = *hit;
+          a.cache_hit = true;
+          return a;
+        }
+      } catch (const std::exception& e) {
+        std::cerr << "hitf: response cache read failed (treated as a miss): " << e.what() << "\n";
       }
     }
     const LlmResult r = client->Complete(prompt);
@@ -40,7 +46,13 @@ std::unique_ptr<Reasoner> MakeOpenAi(const ReasonerOptions& o) {
       return a;
     }
     a.text = r.reply->text;
-    if (cache) cache->Put(key, r.reply->text);
+    if (cache) {
+      try {
+        cache->Put(key, r.reply->text);
+      } catch (const std::exception& e) {
+        std::cerr << "hitf: response cache write failed (the reply is used, not stored): " << e.what() << "\n";
+      }
+    }
     return a;
   };
   return internal::MakeTextReasoner("openai", TemplateOf(o), std::move(source), FallbackOf(o));

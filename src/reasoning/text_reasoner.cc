@@ -87,10 +87,18 @@ class TextReasoner : public Reasoner {
         if (!parsed.ok()) {
           failure = "answer: " + std::string(ParseErrorKindName(parsed.error.kind)) + ": " + parsed.error.detail;
         } else {
-          const auto anchor = std::find_if(anchors.begin(), anchors.end(), [&](const ObjectView& a) { return a.name == parsed.answer->next_to; });
-          const bool allowed = visible.candidates.empty() ||
-                               std::find(visible.candidates.begin(), visible.candidates.end(), anchor->location) != visible.candidates.end();
-          if (!allowed) {
+          // the anchor of that name (several of one name: the first at an allowed location)
+          auto allowed_at = [&](const ObjectView& a) {
+            return visible.candidates.empty() ||
+                   std::find(visible.candidates.begin(), visible.candidates.end(), a.location) != visible.candidates.end();
+          };
+          auto anchor = std::find_if(anchors.begin(), anchors.end(),
+                                     [&](const ObjectView& a) { return a.name == parsed.answer->next_to && allowed_at(a); });
+          const bool allowed = anchor != anchors.end();
+          if (!allowed) anchor = std::find_if(anchors.begin(), anchors.end(), [&](const ObjectView& a) { return a.name == parsed.answer->next_to; });
+          if (anchor == anchors.end()) {
+            failure = "answer: " + parsed.answer->next_to + " is not among the anchors";
+          } else if (!allowed) {
             failure = "answer: " + anchor->name + " is at " + anchor->location + ", which is not one of the candidates";
           } else {
             d.next_to = anchor->name;

@@ -329,8 +329,9 @@ TEST(Cli, PlaceWithAnUnreachableLlmFallsBackAndSaysWhy) {
   const auto dir = TempDir();
   std::ofstream(dir / "q.json") << kPlaceQuery;
   std::ofstream(dir / "llm.json") << R"({"llm": {"total_budget_s": 0.5, "connect_timeout_s": 0.2, "max_attempts": 2}})";
+  const auto record = dir / "record.jsonl";
   const RunResult r = RunHitf("place --backend openai --llm-url http://127.0.0.1:9/v1 --reasoner-config " + (dir / "llm.json").string() +
-                              " --in " + (dir / "q.json").string());
+                              " --record " + record.string() + " --in " + (dir / "q.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto answers = JsonLines(r.output);
   ASSERT_EQ(answers.size(), 1u) << r.output;
@@ -338,6 +339,8 @@ TEST(Cli, PlaceWithAnUnreachableLlmFallsBackAndSaysWhy) {
   EXPECT_EQ(answers[0]["backend"], "embedded");
   EXPECT_NE(answers[0]["fallback_reason"].get<std::string>().find("openai: llm"), std::string::npos) << answers[0];
   EXPECT_EQ(answers[0]["location"], "coffee table");
+  // the embedded answer of a fallback is not recorded as the model's
+  EXPECT_EQ(std::filesystem::file_size(record), 0u);
 }
 
 }  // namespace

@@ -243,6 +243,14 @@ TEST(Ablation, QuickRunWritesTheResultsFolder) {
   output.clear();
   EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --configs S4 --out " + out.string(), output), 2);
   EXPECT_NE(output.find("S4"), std::string::npos) << output;
+  // the reasoner config's backend is the one used (here: replay without its file)
+  std::ofstream(out / "reasoner.json") << R"({"backend": "replay", "replay_file": "/nonexistent/answers.jsonl"})";
+  output.clear();
+  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --reasoner-config " + (out / "reasoner.json").string() + " --out " +
+                           out.string(),
+                       output),
+            2);
+  EXPECT_NE(output.find("/nonexistent/answers.jsonl"), std::string::npos) << output;
   output.clear();
   EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --users /nonexistent --out " + out.string(), output), 2);
   EXPECT_NE(output.find("/nonexistent"), std::string::npos) << output;

@@ -114,6 +114,19 @@ TEST(ReasonerOptions, RejectUnknownKeysAndNeverHoldAKey) {
   EXPECT_THROW(ReasonerOptions::FromJson(nlohmann::json::parse(R"({"backend": "openai", "api_key": "x"})"), "c.json"), InputError);
   EXPECT_THROW(ReasonerOptions::FromJson(nlohmann::json::parse(R"({"llm": {"modle": "x"}})"), "c.json"), InputError);
   EXPECT_THROW(ReasonerOptions::FromJson(nlohmann::json::parse(R"({"cache_mode": "sometimes"})"), "c.json"), InputError);
+  auto error_of = [](const char* text) {
+    try {
+      ReasonerOptions::FromJson(nlohmann::json::parse(text), "c.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of(R"({"backend": "opneai"})").find("c.json: backend: unknown reasoner backend 'opneai'"), std::string::npos);
+  EXPECT_NE(error_of(R"({"llm": {"connect_timeout_s": 0}})").find("llm.connect_timeout_s"), std::string::npos);
+  EXPECT_NE(error_of(R"({"llm": {"backoff_max_s": -1}})").find("llm.backoff_max_s"), std::string::npos);
+  EXPECT_NE(error_of(R"({"llm": {"max_response_bytes": -5}})").find("llm.max_response_bytes"), std::string::npos);
+  EXPECT_NE(error_of(R"({"llm": {"max_tokens": 4294967297}})").find("llm.max_tokens"), std::string::npos);
   const auto o = ReasonerOptions::FromJson(
       nlohmann::json::parse(R"({"backend": "openai", "llm": {"model": "llama3", "base_url": "http://localhost:8080/v1"}, "cache_mode": "read"})"),
       "c.json");
