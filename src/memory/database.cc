@@ -45,6 +45,9 @@ void Database::Open(const OpenSpec& spec) {
   try {
     db_.Open(where, spec.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (spec.create ? SQLITE_OPEN_CREATE : 0)));
     sqlite3_busy_timeout(db_.get(), 5000);
+    // the header checks read one snapshot: another process creating the same file meanwhile
+    // cannot make it look half made (version 0 read before its commit, its tables after)
+    db_.Exec("BEGIN");
     // the first read of the header: "file is not a database" shows up here
     const int64_t version = std::stoll(Scalar("PRAGMA user_version").value_or("0"));
     if (spec.verify) {
@@ -61,6 +64,7 @@ void Database::Open(const OpenSpec& spec) {
     if (version > 0 && std::stoll(Scalar("PRAGMA application_id").value_or("0")) != spec.application_id) {
       fail("application_id", "an SQLite database, but not a " + spec.kind);
     }
+    db_.Exec("COMMIT");
     db_.Exec("PRAGMA foreign_keys = ON");
     db_.Exec("PRAGMA cache_size = -16384");  // 16 MiB page cache: a 100 k-item store stays in memory
     db_.Exec("PRAGMA temp_store = MEMORY");  // GROUP BY sorts in memory
