@@ -2,26 +2,12 @@
 #include <unistd.h>
 
 #include <iostream>
-#include <sstream>
 
 #include "app/internal/args.h"
 #include "app/internal/commands.h"
 #include "harness/harness.h"
 
 namespace hitf::app {
-namespace {
-
-std::vector<std::string> SplitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-}  // namespace
 
 int AblationCommand(int argc, char** argv, int first) {
   const std::vector<OptionSpec> specs = {
@@ -55,13 +41,13 @@ int AblationCommand(int argc, char** argv, int first) {
   if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
   harness::AblationOptions o;
   o.configs.clear();
-  for (const auto& c : SplitList(args.Require("configs"))) o.configs.push_back(reasoning::ParseAblationConfig(c));
+  for (const auto& c : SplitCommas(args.Require("configs"))) o.configs.push_back(reasoning::ParseAblationConfig(c));
   if (o.configs.empty()) throw UsageError("--configs needs at least one of S1, S2, S3");
   if (auto v = args.Get("users")) o.users = *v;
   if (auto v = args.Get("episodes")) o.episodes = *v;
   o.seeds = int(args.Integer("seeds"));
   if (o.seeds < 1 || o.seeds > 1000) throw UsageError("--seeds must lie in 1..1000");
-  if (auto v = args.Get("lighting")) o.lighting = SplitList(*v);
+  if (auto v = args.Get("lighting")) o.lighting = SplitCommas(*v);
   if (auto file = args.Get("reasoner-config")) o.reasoner = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file), *file);
   if (auto v = args.Get("backend")) o.reasoner.backend = *v;
   if (auto v = args.Get("llm-url")) o.reasoner.llm.base_url = *v;

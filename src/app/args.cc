@@ -71,6 +71,15 @@ long long Args::Integer(const std::string& name) const {
   return out;
 }
 
+std::vector<std::string> SplitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
 std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs) {
   std::ostringstream out;
   out << "usage: " << usage << "\n\n" << summary << "\n\noptions:\n";

@@ -12,15 +12,6 @@
 namespace hitf::app {
 namespace {
 
-std::vector<std::string> SplitCommas(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  for (std::string item; std::getline(in, item, ',');) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
 uint64_t ParseSeed(const Args& args) {
   const long long seed = args.Integer("seed");
   if (seed < 0) throw UsageError("option --seed expects a non-negative integer");

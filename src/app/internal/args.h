@@ -46,6 +46,9 @@ class Args {
   bool help_ = false;
 };
 
+/// Splits "a,b,,c" into {"a", "b", "c"} (for list-valued options).
+std::vector<std::string> SplitCommas(const std::string& s);
+
 /// Formats a subcommand's --help text.
 std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs);
 
