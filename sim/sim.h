@@ -322,6 +322,10 @@ class World {
  private:
   struct State;
   explicit World(std::unique_ptr<State> state);
+  /// The index of a named object; InputError for an unknown name.
+  size_t IndexOf(std::string_view name) const;
+  /// Puts object `i`'s free body at rest at `position_m` with a yaw about world z.
+  void SetAtRest(size_t i, const Eigen::Vector3d& position_m, double yaw_rad);
   std::unique_ptr<State> state_;
   friend class Renderer;
 };

@@ -413,15 +413,11 @@ bool World::Step(int steps) {
 }
 
 ObjectState World::ObjectStateOf(std::string_view name) const {
-  const auto& names = state_->object_names;
-  const auto it = std::find(names.begin(), names.end(), name);
-  if (it == names.end()) {
-    throw InputError(state_->manifest.name, "object", "no object '" + std::string(name) + "' in this scene");
-  }
-  const int body = state_->ids.object_bodies[it - names.begin()];
+  const size_t i = IndexOf(name);
+  const int body = state_->ids.object_bodies[i];
   const mjData* d = state_->data.get();
   ObjectState s;
-  s.name = *it;
+  s.name = state_->object_names[i];
   s.position_world_m = {d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]};
   s.orientation_world = Eigen::Quaterniond(d->xquat[4 * body], d->xquat[4 * body + 1], d->xquat[4 * body + 2],
                                            d->xquat[4 * body + 3]);
@@ -445,19 +441,22 @@ std::vector<ObjectState> World::ObjectStates() const {
   return out;
 }
 
-void World::SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, double yaw_rad) {
+size_t World::IndexOf(std::string_view name) const {
   const auto& names = state_->object_names;
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end()) {
     throw InputError(state_->manifest.name, "object", "no object '" + std::string(name) + "' in this scene");
   }
-  const size_t i = it - names.begin();
+  return size_t(it - names.begin());
+}
+
+void World::SetAtRest(size_t i, const Eigen::Vector3d& position_m, double yaw_rad) {
   const mjModel* m = state_->model.get();
   mjData* d = state_->data.get();
   mjtNum* q = d->qpos + state_->ids.object_qpos[i];
-  q[0] = xy_m.x();
-  q[1] = xy_m.y();
-  q[2] = state_->manifest.desk.top_z_m + 0.0005;
+  q[0] = position_m.x();
+  q[1] = position_m.y();
+  q[2] = position_m.z();
   q[3] = std::cos(yaw_rad / 2);
   q[4] = 0;
   q[5] = 0;
@@ -467,25 +466,14 @@ void World::SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, do
   mj_forward(m, d);
 }
 
+void World::SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, double yaw_rad) {
+  SetAtRest(IndexOf(name), {xy_m.x(), xy_m.y(), state_->manifest.desk.top_z_m + 0.0005}, yaw_rad);
+}
+
 void World::ParkObject(std::string_view name) {
-  const auto& names = state_->object_names;
-  const auto it = std::find(names.begin(), names.end(), name);
-  if (it == names.end()) {
-    throw InputError(state_->manifest.name, "object", "no object '" + std::string(name) + "' in this scene");
-  }
-  const size_t i = it - names.begin();
-  const mjModel* m = state_->model.get();
-  mjData* d = state_->data.get();
-  mjtNum* q = d->qpos + state_->ids.object_qpos[i];
+  const size_t i = IndexOf(name);
   // a row of spots 0.5 m apart on the floor, 6 m behind the robot
-  q[0] = -3.0 + 0.5 * double(i);
-  q[1] = -6.0;
-  q[2] = 0.002;
-  q[3] = 1;
-  q[4] = q[5] = q[6] = 0;
-  const int dof = m->jnt_dofadr[m->body_jntadr[state_->ids.object_bodies[i]]];
-  for (int k = 0; k < 6; ++k) d->qvel[dof + k] = 0;
-  mj_forward(m, d);
+  SetAtRest(i, {-3.0 + 0.5 * double(i), -6.0, 0.002}, 0);
 }
 
 void World::SetLighting(std::string_view preset) {
