@@ -292,6 +292,8 @@ class World {
   ObjectState ObjectStateOf(std::string_view name) const;
   /// Teleports an object to (x, y) on the desk top with a yaw, at rest.
   void SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, double yaw_rad);
+  /// The ground-truth footprint of every object on the desk except `except`, with its name.
+  std::vector<std::pair<std::string, Footprint>> FootprintsOnDesk(std::string_view except = {}) const;
   /// Takes an object off the desk to its own storage spot on the floor, far outside every
   /// camera's view, at rest (for objects that are added or removed during an episode).
   void ParkObject(std::string_view name);

@@ -441,6 +441,15 @@ std::vector<ObjectState> World::ObjectStates() const {
   return out;
 }
 
+std::vector<std::pair<std::string, Footprint>> World::FootprintsOnDesk(std::string_view except) const {
+  std::vector<std::pair<std::string, Footprint>> out;
+  for (const auto& s : ObjectStates()) {
+    if (s.name == except || !s.on_desk) continue;
+    out.emplace_back(s.name, state_->library.Get(s.name).FootprintAt(s.position_world_m.head<2>(), s.yaw_rad));
+  }
+  return out;
+}
+
 size_t World::IndexOf(std::string_view name) const {
   const auto& names = state_->object_names;
   const auto it = std::find(names.begin(), names.end(), name);

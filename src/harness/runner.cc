@@ -101,14 +101,14 @@ class EpisodeRun {
     }
   }
 
-  // is there room for `name` with its origin at `xy` and yaw `yaw` (ground truth, 1 cm apart)?
-  bool FreeAt(const std::string& name, const Eigen::Vector2d& xy, double yaw) const {
-    const auto& desk = world_->manifest().desk;
+  using Obstacles = std::vector<std::pair<std::string, sim::Footprint>>;
+
+  // is there room for `name` with its origin at `xy` and yaw `yaw` among `others` (1 cm apart)?
+  bool FreeAt(const std::string& name, const Eigen::Vector2d& xy, double yaw, const Obstacles& others) const {
     const sim::Footprint mine = library_.Get(name).FootprintAt(xy, yaw);
-    if (!desk.Contains(mine, 0.01)) return false;
-    for (const auto& s : world_->ObjectStates()) {
-      if (s.name == name || !s.on_desk) continue;
-      if (mine.Overlaps(library_.Get(s.name).FootprintAt(s.position_world_m.head<2>(), s.yaw_rad), 0.01)) return false;
+    if (!world_->manifest().desk.Contains(mine, 0.01)) return false;
+    for (const auto& [_, theirs] : others) {
+      if (mine.Overlaps(theirs, 0.01)) return false;
     }
     return true;
   }
@@ -124,6 +124,7 @@ class EpisodeRun {
     const auto* cell = world_->manifest().desk.Region(region);
     std::normal_distribution<double> n(0, std::max(jitter, 1e-4)), turn(0, 8 * M_PI / 180);
     std::uniform_real_distribution<double> ux(cell->min_xy_m.x(), cell->max_xy_m.x()), uy(cell->min_xy_m.y(), cell->max_xy_m.y());
+    const Obstacles others = world_->FootprintsOnDesk(name);
     for (int attempt = 0; attempt < 300; ++attempt) {
       // first near the middle, then anywhere in the cell
       const Eigen::Vector2d p = attempt < 40 ? Eigen::Vector2d(cell->center_xy_m + Eigen::Vector2d(n(rng_), n(rng_)))
@@ -132,7 +133,7 @@ class EpisodeRun {
       // the footprint's centre (where the object counts as being) goes inside the cell
       const Eigen::Vector2d c = library_.Get(name).FootprintAt(p, yaw).center_xy_m;
       if (c.x() < cell->min_xy_m.x() || c.x() > cell->max_xy_m.x() || c.y() < cell->min_xy_m.y() || c.y() > cell->max_xy_m.y()) continue;
-      if (FreeAt(name, p, yaw)) return Spot{p, yaw};
+      if (FreeAt(name, p, yaw, others)) return Spot{p, yaw};
     }
     return std::nullopt;
   }
@@ -141,10 +142,11 @@ class EpisodeRun {
     const auto& desk = world_->manifest().desk;
     std::uniform_real_distribution<double> ux(desk.center_xy_m.x() - desk.size_xy_m.x() / 2, desk.center_xy_m.x() + desk.size_xy_m.x() / 2);
     std::uniform_real_distribution<double> uy(desk.center_xy_m.y() - desk.size_xy_m.y() / 2, desk.center_xy_m.y() + desk.size_xy_m.y() / 2);
+    const Obstacles others = world_->FootprintsOnDesk(name);
     for (int attempt = 0; attempt < 400; ++attempt) {
       const Eigen::Vector2d p(ux(rng_), uy(rng_));
       const double yaw = Yaw();
-      if (FreeAt(name, p, yaw)) return Spot{p, yaw};
+      if (FreeAt(name, p, yaw, others)) return Spot{p, yaw};
     }
     return std::nullopt;
   }

@@ -26,7 +26,12 @@ class OraclePerception : public Perception {
     const sim::Frame frame = renderer.Render(world, "desk_rgbd", {false, true, true});
     if (frame.labels.empty()) throw std::runtime_error("oracle perception needs a GL renderer (segmentation frames); got none");
     const auto& labels = world.SegmentationLabels();
-    const auto names = world.ObjectNames();
+    // which label indices are objects (the rest is desk, arm, user, room), looked up once per frame
+    std::vector<char> is_object(labels.size(), 0);
+    for (const auto& name : world.ObjectNames()) {
+      const auto it = std::find(labels.begin(), labels.end(), name);
+      if (it != labels.end()) is_object[size_t(it - labels.begin())] = 1;
+    }
     std::map<int, std::vector<Eigen::Vector3d>> points;
     std::map<int, std::array<double, 4>> boxes;
     std::map<int, int> pixel_counts;
@@ -35,8 +40,7 @@ class OraclePerception : public Perception {
       const float* depth = frame.depth_m.ptr<float>(v);
       for (int u = 0; u < frame.labels.cols; ++u) {
         const int label = row[u];
-        if (label <= 0 || size_t(label) >= labels.size()) continue;
-        if (std::find(names.begin(), names.end(), labels[size_t(label)]) == names.end()) continue;
+        if (label <= 0 || size_t(label) >= labels.size() || !is_object[size_t(label)]) continue;
         ++pixel_counts[label];
         auto [it, inserted] = boxes.emplace(label, std::array<double, 4>{double(u), double(v), double(u), double(v)});
         if (!inserted) {

@@ -25,8 +25,8 @@ nlohmann::json SnapshotJson(const perception::Observation& obs, const sim::Desk&
   return {{"sim_time_s", obs.sim_time_s}, {"objects", objects}};
 }
 
-const perception::Detection* FindDetection(const perception::Observation& obs, const std::string& label) {
-  for (const auto& d : obs.detections) {
+const perception::Detection* FindDetection(const std::vector<perception::Detection>& scene, const std::string& label) {
+  for (const auto& d : scene) {
     if (d.label == label) return &d;
   }
   return nullptr;
@@ -115,9 +115,7 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
 // TargetResolver
 
 sim::Footprint TargetResolver::Shape(const std::string& object, const std::vector<perception::Detection>& scene) {
-  for (const auto& d : scene) {
-    if (d.label == object) return d.footprint;
-  }
+  if (const auto* d = FindDetection(scene, object)) return d->footprint;
   sim::Footprint unknown;
   unknown.half_extents_m = {0.05, 0.05};
   return unknown;
@@ -146,10 +144,7 @@ std::array<sim::Footprint, 2> SquareShapes(const sim::Footprint& shape, const Ei
 
 Target TargetResolver::NextTo(const std::string& object, const std::string& anchor, const std::vector<perception::Detection>& scene) const {
   Target t;
-  const perception::Detection* other = nullptr;
-  for (const auto& d : scene) {
-    if (d.label == anchor) other = &d;
-  }
+  const perception::Detection* other = FindDetection(scene, anchor);
   if (!other) {
     t.reason = "the anchor " + anchor + " is not on the desk";
     return t;
@@ -292,7 +287,7 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
   d.user = user.value_or("");
   d.perception_ms = obs.elapsed_ms;
   alpha_.Set(memory::keys::kRecommend, 1);
-  const perception::Detection* self = FindDetection(obs, object);
+  const perception::Detection* self = FindDetection(obs.detections, object);
   if (!self) {
     d.failure = "not seen on the desk";
     return d;

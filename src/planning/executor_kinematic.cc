@@ -48,12 +48,10 @@ class KinematicExecutor : public Executor {
                    " mm of the desk edge";
       return out;
     }
-    for (const auto& other : world.ObjectStates()) {
-      if (other.name == request.object || !other.on_desk) continue;
-      const sim::Footprint theirs = world.library().Get(other.name).FootprintAt(other.position_world_m.head<2>(), other.yaw_rad);
+    for (const auto& [other, theirs] : world.FootprintsOnDesk(request.object)) {
       if (footprint.Overlaps(theirs, config_.clearance_m)) {
         out.status = ExecutionStatus::kTargetOccupied;
-        out.detail = "target is taken by " + other.name;
+        out.detail = "target is taken by " + other;
         return out;
       }
     }

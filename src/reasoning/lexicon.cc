@@ -116,7 +116,9 @@ std::shared_ptr<Lexicon> Lexicon::Open() {
 
 const std::vector<uint32_t>& Lexicon::Closure(uint32_t offset) {
   if (auto it = closures_.find(offset); it != closures_.end()) return it->second;
-  closures_[offset] = {offset};  // placeholder: WordNet's noun hierarchy has no cycles, this guards anyway
+  // entered before recursing, so a cycle in a damaged database ends at this synset instead of
+  // recursing forever (WordNet's noun hierarchy itself has none); replaced by the full closure below
+  closures_[offset] = {offset};
   std::set<uint32_t> all = {offset};
   std::vector<uint32_t> parents;
   if (SynsetPtr s = read_synset(NOUN, long(offset), const_cast<char*>(""))) {

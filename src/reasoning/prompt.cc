@@ -1,20 +1,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "reasoning/reasoning.h"
+#include "reasoning/internal/backends.h"
 
 namespace hitf::reasoning {
 namespace {
 
 constexpr const char* kPlaceholders[] = {"{history_summary}", "{current_objects_summary}", "{new_object_name}",
                                          "{new_object_tags}"};
-
-std::string TagsText(const std::map<std::string, std::string>& tags) {
-  if (tags.empty()) return "(none)";
-  std::string out;
-  for (const auto& [k, v] : tags) out += (out.empty() ? "" : ", ") + k + "=" + v;
-  return out;
-}
 
 // one pass over the template: each placeholder is replaced once and values are never rescanned,
 // so an object name that looks like a placeholder stays as it is
@@ -38,6 +31,13 @@ std::string Substitute(const std::string& text, const std::map<std::string, std:
 }
 
 }  // namespace
+
+std::string internal::TagsText(const std::map<std::string, std::string>& tags) {
+  if (tags.empty()) return "(none)";
+  std::string out;
+  for (const auto& [k, v] : tags) out += (out.empty() ? "" : ", ") + k + "=" + v;
+  return out;
+}
 
 AblationConfig ParseAblationConfig(std::string_view name) {
   std::string upper(name);
@@ -79,7 +79,7 @@ std::string PromptTemplate::Build(AblationConfig config, const std::string& hist
   for (const auto& o : current_objects) {
     objects += "- " + o.name;
     if (!o.location.empty()) objects += " at " + o.location;
-    if (tags) objects += " (tags: " + TagsText(o.tags) + ")";
+    if (tags) objects += " (tags: " + internal::TagsText(o.tags) + ")";
     objects += "\n";
   }
   if (objects.empty()) objects = "(the desk is empty)\n";
@@ -89,7 +89,7 @@ std::string PromptTemplate::Build(AblationConfig config, const std::string& hist
   return Substitute(text_, {{"{history_summary}", history},
                             {"{current_objects_summary}", objects},
                             {"{new_object_name}", new_object.name},
-                            {"{new_object_tags}", tags ? TagsText(new_object.tags) : "(not available)"}});
+                            {"{new_object_tags}", tags ? internal::TagsText(new_object.tags) : "(not available)"}});
 }
 
 }  // namespace hitf::reasoning

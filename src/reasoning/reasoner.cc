@@ -103,28 +103,42 @@ std::vector<ObjectView> Anchors(const PlacementQuery& query) {
   }
   if (!anchors.empty()) return anchors;
   // the history's objects at their most frequent location (ties: the latest)
-  std::unordered_map<std::string, size_t> index;
-  std::vector<std::map<std::string, std::pair<int, int>>> where;  // location -> (count, last order)
-  for (size_t i = 0; i < query.history.size(); ++i) {
-    const auto& h = query.history[i];
-    auto [it, inserted] = index.emplace(h.name, anchors.size());
-    if (inserted) {
-      anchors.push_back(h);
-      where.emplace_back();
-    }
-    auto& w = where[it->second][h.location];
-    ++w.first;
-    w.second = int(i);
-    anchors[it->second].tags = h.tags;
-  }
-  for (size_t a = 0; a < anchors.size(); ++a) {
-    std::pair<int, int> best{-1, -1};
-    for (const auto& [location, cw] : where[a]) {
-      if (cw > best) best = cw, anchors[a].location = location;
-    }
-  }
+  for (const auto& s : internal::ByObject(query.history)) anchors.push_back({s.latest.name, s.latest.tags, s.modal_location});
   return anchors;
 }
+
+namespace internal {
+
+std::vector<SeenObject> ByObject(const std::vector<ObjectView>& history) {
+  std::unordered_map<std::string, size_t> index;
+  std::vector<SeenObject> out;
+  std::vector<std::map<std::string, std::pair<int, size_t>>> where;  // location -> (count, last index)
+  for (size_t i = 0; i < history.size(); ++i) {
+    const auto& h = history[i];
+    auto [it, inserted] = index.emplace(h.name, out.size());
+    if (inserted) {
+      out.emplace_back();
+      where.emplace_back();
+    }
+    SeenObject& s = out[it->second];
+    s.latest = h;
+    s.last_index = i;
+    ++s.sightings;
+    auto& w = where[it->second][h.location];
+    ++w.first;
+    w.second = i;
+  }
+  for (size_t a = 0; a < out.size(); ++a) {
+    std::pair<int, size_t> best{-1, 0};
+    for (const auto& [location, cw] : where[a]) {
+      if (cw > best) best = cw, out[a].modal_location = location;
+    }
+    out[a].modal_count = best.first;
+  }
+  return out;
+}
+
+}  // namespace internal
 
 nlohmann::json PlacementDecisionToJson(const PlacementDecision& d) {
   nlohmann::json j;

@@ -9,38 +9,14 @@
 namespace hitf::reasoning {
 
 std::string HistorySummaryText(const std::vector<ObjectView>& history, const memory::SummaryLimits& limits) {
-  struct Seen {
-    const ObjectView* latest = nullptr;
-    std::map<std::string, int> counts;
-    size_t last = 0;
-  };
-  std::unordered_map<std::string, Seen> seen;
-  for (size_t i = 0; i < history.size(); ++i) {
-    auto& s = seen[history[i].name];
-    s.latest = &history[i];
-    ++s.counts[history[i].location];
-    s.last = i;
-  }
-  std::vector<const Seen*> order;
-  for (const auto& [_, s] : seen) order.push_back(&s);
-  std::sort(order.begin(), order.end(), [](const Seen* a, const Seen* b) { return a->last > b->last; });
+  auto order = internal::ByObject(history);
+  std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.last_index > b.last_index; });  // latest first
   std::string text;
   size_t shown = 0;
-  for (const Seen* s : order) {
-    std::string modal;
-    int modal_count = -1;
-    for (const auto& [location, count] : s->counts) {
-      if (count > modal_count || (count == modal_count && location == s->latest->location)) modal = location, modal_count = count;
-    }
-    int total = 0;
-    for (const auto& [_, c] : s->counts) total += c;
-    std::string line = "- " + s->latest->name;
-    if (!s->latest->tags.empty()) {
-      std::string tags;
-      for (const auto& [k, v] : s->latest->tags) tags += (tags.empty() ? "" : ", ") + k + "=" + v;
-      line += " (" + tags + ")";
-    }
-    line += ": usually at " + modal + " (" + std::to_string(modal_count) + " of " + std::to_string(total) + " times)\n";
+  for (const auto& s : order) {
+    std::string line = "- " + s.latest.name;
+    if (!s.latest.tags.empty()) line += " (" + internal::TagsText(s.latest.tags) + ")";
+    line += ": usually at " + s.modal_location + " (" + std::to_string(s.modal_count) + " of " + std::to_string(s.sightings) + " times)\n";
     if (shown >= limits.max_objects || text.size() + line.size() > limits.max_chars) break;
     text += line;
     ++shown;
