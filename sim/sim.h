@@ -163,6 +163,7 @@ struct ObjectPlacement {
   std::string name;
   std::optional<Eigen::Vector2d> xy_m;  // on the desk top, world frame
   std::optional<double> yaw_deg;
+  bool parked = false;  // built off the desk, as ParkObject leaves it (for objects that appear later); xy_m must be empty
 };
 
 /// A scene: the MJCF it is built from plus the data the harness needs about it. Loaded from

@@ -96,9 +96,10 @@ std::string ObjectBodyXml(const ObjectInfo& info, const ObjectLibrary& lib, cons
 }
 
 struct PlacedObject {
-  const ObjectInfo* info;
-  Eigen::Vector2d xy;
-  double yaw;
+  const ObjectInfo* info = nullptr;
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  double yaw = 0;
+  bool parked = false;  // off the desk at its ParkSpot
 };
 
 // the four xy corners of an object's contact box at a pose (world frame)
@@ -128,6 +129,10 @@ bool FootprintsOverlap(const std::array<Eigen::Vector2d, 4>& a, const std::array
   return true;
 }
 
+// where the i-th object of a world waits off the desk: a row of spots 0.5 m apart on the floor,
+// 6 m behind the robot
+Eigen::Vector3d ParkSpot(size_t i) { return {-3.0 + 0.5 * double(i), -6.0, 0.002}; }
+
 bool FootprintOnDesk(const std::array<Eigen::Vector2d, 4>& corners, const Desk& desk) {
   return std::all_of(corners.begin(), corners.end(), [&](const Eigen::Vector2d& p) { return desk.Contains(p.x(), p.y()); });
 }
@@ -153,6 +158,12 @@ std::vector<PlacedObject> LayOut(const Desk& desk, const ObjectLibrary& lib, con
     }
     placed[i].info = info;
     placed[i].yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : 0.0;
+    if (wanted[i].parked) {
+      if (wanted[i].xy_m) throw InputError(where, field(i), "a parked object has no pose on the desk");
+      placed[i].parked = true;
+      placed[i].yaw = 0;
+      continue;
+    }
     if (!wanted[i].xy_m) continue;
     placed[i].xy = *wanted[i].xy_m;
     corners[i] = FootprintCorners(*info, placed[i].xy, placed[i].yaw);
@@ -169,7 +180,7 @@ std::vector<PlacedObject> LayOut(const Desk& desk, const ObjectLibrary& lib, con
   const Eigen::Vector2d half = 0.5 * desk.size_xy_m;
   std::uniform_real_distribution<double> ux(-half.x(), half.x()), uy(-half.y(), half.y()), uyaw(-M_PI, M_PI);
   for (size_t i = 0; i < wanted.size(); ++i) {
-    if (done[i]) continue;
+    if (done[i] || placed[i].parked) continue;
     bool ok = false;
     for (int attempt = 0; attempt < 5000 && !ok; ++attempt) {
       const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
@@ -309,10 +320,12 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
                          (at_assets == std::string::npos ? kAssetsMarker : kObjectsMarker));
   }
   std::string assets, bodies;
-  for (const auto& p : placed) {
+  for (size_t i = 0; i < placed.size(); ++i) {
+    const auto& p = placed[i];
     st->object_names.push_back(p.info->name);
     assets += ObjectAssetsXml(*p.info, library);
-    bodies += ObjectBodyXml(*p.info, library, {p.xy.x(), p.xy.y(), manifest.desk.top_z_m + 0.0005}, p.yaw);
+    const Eigen::Vector3d at = p.parked ? ParkSpot(i) : Eigen::Vector3d(p.xy.x(), p.xy.y(), manifest.desk.top_z_m + 0.0005);
+    bodies += ObjectBodyXml(*p.info, library, at, p.yaw);
   }
   // splice onto the markers' own lines, so MuJoCo's line numbers still match the scene file;
   // the later marker goes first so the earlier offset stays valid
@@ -481,8 +494,7 @@ void World::SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, do
 
 void World::ParkObject(std::string_view name) {
   const size_t i = IndexOf(name);
-  // a row of spots 0.5 m apart on the floor, 6 m behind the robot
-  SetAtRest(i, {-3.0 + 0.5 * double(i), -6.0, 0.002}, 0);
+  SetAtRest(i, ParkSpot(i), 0);
 }
 
 void World::SetLighting(std::string_view preset) {

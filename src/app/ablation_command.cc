@@ -11,9 +11,12 @@ namespace hitf::app {
 
 int AblationCommand(int argc, char** argv, int first) {
   const std::vector<OptionSpec> specs = {
+      {"protocol", "NAME", "paper (the paper's Table 3: the user's own desk, new objects one at a time) or tidy (the scripted "
+                           "multi-user episodes of --episodes)", "paper"},
       {"configs", "LIST", "ablation configs to run", "S1,S2,S3"},
-      {"users", "DIR|FILE", "simulated user profiles (default: the shipped scenes/users)", ""},
-      {"episodes", "DIR|FILE", "episode scripts (default: the shipped scenes/episodes)", ""},
+      {"trials", "N", "paper protocol: trials per user", "3"},
+      {"users", "DIR|FILE", "simulated user profiles, a folder with dev/ and test/ (default: the shipped scenes/users)", ""},
+      {"episodes", "DIR|FILE", "tidy protocol: episode scripts (default: the shipped scenes/episodes)", ""},
       {"seeds", "N", "seeds per episode (0..N-1)", "1"},
       {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
       {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()) + " (default: embedded, or the reasoner config's)", ""},
@@ -26,20 +29,28 @@ int AblationCommand(int argc, char** argv, int first) {
       {"identity", "NAME", "identity backend", "oracle"},
       {"executor", "NAME", "executor backend", "kinematic"},
       {"out", "DIR", "results folder", "out/ablation"},
-      {"quick", "", "the first 3 episodes with 1 seed (a smoke run for tests)", ""},
+      {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; tidy: the first 3 episodes", ""},
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
   };
   Args args(specs, argc, argv, first);
   if (args.help()) {
     std::cout << HelpText("hitf ablation [--configs S1,S2,S3] [--users DIR|FILE] [--episodes DIR|FILE] [--seeds N] [OPTIONS]",
-                          "Runs the scripted multi-user episodes under each ablation config, rates every tidy decision\n"
-                          "with the seated user's hidden rules, prints the satisfaction and latency table and writes\n"
+                          "Runs the benchmark under each ablation config: by default the paper's protocol (each user's\n"
+                          "own arranged desk, new objects one at a time, only O_new decided), or the scripted multi-user\n"
+                          "episodes (--protocol tidy). Rates every decision with the seated user's hidden rules, beside the\n"
+                          "oracle, random and majority baselines asked at the same points; prints the table and writes\n"
                           "run.json, decisions.csv, decisions.jsonl, summary.json and summary.md into --out.",
                           specs);
     return 0;
   }
   if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
   harness::AblationOptions o;
+  o.protocol = harness::ParseProtocol(args.Require("protocol"));
+  o.paper.trials_per_user = int(args.Integer("trials"));
+  if (o.paper.trials_per_user < 1 || o.paper.trials_per_user > 100) throw UsageError("--trials must lie in 1..100");
+  if (o.protocol != harness::Protocol::kTidy && args.Get("episodes")) {
+    throw UsageError("--episodes is for --protocol tidy (the paper protocol builds its trials from the users)");
+  }
   o.configs.clear();
   for (const auto& c : SplitCommas(args.Require("configs"))) o.configs.push_back(reasoning::ParseAblationConfig(c));
   if (o.configs.empty()) throw UsageError("--configs needs at least one of S1, S2, S3");

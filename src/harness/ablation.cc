@@ -6,6 +6,8 @@
 #include <cmath>
 #include <ctime>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <iomanip>
 #include <set>
 #include <sstream>
@@ -41,15 +43,19 @@ double Quantile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-// satisfaction % with a 95 % confidence interval (normal approximation), and the share of 4-5
-nlohmann::json Satisfaction(const std::vector<const DecisionRow*>& rows) {
+using Rows = std::vector<const DecisionRow*>;
+
+// satisfaction % with a 95 % confidence interval (normal approximation), and the share of 4-5;
+// of the decision's rating, or with `execution` of where the object came to rest
+nlohmann::json Satisfaction(const Rows& rows, bool execution = false) {
   if (rows.empty()) return {{"n", 0}};
   double sum = 0, sum2 = 0;
   int high = 0;
   for (const auto* r : rows) {
-    sum += r->likert;
-    sum2 += r->likert * r->likert;
-    high += r->likert >= 4;
+    const int likert = execution ? r->execution_likert : r->likert;
+    sum += likert;
+    sum2 += likert * likert;
+    high += likert >= 4;
   }
   const double n = double(rows.size());
   const double mean = sum / n;
@@ -62,7 +68,7 @@ nlohmann::json Satisfaction(const std::vector<const DecisionRow*>& rows) {
           {"mean_likert", mean}};
 }
 
-nlohmann::json Latency(const std::vector<const DecisionRow*>& rows) {
+nlohmann::json Latency(const Rows& rows) {
   std::vector<double> total, perception, memory, reasoning;
   for (const auto* r : rows) {
     total.push_back(r->latency_ms);
@@ -85,18 +91,59 @@ std::string Csv(const std::string& s) {
   return out + "\"";
 }
 
+Rows Where(const Rows& rows, const std::function<bool(const DecisionRow&)>& keep) {
+  Rows out;
+  for (const auto* r : rows) {
+    if (keep(*r)) out.push_back(r);
+  }
+  return out;
+}
+
+int LikertOfDistance(int d) { return d == 0 ? 5 : d == 1 ? 4 : d == 2 ? 2 : 1; }
+
+// the random floor's expected satisfaction: for each decision, the mean rating over the nine regions
+double AnalyticRandomPct(const Rows& rows) {
+  if (rows.empty()) return 0;
+  double sum = 0;
+  for (const auto* r : rows) {
+    if (r->preferred_region.empty()) continue;
+    double mean = 0;
+    for (char region = 'A'; region <= 'I'; ++region) mean += LikertOfDistance(RegionDistance(region, r->preferred_region[0]));
+    sum += mean / 9;
+  }
+  return 100 * sum / double(rows.size()) / 5;
+}
+
+// new-object satisfaction overall, per stratum and per user split
+nlohmann::json Scores(const Rows& fresh) {
+  nlohmann::json j = {{"new_objects", Satisfaction(fresh)}};
+  for (const char* stratum : {"inferable", "not_inferable"}) {
+    j["by_stratum"][stratum] = Satisfaction(Where(fresh, [&](const DecisionRow& r) { return r.stratum == stratum; }));
+  }
+  return j;
+}
+
+// (policy - random) / (oracle - random) on new-object satisfaction; null when undefined
+nlohmann::json Normalized(const nlohmann::json& policy, const nlohmann::json& oracle, const nlohmann::json& random) {
+  auto pct = [](const nlohmann::json& s) { return s.value("n", 0) ? s.value("satisfaction_pct", 0.0) : std::nan(""); };
+  const double p = pct(policy), o = pct(oracle), r = pct(random);
+  if (std::isnan(p) || std::isnan(o) || std::isnan(r) || o - r < 1e-9) return nullptr;
+  return (p - r) / (o - r);
+}
+
 void WriteDecisions(const std::filesystem::path& out, const std::vector<DecisionRow>& rows) {
   std::ofstream jsonl(out / "decisions.jsonl"), csv(out / "decisions.csv");
-  csv << "episode,seed,step,config,user,believed_user,object,is_new,source,backend,fallback,next_to,decided_region,target_region,"
-         "target_x_m,target_y_m,status,rest_region,rest_x_m,rest_y_m,preferred_region,likert,distance,lighting,latency_ms,"
-         "perception_ms,memory_ms,reasoning_ms,failure\n";
+  csv << "episode,seed,step,config,policy,user,user_split,believed_user,object,is_new,stratum,source,backend,fallback,next_to,"
+         "decided_region,target_region,target_x_m,target_y_m,status,rest_region,rest_x_m,rest_y_m,preferred_region,likert,distance,"
+         "execution_likert,execution_distance,lighting,latency_ms,perception_ms,memory_ms,reasoning_ms,failure\n";
   for (const auto& r : rows) {
     jsonl << r.ToJson().dump() << "\n";
-    csv << Csv(r.episode) << "," << r.seed << "," << r.step << "," << r.config << "," << Csv(r.user) << "," << Csv(r.believed_user) << ","
-        << Csv(r.object) << "," << (r.is_new ? 1 : 0) << "," << r.source << "," << r.backend << "," << (r.fallback ? 1 : 0) << ","
+    csv << Csv(r.episode) << "," << r.seed << "," << r.step << "," << r.config << "," << r.policy << "," << Csv(r.user) << ","
+        << r.user_split << "," << Csv(r.believed_user) << "," << Csv(r.object) << "," << (r.is_new ? 1 : 0) << "," << r.stratum << ","
+        << r.source << "," << r.backend << "," << (r.fallback ? 1 : 0) << ","
         << Csv(r.next_to) << "," << r.decided_region << "," << r.target_region << "," << r.target_x_m << "," << r.target_y_m << ","
         << r.status << "," << r.rest_region << "," << r.rest_x_m << "," << r.rest_y_m << "," << r.preferred_region << "," << r.likert
-        << "," << r.distance << "," << r.lighting << "," << r.latency_ms << "," << r.perception_ms << "," << r.memory_ms << ","
+        << "," << r.distance << "," << r.execution_likert << "," << r.execution_distance << "," << r.lighting << "," << r.latency_ms << "," << r.perception_ms << "," << r.memory_ms << ","
         << r.reasoning_ms << "," << Csv(r.failure) << "\n";
   }
   if (!jsonl || !csv) throw std::runtime_error("cannot write the decisions files in " + out.string());
@@ -113,7 +160,11 @@ std::string Fixed(double v, int digits) {
 nlohmann::json AblationOptions::ToJson() const {
   nlohmann::json c = nlohmann::json::array();
   for (auto cfg : configs) c.push_back(std::string(reasoning::AblationConfigName(cfg)));
-  return {{"configs", c}, {"users", users.string()}, {"episodes", episodes.string()}, {"seeds", seeds}, {"lighting", lighting},
+  return {{"protocol", ProtocolName(protocol)},
+          {"paper", {{"trials_per_user", paper.trials_per_user}, {"desk_objects", paper.desk_objects}, {"new_objects", paper.new_objects},
+                     {"history_sessions", paper.history_sessions}, {"history_pool", paper.history_pool}, {"history_objects", paper.history_objects},
+                     {"inferable_share", paper.inferable_share}}},
+          {"configs", c}, {"users", users.string()}, {"episodes", episodes.string()}, {"seeds", seeds}, {"lighting", lighting},
           {"reasoner", reasoner.ToJson()}, {"perception", perception}, {"identity", identity}, {"executor", executor},
           {"out", out.string()}, {"quick", quick}, {"pictures", pictures}};
 }
@@ -127,8 +178,18 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   if (options.out.empty()) throw InputError("--out", "", "a results folder is needed");
   const auto library = sim::ObjectLibrary::LoadDefault();
   const auto users = LoadUsers(options.users);
-  auto episodes = LoadEpisodes(options.episodes, users, library);
-  if (options.quick && episodes.size() > 3) episodes.resize(3);
+  std::vector<EpisodeScript> episodes;
+  if (options.protocol == Protocol::kPaper) {
+    if (options.quick) options.paper.trials_per_user = 1;
+  } else {
+    episodes = LoadEpisodes(options.episodes, users, library);
+    if (options.quick && episodes.size() > 3) episodes.resize(3);
+  }
+  // the paper protocol's trials depend on the seed: built per seed below
+  auto episodes_for_seed = [&](int seed) {
+    return options.protocol == Protocol::kPaper ? PaperTrials(users, library, options.paper, uint64_t(seed)) : episodes;
+  };
+  if (options.protocol == Protocol::kPaper) episodes = episodes_for_seed(0);
   std::vector<std::optional<std::string>> lightings;
   for (const auto& l : options.lighting) lightings.push_back(l);
   if (lightings.empty()) lightings.push_back(std::nullopt);
@@ -153,8 +214,9 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   int done = 0;
   for (auto config : options.configs) {
     for (int seed = 0; seed < options.seeds; ++seed) {
+      const auto seed_episodes = seed == 0 ? episodes : episodes_for_seed(seed);
       for (const auto& lighting : lightings) {
-        for (const auto& e : episodes) {
+        for (const auto& e : seed_episodes) {
           RunOptions ro;
           ro.config = config;
           ro.seed = uint64_t(seed);
@@ -162,6 +224,13 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           ro.perception = options.perception;
           ro.identity = options.identity;
           ro.executor = options.executor;
+          if (options.protocol == Protocol::kPaper) {
+            // the paper protocol's arranging is set-up, not under study: quick moves, and no watching
+            // after a decision, since the object is taken away again
+            ro.new_only = true;
+            ro.human_move_s = 0.25;
+            ro.after_tidy_s = 1.0;
+          }
           ro.store_dir = options.out / "stores" / std::string(reasoning::AblationConfigName(config));
           if (options.pictures) ro.pictures_dir = options.out / "pictures" / std::string(reasoning::AblationConfigName(config));
           reasoner = reasoning::MakeReasoner(options.reasoner);
@@ -178,36 +247,79 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     }
   }
 
-  // the tables
-  nlohmann::json summary = {{"configs", nlohmann::json::object()}};
+  // the tables: the policy's decisions beside the baselines' at the same points
+  nlohmann::json summary = {{"protocol", ProtocolName(options.protocol)}, {"configs", nlohmann::json::object()}};
+  Rows all_rows;
+  for (const auto& r : rows) all_rows.push_back(&r);
   for (auto config : options.configs) {
     const std::string name(reasoning::AblationConfigName(config));
-    std::vector<const DecisionRow*> all, fresh, reasoned;
-    std::map<std::string, std::vector<const DecisionRow*>> by_lighting, by_user;
-    int fallbacks = 0, failures = 0;
-    for (const auto& r : rows) {
-      if (r.config != name) continue;
-      all.push_back(&r);
-      if (r.is_new) fresh.push_back(&r);
-      if (r.source == "reasoner") reasoned.push_back(&r);
-      by_lighting[r.lighting].push_back(&r);
-      by_user[r.user].push_back(&r);
-      fallbacks += r.fallback;
-      failures += !(r.status == "placed" || r.status == "already_in_place");
+    const Rows mine = Where(all_rows, [&](const DecisionRow& r) { return r.config == name; });
+    const Rows policy = Where(mine, [](const DecisionRow& r) { return r.policy == "policy"; });
+    const Rows fresh = Where(policy, [](const DecisionRow& r) { return r.is_new; });
+    const Rows reasoned = Where(policy, [](const DecisionRow& r) { return r.source == "reasoner"; });
+    nlohmann::json c = Scores(fresh);
+    c["all_decisions"] = Satisfaction(policy);
+    // the baselines on the same new-object decisions, and the policy normalized between them
+    for (const auto& b : reasoning::BaselineNames()) {
+      const Rows base = Where(mine, [&](const DecisionRow& r) { return r.policy == b && r.is_new; });
+      c["baselines"][b] = Scores(base);
+      if (b == "random") c["baselines"][b]["analytic_pct"] = AnalyticRandomPct(base);
     }
-    nlohmann::json c = {{"all_decisions", Satisfaction(all)}, {"new_object_decisions", Satisfaction(fresh)},
-                        {"latency_all", Latency(all)}, {"latency_reasoner", Latency(reasoned)}, {"latency_new", Latency(fresh)},
-                        {"fallbacks", fallbacks}, {"not_placed", failures}};
+    c["normalized_score"] = Normalized(c["new_objects"], c["baselines"]["oracle"]["new_objects"], c["baselines"]["random"]["new_objects"]);
+    // the same per user split (dev users for developing a policy, test users held apart)
+    for (const char* split : {"dev", "test"}) {
+      auto in_split = [&](const Rows& list) { return Where(list, [&](const DecisionRow& r) { return r.user_split == split; }); };
+      const Rows split_fresh = in_split(fresh);
+      if (split_fresh.empty()) continue;
+      nlohmann::json sc = Scores(split_fresh);
+      for (const auto& b : reasoning::BaselineNames()) {
+        const Rows base = in_split(Where(mine, [&](const DecisionRow& r) { return r.policy == b && r.is_new; }));
+        sc["baselines"][b] = Scores(base);
+        if (b == "random") sc["baselines"][b]["analytic_pct"] = AnalyticRandomPct(base);
+      }
+      sc["normalized_score"] = Normalized(sc["new_objects"], sc["baselines"]["oracle"]["new_objects"], sc["baselines"]["random"]["new_objects"]);
+      c["by_split"][split] = sc;
+    }
+    // what the executor then achieved, rated where the object came to rest
+    nlohmann::json statuses = nlohmann::json::object();
+    int not_placed = 0, fallbacks = 0;
+    for (const auto* r : policy) {
+      statuses[r->status] = statuses.value(r->status, 0) + 1;
+      not_placed += !(r->status == "placed" || r->status == "already_in_place");
+      fallbacks += r->fallback;
+    }
+    c["execution"] = {{"new_objects", Satisfaction(fresh, true)}, {"all_decisions", Satisfaction(policy, true)},
+                      {"statuses", statuses}, {"not_placed", not_placed}};
+    c["latency_all"] = Latency(policy);
+    c["latency_reasoner"] = Latency(reasoned);
+    c["latency_new"] = Latency(fresh);
+    c["fallbacks"] = fallbacks;
+    std::map<std::string, Rows> by_lighting, by_user;
+    for (const auto* r : policy) {
+      by_lighting[r->lighting].push_back(r);
+      by_user[r->user].push_back(r);
+    }
     for (const auto& [l, list] : by_lighting) c["by_lighting"][l] = Satisfaction(list);
     for (const auto& [u, list] : by_user) c["by_user"][u] = Satisfaction(list);
     summary["configs"][name] = c;
   }
+  // the baselines of the first config's decision points (their strata are that config's)
+  if (!options.configs.empty()) {
+    summary["baselines"] = summary["configs"][std::string(reasoning::AblationConfigName(options.configs.front()))]["baselines"];
+    summary["baselines_config"] = reasoning::AblationConfigName(options.configs.front());
+  }
+  summary["paper_reference"] = {{"S1", {{"satisfaction_pct", 53.79}, {"latency_s", 2.40}}},
+                                {"S2", {{"satisfaction_pct", 88.27}, {"latency_s", 3.20}}},
+                                {"S3", {{"satisfaction_pct", 91.35}, {"latency_s", 5.90}}}};
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   summary["episodes"] = episodes.size();
   summary["runs"] = total;
   summary["decisions"] = rows.size();
   summary["wall_s"] = wall_s;
   summary["backend"] = options.reasoner.backend;
+  std::map<std::string, int> users_per_split;
+  for (const auto& [_, u] : users) ++users_per_split[u.split.empty() ? "none" : u.split];
+  summary["users"] = users_per_split;
 
   char host[256] = {0};
   gethostname(host, sizeof host - 1);
@@ -232,26 +344,74 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
 
 std::string SummaryMarkdown(const nlohmann::json& summary) {
   std::ostringstream md;
-  md << "| config | satisfaction, new objects | satisfaction, all tidy decisions | 4-5 ratings (all) | decision latency median / p95 | "
-        "split: perception / memory / reasoning (median) |\n|---|---|---|---|---|---|\n";
   auto sat = [](const nlohmann::json& s) {
-    if (s.value("n", 0) == 0) return std::string("-");
+    if (!s.is_object() || s.value("n", 0) == 0) return std::string("-");
     return Fixed(s["satisfaction_pct"].get<double>(), 1) + " ± " + Fixed(s["ci95_pct"].get<double>(), 1) + " % (n=" +
            std::to_string(s["n"].get<int>()) + ")";
   };
-  std::set<std::string> lightings;
+  auto norm = [](const nlohmann::json& v) { return v.is_number() ? Fixed(v.get<double>(), 2) : std::string("-"); };
+  auto at = [](const nlohmann::json& j, std::initializer_list<const char*> path) {
+    const nlohmann::json* p = &j;
+    for (const char* k : path) {
+      if (!p->is_object() || !p->contains(k)) return nlohmann::json();
+      p = &(*p)[k];
+    }
+    return *p;
+  };
+  const std::string protocol = summary.value("protocol", "tidy");
+  const auto& paper = summary.contains("paper_reference") ? summary["paper_reference"] : nlohmann::json::object();
+  md << "Protocol `" << protocol << "`. Satisfaction rates the region each decision names (Likert 5/4/2/1 by grid distance to the "
+        "user's region, as %); new objects only. Normalized = (policy - random) / (oracle - random).\n\n";
+  md << "| config | satisfaction, new objects | inferable | not inferable | normalized | paper (GPT-4o, real desk) | "
+        "executed: rated where it rests | decision latency median / p95 |\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, c] : summary["configs"].items()) {
     const auto& l = c["latency_all"];
-    md << "| " << name << " | " << sat(c["new_object_decisions"]) << " | " << sat(c["all_decisions"]) << " | "
-       << (c["all_decisions"].value("n", 0) ? Fixed(c["all_decisions"]["share_4_5_pct"].get<double>(), 1) + " %" : "-") << " | "
-       << Fixed(l["median_ms"].get<double>(), 2) << " / " << Fixed(l["p95_ms"].get<double>(), 2) << " ms | "
-       << Fixed(l["perception_median_ms"].get<double>(), 2) << " / " << Fixed(l["memory_median_ms"].get<double>(), 3) << " / "
-       << Fixed(l["reasoning_median_ms"].get<double>(), 3) << " ms |\n";
+    md << "| " << name << " | " << sat(c["new_objects"]) << " | " << sat(at(c, {"by_stratum", "inferable"})) << " | "
+       << sat(at(c, {"by_stratum", "not_inferable"})) << " | " << norm(c["normalized_score"]) << " | "
+       << (paper.contains(name) ? Fixed(paper[name]["satisfaction_pct"].get<double>(), 2) + " %" : std::string("-")) << " | "
+       << sat(at(c, {"execution", "new_objects"})) << " | " << Fixed(l.value("median_ms", 0.0), 2) << " / "
+       << Fixed(l.value("p95_ms", 0.0), 2) << " ms |\n";
+  }
+  if (summary.contains("baselines")) {
+    for (const auto& [b, s] : summary["baselines"].items()) {
+      md << "| baseline `" << b << "` | " << sat(s["new_objects"]) << " | " << sat(at(s, {"by_stratum", "inferable"})) << " | "
+         << sat(at(s, {"by_stratum", "not_inferable"})) << " | " << (b == "oracle" ? "1.00" : b == "random" ? "0.00" : "") << " | "
+         << (b == "random" && s.contains("analytic_pct") ? "analytic " + Fixed(s["analytic_pct"].get<double>(), 1) + " %" : std::string("-"))
+         << " | - | - |\n";
+    }
+    md << "\nBaselines are asked at the same decision points as " << summary.value("baselines_config", std::string("the first config"))
+       << " (the strata are that config's).\n";
+  }
+  // dev and test users apart
+  bool splits = false;
+  for (const auto& [name, c] : summary["configs"].items()) splits = splits || c.contains("by_split");
+  if (splits) {
+    md << "\n| config | split | satisfaction, new objects | inferable | not inferable | oracle | random | majority | normalized |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& [name, c] : summary["configs"].items()) {
+      if (!c.contains("by_split")) continue;
+      for (const auto& [split, sc] : c["by_split"].items()) {
+        md << "| " << name << " | " << split << " | " << sat(sc["new_objects"]) << " | " << sat(at(sc, {"by_stratum", "inferable"}))
+           << " | " << sat(at(sc, {"by_stratum", "not_inferable"})) << " | " << sat(at(sc, {"baselines", "oracle", "new_objects"}))
+           << " | " << sat(at(sc, {"baselines", "random", "new_objects"})) << " | " << sat(at(sc, {"baselines", "majority", "new_objects"}))
+           << " | " << norm(sc["normalized_score"]) << " |\n";
+      }
+    }
+  }
+  if (protocol == "tidy") {
+    md << "\n| config | satisfaction, all tidy decisions | executed, all tidy decisions | not placed |\n|---|---|---|---|\n";
+    for (const auto& [name, c] : summary["configs"].items()) {
+      md << "| " << name << " | " << sat(c["all_decisions"]) << " | " << sat(at(c, {"execution", "all_decisions"})) << " | "
+         << at(c, {"execution", "not_placed"}).dump() << " |\n";
+    }
+  }
+  std::set<std::string> lightings;
+  for (const auto& [name, c] : summary["configs"].items()) {
     if (c.contains("by_lighting")) {
       for (const auto& [light, _] : c["by_lighting"].items()) lightings.insert(light);
     }
   }
-  if (!lightings.empty()) {
+  if (lightings.size() > 1) {
     md << "\n| config |";
     for (const auto& l : lightings) md << " " << l << " (all decisions) |";
     md << "\n|---|";
@@ -259,12 +419,12 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
     md << "\n";
     for (const auto& [name, c] : summary["configs"].items()) {
       md << "| " << name << " |";
-      for (const auto& l : lightings) md << " " << (c.contains("by_lighting") && c["by_lighting"].contains(l) ? sat(c["by_lighting"][l]) : "-") << " |";
+      for (const auto& l : lightings) md << " " << sat(at(c, {"by_lighting", l.c_str()})) << " |";
       md << "\n";
     }
   }
-  md << "\n" << summary.value("runs", 0) << " episode runs, " << summary.value("decisions", 0) << " decisions, reasoner backend "
-     << summary.value("backend", "") << ", " << Fixed(summary.value("wall_s", 0.0), 1) << " s wall clock.\n";
+  md << "\n" << summary.value("runs", 0) << " episode runs, " << summary.value("decisions", 0) << " decisions (baselines included), "
+     << "reasoner backend " << summary.value("backend", "") << ", " << Fixed(summary.value("wall_s", 0.0), 1) << " s wall clock.\n";
   return md.str();
 }
 

@@ -35,25 +35,32 @@ struct UserProfile {
   std::vector<PlacementRule> rules;  // first match wins; the last rule matches anything
   double arrange_jitter_m = 0.02;    // spread of where the user puts things inside a region
   std::string source;                // the file it came from
+  std::string split;                 // "dev" or "test": the folder it came from (scenes/users/dev/...); "" elsewhere
 
   /// Reads and validates a profile; InputError naming the file and field (unknown keys or
   /// attributes, a region outside A-I, no catch-all last rule).
   static UserProfile FromJsonFile(const std::filesystem::path& path);
   /// The region this user wants the object in.
   char PreferredRegion(const sim::ObjectInfo& object) const;
+  /// The index of the first rule that matches the object (the rule that places it).
+  size_t RuleIndex(const sim::ObjectInfo& object) const;
 };
 
-/// Loads one profile file or every *.json in a folder (sorted); InputError on duplicates.
+/// Loads one profile file, or every *.json in a folder and in its subfolders dev/ and test/
+/// (sorted); a profile in dev/ or test/ gets that split. InputError on duplicates.
 std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir);
 
 // ---------------------------------------------------------------------------------------------
 // Episode scripts
 
-/// One step of a script. Kinds: arrive (user), leave, arrange, scatter (fraction), add (object),
-/// remove (object), lighting (preset), wait (seconds), tidy.
+/// One step of a script. Kinds: arrive (user), leave, arrange (optionally `objects`: brought from
+/// off the desk and arranged), clear (the user packs everything away), scatter (fraction), add
+/// (object), remove (object), lighting (preset), wait (seconds), tidy.
 struct EpisodeStep {
   std::string kind, user, object, preset;
+  std::vector<std::string> objects;  // arrange: objects the user brings to the desk and puts in place
   double fraction = 0, seconds = 0;
+  bool earlier_session = false;      // part of a session before the trial, which only β keeps: runs without β skip it
 };
 
 /// A scripted episode (scenes/episodes/*.json).
@@ -69,7 +76,7 @@ struct EpisodeScript {
   /// nobody seated; adding an object already on the desk; ...).
   static EpisodeScript FromJsonFile(const std::filesystem::path& path, const std::map<std::string, UserProfile>& users,
                                     const sim::ObjectLibrary& library);
-  /// Every object the episode ever puts on the desk (the start set, then added ones).
+  /// Every object the episode ever puts on the desk (the start set, then added or arranged ones).
   std::vector<std::string> AllObjects() const;
 };
 
@@ -98,6 +105,32 @@ int RegionDistance(char a, char b);
 // ---------------------------------------------------------------------------------------------
 // Running episodes
 
+/// The benchmark protocols of `hitf ablation`.
+enum class Protocol {
+  kPaper,  // the paper's Table 3: a user's own arranged desk, new objects one at a time, only O_new decided
+  kTidy,   // scripted multi-user episodes (scenes/episodes), every object decided at each tidy
+};
+/// "paper" | "tidy"; InputError naming `field` otherwise.
+Protocol ParseProtocol(std::string_view name, const std::string& field = "--protocol");
+std::string_view ProtocolName(Protocol protocol);
+
+/// How the paper protocol builds its trials (see PaperTrials).
+struct PaperTrialOptions {
+  int trials_per_user = 3;
+  int desk_objects = 8;          // the user's arranged desk
+  int new_objects = 3;           // brought one at a time, each decided, executed, then taken away
+  int history_sessions = 3;      // earlier sessions (other object subsets) before the trial: S3's β
+  int history_pool = 10;         // the objects the earlier sessions draw from (none on the trial desk or new)
+  int history_objects = 6;       // objects per earlier session, drawn from the pool
+  double inferable_share = 0.7;  // the share of new objects built to have same-rule evidence on the desk
+};
+
+/// The paper protocol's trials for each user, as episode scripts ("paper_<user>_t<k>"), from
+/// `seed`: earlier sessions with other objects, then the trial desk arranged by the user's own
+/// rules, then the new objects. Deterministic in (users, library, options, seed).
+std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
+                                       const PaperTrialOptions& options, uint64_t seed);
+
 /// How an episode run is set up.
 struct RunOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
@@ -106,13 +139,20 @@ struct RunOptions {
   std::optional<std::string> lighting;  // a fixed lighting for the whole run (the script's own switches are skipped)
   double observe_period_s = 0.5;        // how often the system looks at the desk (simulated time)
   double human_move_s = 1.5;            // simulated time a user takes per object moved
+  double after_tidy_s = 4.0;            // simulated time the user watches after a tidy (past the stillness window)
   std::filesystem::path store_dir;      // where S3 keeps each run's β file
   std::filesystem::path pictures_dir;   // if set: overview pictures before and after each tidy
+  bool new_only = false;                // a tidy decides only this task's O_new (the paper protocol)
+  bool baselines = true;                // also ask the oracle, random and majority baselines at every reasoner decision
 };
 
-/// One placement decision with everything the results files report.
+/// One placement decision with everything the results files report. `policy` is "policy" for the
+/// decision that was executed, or a baseline's name for what that baseline decided at the same
+/// point (never executed). `likert` rates the decided region; `execution_likert` where the object
+/// came to rest.
 struct DecisionRow {
   std::string episode, config, backend, user, believed_user, object, source, lighting;
+  std::string policy = "policy", user_split, stratum;  // stratum: "inferable" | "not_inferable" (reasoner decisions)
   uint64_t seed = 0;
   int step = 0;
   bool is_new = false, fallback = false, already_in_place = false;
@@ -120,7 +160,8 @@ struct DecisionRow {
   std::string analysis, rationale;  // the reasoner's lines 1 and 3 (empty for history decisions)
   double target_x_m = 0, target_y_m = 0, rest_x_m = 0, rest_y_m = 0;
   std::string rest_region, preferred_region;
-  int likert = 1, distance = -1;
+  int likert = 1, distance = -1;                       // the decision's rating (region decided vs preferred)
+  int execution_likert = 1, execution_distance = -1;   // the execution's rating (where it came to rest)
   double latency_ms = 0, perception_ms = 0, memory_ms = 0, reasoning_ms = 0;
   nlohmann::json ToJson() const;
 };
@@ -143,6 +184,8 @@ EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string
 // The ablation
 
 struct AblationOptions {
+  Protocol protocol = Protocol::kPaper;
+  PaperTrialOptions paper;
   std::vector<reasoning::AblationConfig> configs = {reasoning::AblationConfig::kS1, reasoning::AblationConfig::kS2,
                                                     reasoning::AblationConfig::kS3};
   std::filesystem::path users, episodes;   // empty: the shipped scenes/users and scenes/episodes
@@ -151,7 +194,7 @@ struct AblationOptions {
   reasoning::ReasonerOptions reasoner;
   std::string perception = "oracle", identity = "oracle", executor = "kinematic";
   std::filesystem::path out;               // the results folder
-  bool quick = false;                      // the first 3 episodes, 1 seed
+  bool quick = false;                      // the first 3 episodes (paper: 1 trial per user), 1 seed
   bool pictures = false;                   // overview PNGs before and after each tidy, in out/pictures/
   nlohmann::json ToJson() const;
 };

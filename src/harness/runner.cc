@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <opencv2/imgcodecs.hpp>
@@ -33,26 +34,34 @@ class EpisodeRun {
   EpisodeRun(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,
              reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library)
       : script_(script), users_(users), options_(options), reasoner_(reasoner), library_(library),
-        rng_(SubSeed(script.seed ^ (options.seed * 0x9E3779B97F4A7C15ull), "harness.users")) {}
+        base_seed_(script.seed ^ (options.seed * 0x9E3779B97F4A7C15ull)), rng_(SubSeed(base_seed_, "harness.users")) {
+    if (options_.baselines) {
+      // the ceiling reads the seated user's hidden rules for the object being decided (set in Tidy)
+      baselines_.push_back(reasoning::MakeOracleReasoner([this](const reasoning::PlacementQuery&) { return truth_; }));
+      baselines_.push_back(reasoning::MakeRandomReasoner(SubSeed(base_seed_, "baseline.random")));
+      baselines_.push_back(reasoning::MakeMajorityReasoner());
+    }
+  }
 
   EpisodeResult Run() {
     const auto wall_start = std::chrono::steady_clock::now();
     const auto manifest = sim::SceneManifest::Resolve(script_.scene);
     sim::WorldOptions wo;
     wo.seed = SubSeed(script_.seed ^ (options_.seed * 0x9E3779B97F4A7C15ull), "harness.world");
-    for (const auto& name : script_.AllObjects()) wo.objects.push_back({name, std::nullopt, std::nullopt});
+    // objects that appear later wait off the desk; those of skipped earlier sessions are not built
+    for (const auto& name : RunObjects()) {
+      const bool later = std::find(script_.objects.begin(), script_.objects.end(), name) == script_.objects.end();
+      wo.objects.push_back({name, std::nullopt, std::nullopt, later});
+    }
     wo.lighting = options_.lighting.value_or(script_.lighting);
     wo.user_present = false;
     world_.emplace(sim::World::Build(manifest, library_, wo));
-    for (const auto& name : script_.AllObjects()) {
-      if (std::find(script_.objects.begin(), script_.objects.end(), name) == script_.objects.end()) world_->ParkObject(name);
-    }
     renderer_ = sim::Renderer::Create(*world_, sim::GlBackendFromEnvironment());
     result_.renderer = renderer_->description();
     perception_ = perception::MakePerception(options_.perception);
     identity_ = identity::MakeIdentifier(options_.identity);
     executor_ = planning::MakeExecutor(options_.executor);
-    if (options_.config == reasoning::AblationConfig::kS3) {
+    if (HasStore()) {
       std::filesystem::create_directories(options_.store_dir);
       const auto path = options_.store_dir / (script_.name + "_seed" + std::to_string(options_.seed) +
                                               (options_.lighting ? "_" + *options_.lighting : "") + ".db");
@@ -61,10 +70,16 @@ class EpisodeRun {
     }
     pipeline::PipelineOptions po;
     po.config = options_.config;
+    po.scope = options_.new_only ? pipeline::DecideScope::kNewOnly : pipeline::DecideScope::kAll;
     po.episode = script_.name;
     pipeline_.emplace(po, reasoner_, store_ ? &*store_ : nullptr, world_->manifest().desk);
 
-    for (size_t i = 0; i < script_.steps.size(); ++i) DoStep(int(i), script_.steps[i]);
+    for (size_t i = 0; i < script_.steps.size(); ++i) {
+      // earlier sessions matter only to β; without one (S1, S2) they change nothing the run sees
+      // (each visit draws from its own stream), so they are skipped
+      if (script_.steps[i].earlier_session && !HasStore()) continue;
+      DoStep(int(i), script_.steps[i]);
+    }
     result_.sim_time_s = world_->time_s();
     result_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     result_.snapshots_committed = pipeline_->snapshots_committed();
@@ -72,6 +87,17 @@ class EpisodeRun {
   }
 
  private:
+  bool HasStore() const { return options_.config == reasoning::AblationConfig::kS3; }
+
+  // the objects this run needs: the script's, less those only earlier sessions use when they are skipped
+  std::vector<std::string> RunObjects() const {
+    if (HasStore()) return script_.AllObjects();
+    EpisodeScript kept = script_;
+    kept.steps.erase(std::remove_if(kept.steps.begin(), kept.steps.end(), [](const EpisodeStep& s) { return s.earlier_session; }),
+                     kept.steps.end());
+    return kept.AllObjects();
+  }
+
   std::optional<std::string> Believed() {
     identity::IdentityInput in{&*world_, renderer_.get(), seated_};
     return identity_->ActiveUser(in);
@@ -161,9 +187,23 @@ class EpisodeRun {
     return out;
   }
 
+  // a user puts `name` in its preferred region; false when there is no room
+  bool PutInPlace(const UserProfile& u, const std::string& name) {
+    const char want = u.PreferredRegion(library_.Get(name));
+    if (auto spot = SpotInRegion(name, want, u.arrange_jitter_m)) {
+      world_->SetObjectPose(name, spot->xy, spot->yaw);
+      Wait(options_.human_move_s);
+      return true;
+    }
+    result_.events.push_back(Clock(world_->time_s()) + " " + u.user_id + " finds no room for " + name + " in " + std::string(1, want));
+    return false;
+  }
+
   void DoStep(int index, const EpisodeStep& step) {
     if (step.kind == "arrive") {
       const UserProfile& u = users_.at(step.user);
+      // each visit draws from its own stream, so what a user does does not depend on earlier steps' draws
+      rng_.seed(SubSeed(base_seed_, "harness.users.step" + std::to_string(index)));
       seated_ = u.user_id;
       world_->SetFaceAppearance(u.face);
       world_->SetUserPresent(true);
@@ -176,17 +216,16 @@ class EpisodeRun {
     } else if (step.kind == "arrange") {
       const UserProfile& u = users_.at(*seated_);
       for (const auto& name : OnDesk()) {
-        const char want = u.PreferredRegion(library_.Get(name));
         const auto s = world_->ObjectStateOf(name);
-        if (s.region && *s.region == want && s.upright) continue;
-        if (auto spot = SpotInRegion(name, want, u.arrange_jitter_m)) {
-          world_->SetObjectPose(name, spot->xy, spot->yaw);
-          Wait(options_.human_move_s);
-        } else {
-          result_.events.push_back(Clock(world_->time_s()) + " " + u.user_id + " finds no room for " + name + " in " + std::string(1, want));
-        }
+        if (s.region && *s.region == u.PreferredRegion(library_.Get(name)) && s.upright) continue;
+        PutInPlace(u, name);
       }
+      // objects the user brings along go straight to their places (no room: they stay away)
+      for (const auto& name : step.objects) PutInPlace(u, name);
       Wait(kSettleAfterHumanS);
+    } else if (step.kind == "clear") {
+      for (const auto& name : OnDesk()) world_->ParkObject(name);
+      Wait(kAddedObjectLookS);
     } else if (step.kind == "scatter") {
       auto names = OnDesk();
       std::shuffle(names.begin(), names.end(), rng_);
@@ -261,6 +300,17 @@ class EpisodeRun {
       row.memory_ms = d.memory_ms;
       row.reasoning_ms = d.reasoning_ms;
       row.latency_ms = d.latency_ms();
+      const sim::ObjectInfo& info = library_.Get(object);
+      row.user_split = rater.split;
+      // the decision is rated on the region it names; the execution below on where the object rests
+      const char preferred = rater.PreferredRegion(info);
+      auto rate_region = [&](char region, DecisionRow& r) {
+        r.preferred_region = Letter(preferred);
+        r.distance = region ? RegionDistance(region, preferred) : -1;
+        r.likert = !region ? 1 : r.distance == 0 ? 5 : r.distance == 1 ? 4 : r.distance == 2 ? 2 : 1;
+      };
+      rate_region(d.decided_region, row);
+      if (d.query) row.stratum = Inferable(object, obs, believed, rater) ? "inferable" : "not_inferable";
       bool placed = false;
       if (d.target.found) {
         row.target_region = Letter(d.target.region);
@@ -281,18 +331,69 @@ class EpisodeRun {
         row.status = "no_target";
       }
       const auto rest = world_->ObjectStateOf(object);
-      const Rating rating = Rate(rater, library_.Get(object), rest, placed);
+      const Rating rating = Rate(rater, info, rest, placed);
       row.rest_x_m = rest.position_world_m.x();
       row.rest_y_m = rest.position_world_m.y();
       row.rest_region = Letter(rating.rest);
-      row.preferred_region = Letter(rating.preferred);
-      row.likert = rating.likert;
-      row.distance = rating.distance;
+      row.execution_likert = rating.likert;
+      row.execution_distance = rating.distance;
+      // the baselines at the same point, on the same query (rated, never executed)
+      if (d.query) {
+        truth_ = std::string(1, preferred);
+        for (auto& b : baselines_) {
+          const auto bd = b->Decide(*d.query, options_.config);
+          DecisionRow br;
+          br.episode = row.episode;
+          br.config = row.config;
+          br.seed = row.seed;
+          br.step = row.step;
+          br.user = row.user;
+          br.believed_user = row.believed_user;
+          br.user_split = row.user_split;
+          br.object = row.object;
+          br.is_new = row.is_new;
+          br.lighting = row.lighting;
+          br.stratum = row.stratum;
+          br.policy = br.backend = std::string(b->name());
+          br.source = "baseline";
+          br.status = "not_executed";
+          br.latency_ms = br.reasoning_ms = bd.latency_ms;
+          if (bd.ok()) br.decided_region = bd.location.substr(0, 1);
+          else br.failure = bd.error;
+          rate_region(bd.ok() ? bd.location[0] : char(0), br);
+          result_.decisions.push_back(std::move(br));
+        }
+        truth_.reset();
+      }
       result_.decisions.push_back(std::move(row));
     }
     pipeline_->FinishTrigger();
     Picture(index, "after");
-    Wait(kSettleAfterHumanS);
+    Wait(options_.after_tidy_s);
+  }
+
+  // does the evidence this config sees (the desk's other objects; in S3 also the believed user's
+  // history in β) hold an object that the rater's rules send to the same region by the same rule?
+  bool Inferable(const std::string& object, const perception::Observation& obs, const std::optional<std::string>& believed,
+                 const UserProfile& rater) const {
+    const size_t rule = rater.RuleIndex(library_.Get(object));
+    auto same_rule = [&](const std::string& name) {
+      const auto* info = library_.Find(name);
+      return name != object && info && rater.RuleIndex(*info) == rule;
+    };
+    const auto& desk = world_->manifest().desk;
+    for (const auto& d : obs.detections) {
+      if (desk.RegionAt(d.position_world_m.x(), d.position_world_m.y()) && same_rule(d.label)) return true;
+    }
+    if (store_ && believed && options_.config == reasoning::AblationConfig::kS3) {
+      memory::SummaryLimits everything;
+      everything.max_objects = std::numeric_limits<size_t>::max();
+      everything.max_chars = std::numeric_limits<size_t>::max();
+      for (const auto& o : store_->Summarize(*believed, everything).objects) {
+        if (o.modal_region && same_rule(o.object_name)) return true;
+      }
+    }
+    return false;
   }
 
   const EpisodeScript& script_;
@@ -300,7 +401,10 @@ class EpisodeRun {
   const RunOptions& options_;
   reasoning::Reasoner& reasoner_;
   const sim::ObjectLibrary& library_;
+  uint64_t base_seed_;
   std::mt19937_64 rng_;
+  std::vector<std::unique_ptr<reasoning::Reasoner>> baselines_;
+  std::optional<std::string> truth_;  // the oracle's ground truth for the decision being made
   std::optional<sim::World> world_;
   std::unique_ptr<sim::Renderer> renderer_;
   std::unique_ptr<perception::Perception> perception_;
@@ -320,7 +424,9 @@ nlohmann::json DecisionRow::ToJson() const {
           {"fallback_reason", fallback_reason}, {"next_to", next_to}, {"decided_region", decided_region},
           {"target_region", target_region}, {"target_xy_m", {target_x_m, target_y_m}}, {"status", status}, {"failure", failure},
           {"already_in_place", already_in_place}, {"rest_xy_m", {rest_x_m, rest_y_m}}, {"rest_region", rest_region},
-          {"preferred_region", preferred_region}, {"analysis", analysis}, {"rationale", rationale}, {"likert", likert}, {"distance", distance}, {"lighting", lighting},
+          {"preferred_region", preferred_region}, {"analysis", analysis}, {"rationale", rationale}, {"likert", likert}, {"distance", distance},
+          {"execution_likert", execution_likert}, {"execution_distance", execution_distance}, {"policy", policy}, {"user_split", user_split},
+          {"stratum", stratum}, {"lighting", lighting},
           {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms}};
 }
 

@@ -1,6 +1,8 @@
 // Simulated user profiles and episode scripts: strict loading with errors that name the file,
 // the field or step, and the valid choices.
 #include <algorithm>
+#include <cctype>
+#include <random>
 #include <set>
 
 #include "harness/harness.h"
@@ -9,7 +11,13 @@ namespace hitf::harness {
 namespace {
 
 const std::vector<std::string> kRuleAttributes = {"category", "color", "shape", "material", "function", "name"};
-const std::vector<std::string> kStepKinds = {"arrive", "leave", "arrange", "scatter", "add", "remove", "lighting", "wait", "tidy"};
+const std::vector<std::string> kStepKinds = {"arrive", "leave", "arrange", "clear", "scatter", "add", "remove", "lighting", "wait", "tidy"};
+
+// names that become file names: letters, digits, '_', '-' and '.', not starting with '.'
+bool SafeFileStem(const std::string& name) {
+  if (name.empty() || name.size() > 100 || name[0] == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; });
+}
 
 std::string AttributeOf(const sim::ObjectInfo& o, const std::string& key) {
   if (key == "name") return o.name;
@@ -54,7 +62,7 @@ UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path) {
   UserProfile u;
   u.source = file;
   u.user_id = r.String("user_id");
-  if (u.user_id.empty()) r.Fail("user_id", "must not be empty");
+  if (!SafeFileStem(u.user_id)) r.Fail("user_id", "must be 1-100 letters, digits, '_', '-' or '.' (it names files), not starting with '.'");
   u.display_name = r.String("display_name", u.user_id);
   if (r.Has("face")) {
     const auto f = r.Child("face");
@@ -94,19 +102,40 @@ UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path) {
   return u;
 }
 
-char UserProfile::PreferredRegion(const sim::ObjectInfo& object) const {
-  for (const auto& rule : rules) {
+size_t UserProfile::RuleIndex(const sim::ObjectInfo& object) const {
+  for (size_t i = 0; i < rules.size(); ++i) {
     bool match = true;
-    for (const auto& [k, v] : rule.when) match = match && AttributeOf(object, k) == v;
-    if (match) return rule.region;
+    for (const auto& [k, v] : rules[i].when) match = match && AttributeOf(object, k) == v;
+    if (match) return i;
   }
-  return rules.back().region;
+  return rules.size() - 1;
 }
+
+char UserProfile::PreferredRegion(const sim::ObjectInfo& object) const { return rules[RuleIndex(object)].region; }
 
 std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir) {
   std::map<std::string, UserProfile> users;
-  for (const auto& f : JsonFilesIn(file_or_dir, "user profile")) {
+  std::vector<std::filesystem::path> files;
+  std::error_code ec;
+  if (std::filesystem::is_directory(file_or_dir, ec)) {
+    // the folder's own profiles and those of its dev/ and test/ splits
+    for (const char* split : {"", "dev", "test"}) {
+      const auto dir = file_or_dir / split;
+      if (!std::filesystem::is_directory(dir, ec)) continue;
+      bool any = false;
+      for (const auto& e : std::filesystem::directory_iterator(dir)) any = any || e.path().extension() == ".json";
+      if (any) {
+        for (auto& f : JsonFilesIn(dir, "user profile")) files.push_back(std::move(f));
+      }
+    }
+    if (files.empty()) throw InputError(file_or_dir.string(), "", "the folder holds no user profile files (*.json, also in dev/ and test/)");
+  } else {
+    files = JsonFilesIn(file_or_dir, "user profile");
+  }
+  for (const auto& f : files) {
     UserProfile u = UserProfile::FromJsonFile(f);
+    const auto parent = f.parent_path().filename().string();
+    if (parent == "dev" || parent == "test") u.split = parent;
     if (users.count(u.user_id)) throw InputError(f.string(), "user_id", "'" + u.user_id + "' is also defined in " + users.at(u.user_id).source);
     users.emplace(u.user_id, std::move(u));
   }
@@ -123,6 +152,7 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
   EpisodeScript e;
   e.source = file;
   e.name = r.String("name");
+  if (!SafeFileStem(e.name)) r.Fail("name", "must be 1-100 letters, digits, '_', '-' or '.' (it names result files), not starting with '.'");
   e.scene = r.String("scene", e.scene);
   e.lighting = r.String("lighting", e.lighting);
   e.seed = uint64_t(r.Integer("seed", 0));
@@ -182,8 +212,25 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
       if (!seated) fail("nobody is seated to leave");
       seated.reset();
     } else if (step.kind == "arrange" || step.kind == "tidy") {
-      s.RejectUnknownKeys({"do"});
+      s.RejectUnknownKeys(step.kind == "arrange" ? std::initializer_list<std::string_view>{"do", "objects"} : std::initializer_list<std::string_view>{"do"});
       if (!seated) fail("'" + step.kind + "' needs a seated user (add an arrive step before it)");
+      if (step.kind == "arrange" && s.Has("objects")) {
+        const auto list = s.Child("objects");
+        if (!list.value().is_array()) fail("objects must be an array of object names");
+        for (size_t k = 0; k < list.value().size(); ++k) {
+          const std::string key = "objects[" + std::to_string(k) + "]";
+          if (!list.value()[k].is_string()) list.Fail(key, "must be an object name");
+          const std::string name = list.value()[k].get<std::string>();
+          check_object(list, key, name);
+          if (on_desk.count(name)) list.Fail(key, "'" + name + "' is already on the desk");
+          on_desk.insert(name);
+          ever.insert(name);
+          step.objects.push_back(name);
+        }
+      }
+    } else if (step.kind == "clear") {
+      s.RejectUnknownKeys({"do"});
+      on_desk.clear();
     } else if (step.kind == "scatter") {
       s.RejectUnknownKeys({"do", "fraction"});
       step.fraction = s.Number("fraction");
@@ -222,6 +269,9 @@ std::vector<std::string> EpisodeScript::AllObjects() const {
   std::vector<std::string> all = objects;
   for (const auto& s : steps) {
     if (s.kind == "add" && std::find(all.begin(), all.end(), s.object) == all.end()) all.push_back(s.object);
+    for (const auto& o : s.objects) {
+      if (std::find(all.begin(), all.end(), o) == all.end()) all.push_back(o);
+    }
   }
   return all;
 }
@@ -233,6 +283,106 @@ std::vector<EpisodeScript> LoadEpisodes(const std::filesystem::path& file_or_dir
   for (const auto& f : JsonFilesIn(file_or_dir, "episode script")) {
     out.push_back(EpisodeScript::FromJsonFile(f, users, library));
     if (!names.insert(out.back().name).second) throw InputError(f.string(), "name", "episode name '" + out.back().name + "' is used twice");
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The paper protocol's trials
+
+Protocol ParseProtocol(std::string_view name, const std::string& field) {
+  if (name == "paper") return Protocol::kPaper;
+  if (name == "tidy") return Protocol::kTidy;
+  throw InputError(field, "", "unknown protocol '" + std::string(name) + "' (valid: paper, tidy)");
+}
+
+std::string_view ProtocolName(Protocol protocol) { return protocol == Protocol::kPaper ? "paper" : "tidy"; }
+
+std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
+                                       const PaperTrialOptions& o, uint64_t seed) {
+  if (o.trials_per_user < 1 || o.desk_objects < 1 || o.new_objects < 1 || o.history_sessions < 0 || o.history_objects < 1 ||
+      o.history_pool < o.history_objects || o.inferable_share < 0 || o.inferable_share > 1) {
+    throw InputError("paper protocol", "options", "trials, desk, new and history object counts must be positive, the history pool "
+                                                  "at least a session's objects, and the inferable share in [0, 1]");
+  }
+  const size_t needed = size_t(o.desk_objects + o.new_objects + o.history_pool);
+  if (library.objects().size() < needed) {
+    throw InputError("paper protocol", "options", "the library has " + std::to_string(library.objects().size()) + " objects; a trial needs " +
+                                                      std::to_string(needed));
+  }
+  std::vector<EpisodeScript> out;
+  for (const auto& [id, user] : users) {
+    std::mt19937_64 rng(SubSeed(seed, "paper.trials." + id));
+    for (int t = 0; t < o.trials_per_user; ++t) {
+      std::vector<const sim::ObjectInfo*> pool;
+      for (const auto& obj : library.objects()) pool.push_back(&obj);
+      std::shuffle(pool.begin(), pool.end(), rng);
+      auto take = [&](size_t i) {
+        const auto* p = pool[i];
+        pool.erase(pool.begin() + std::ptrdiff_t(i));
+        return p->name;
+      };
+      std::vector<std::string> desk;
+      for (int k = 0; k < o.desk_objects; ++k) desk.push_back(take(0));
+      std::set<size_t> desk_rules;
+      for (const auto& name : desk) desk_rules.insert(user.RuleIndex(library.Get(name)));
+      // new objects: with probability inferable_share one whose rule some desk object shares
+      std::vector<std::string> fresh;
+      std::bernoulli_distribution inferable(o.inferable_share);
+      for (int k = 0; k < o.new_objects; ++k) {
+        const bool want = inferable(rng);
+        size_t pick = pool.size();
+        for (size_t i = 0; i < pool.size() && pick == pool.size(); ++i) {
+          if (bool(desk_rules.count(user.RuleIndex(*pool[i]))) == want) pick = i;
+        }
+        fresh.push_back(take(pick == pool.size() ? 0 : pick));  // none of the wanted kind: the next one
+      }
+      EpisodeScript e;
+      e.name = "paper_" + id + "_t" + std::to_string(t);
+      e.seed = SubSeed(seed, e.name);
+      e.source = "paper protocol (generated)";
+      auto step = [&](std::string kind) {
+        EpisodeStep st;
+        st.kind = std::move(kind);
+        st.user = id;
+        return st;
+      };
+      // earlier sessions with other objects (subsets of one pool, so habits repeat): what β holds for S3
+      std::vector<std::string> history_pool;
+      for (int k = 0; k < o.history_pool; ++k) history_pool.push_back(take(0));
+      for (int h = 0; h < o.history_sessions; ++h) {
+        e.steps.push_back(step("arrive"));
+        auto arrange = step("arrange");
+        std::shuffle(history_pool.begin(), history_pool.end(), rng);
+        arrange.objects.assign(history_pool.begin(), history_pool.begin() + o.history_objects);
+        e.steps.push_back(std::move(arrange));
+        e.steps.push_back(step("leave"));
+        e.steps.push_back(step("clear"));
+        for (size_t k = e.steps.size() - 4; k < e.steps.size(); ++k) e.steps[k].earlier_session = true;
+      }
+      // the trial: the user arranges the desk and steps away; sitting down again starts the task at
+      // their own arrangement (O_initial); after the grace, each new object is decided and taken away
+      e.steps.push_back(step("arrive"));
+      auto arrange = step("arrange");
+      arrange.objects = desk;
+      e.steps.push_back(std::move(arrange));
+      e.steps.push_back(step("leave"));
+      e.steps.push_back(step("arrive"));
+      auto grace = step("wait");
+      grace.seconds = 5.0;
+      e.steps.push_back(std::move(grace));
+      for (const auto& name : fresh) {
+        auto add = step("add");
+        add.object = name;
+        e.steps.push_back(std::move(add));
+        e.steps.push_back(step("tidy"));
+        auto remove = step("remove");
+        remove.object = name;
+        e.steps.push_back(std::move(remove));
+      }
+      e.steps.push_back(step("leave"));
+      out.push_back(std::move(e));
+    }
   }
   return out;
 }

@@ -1,6 +1,7 @@
 // hitf_perception: what the system sees on the desk. A Perception backend turns the desk camera
-// into detections (label, attribute tags, 3-D position, image box). Backends: oracle (ground
-// truth read through the rendered segmentation and depth frames). The pipeline sees only
+// into detections (a track label, the detector's class word, the attribute head's colour, shape
+// and material, 3-D position, image box). Backends: oracle (ground truth read through the
+// rendered segmentation and depth frames). The pipeline sees only
 // Detection values, so a learned backend drops in without changing it.
 #pragma once
 
@@ -19,8 +20,9 @@ namespace hitf::perception {
 
 /// One detected object.
 struct Detection {
-  std::string label;                          // the object's name
-  std::map<std::string, std::string> tags;    // category, color, shape, material, function
+  std::string label;                          // a track id unique in the scene (the oracle: the library name); never shown to a reasoner
+  std::string class_name;                     // the detector's class word ("cup", "glasses case")
+  std::map<std::string, std::string> tags;    // the attribute head's Top-1 color, shape, material
   Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // footprint centre on the desk top (world frame)
   sim::Footprint footprint;                   // the oriented rectangle the object covers on the desk
   std::array<double, 4> bbox_px{};            // u0, v0, u1, v1 in the desk image

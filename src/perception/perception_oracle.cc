@@ -1,6 +1,6 @@
 // The oracle perception: ground truth, but only what the desk camera sees. Labels come from the
-// segmentation frame, positions from deprojecting each object's depth pixels, tags from the
-// object library. Occluded objects (too few pixels) are not detected.
+// segmentation frame, positions from deprojecting each object's depth pixels, the class word
+// and the colour, shape and material from the object library. Occluded objects (too few pixels) are not detected.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -63,7 +63,10 @@ class OraclePerception : public Perception {
       const cv::RotatedRect rect = cv::minAreaRect(xy);
       Detection d;
       d.label = name;
-      d.tags = info.Attributes();
+      d.class_name = info.category;
+      std::replace(d.class_name.begin(), d.class_name.end(), '_', ' ');
+      // what the paper's attribute head gives; category and function are not perceived
+      d.tags = {{"color", info.color}, {"shape", info.shape}, {"material", info.material}};
       d.footprint.center_xy_m = {rect.center.x, rect.center.y};
       d.footprint.half_extents_m = {rect.size.width / 2.0, rect.size.height / 2.0};
       d.footprint.yaw_rad = rect.angle * M_PI / 180.0;

@@ -12,6 +12,7 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 constexpr double kTimestampBase = 1.7e9;  // β timestamps: a fixed epoch plus simulated time (deterministic)
+constexpr const char* kClassTag = "class";  // β items keep the detector's class word in their tags
 
 nlohmann::json SnapshotJson(const perception::Observation& obs, const sim::Desk& desk) {
   nlohmann::json objects = nlohmann::json::array();
@@ -91,7 +92,9 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
       ++it;
     }
   }
-  // the first look, and objects first seen later inside the grace window, are O_initial
+  // the first look, and objects first seen later inside the grace window, are O_initial; objects
+  // put down after the first look (a user setting the desk up) change the scene
+  const bool late_initial = initial_emitted_ && !initial.objects.empty();
   if (!initial_emitted_ || !initial.objects.empty()) {
     initial_emitted_ = true;
     events.push_back(initial);
@@ -99,7 +102,7 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
   if (!fresh.objects.empty()) events.push_back(fresh);
   if (!moved.objects.empty()) events.push_back(moved);
   // I_changed follows moves (and removals); a new object alone is the reasoner's business (O_new)
-  if (!moved.objects.empty() || vanished) {
+  if (!moved.objects.empty() || vanished || late_initial) {
     change_pending_ = true;
     last_change_s_ = t;
   } else if (change_pending_ && t - last_change_s_ >= timing_.stillness_s) {
@@ -258,6 +261,7 @@ std::vector<SceneEvent> DecisionPipeline::Observe(const perception::Observation&
       memory::Item it;
       it.object_name = d.label;
       it.tags = d.tags;
+      it.tags[kClassTag] = d.class_name;  // the class word history views are named by
       it.x_m = d.position_world_m.x();
       it.y_m = d.position_world_m.y();
       it.z_m = d.position_world_m.z();
@@ -276,6 +280,7 @@ std::vector<std::string> DecisionPipeline::TidySet(const perception::Observation
     if (!desk_.RegionAt(d.position_world_m.x(), d.position_world_m.y())) continue;
     (tracker_.new_objects().count(d.label) ? fresh : known).push_back(d.label);
   }
+  if (options_.scope == DecideScope::kNewOnly) return fresh;
   fresh.insert(fresh.end(), known.begin(), known.end());
   return fresh;
 }
@@ -309,31 +314,38 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
     d.source = "reasoner";
     reasoning::PlacementQuery q;
     q.user_id = d.user;
-    for (const auto& other : obs.detections) {
-      if (other.label == object) continue;
-      const auto r = desk_.RegionAt(other.position_world_m.x(), other.position_world_m.y());
-      if (r) q.current_objects.push_back({other.label, other.tags, std::string(1, *r)});
-    }
-    q.new_object = {object, self->tags, ""};
+    ReasonerScene scene = ViewScene(obs.detections, desk_, object);
+    q.current_objects = scene.objects;
+    q.new_object = ViewOf(*self);
     for (const auto& [letter, _] : desk_.LetterToCoord()) q.candidates.push_back(std::string(1, letter));
     if (store_ && user_) {
       const auto t0 = Clock::now();
       // the evidence: every object the user was seen with (no caps), each at its modal region as
       // often as it was seen there, so that a long history outweighs a single messy look at the
-      // desk; the prompt text keeps the capped summary
-      const auto summary = store_->Summarize(*user_);
+      // desk
       memory::SummaryLimits everything;
       everything.max_objects = std::numeric_limits<size_t>::max();
       everything.max_chars = std::numeric_limits<size_t>::max();
       const auto all = store_->Summarize(*user_, everything);
       for (const auto& o : all.objects) {
         if (!o.modal_region) continue;
-        for (int k = 0; k < std::max(1, o.modal_count); ++k) q.history.push_back({o.object_name, o.tags, std::string(1, o.modal_region)});
+        // named by the class word like the desk's objects; the library name stays in β
+        auto tags = o.tags;
+        const auto cls = tags.find(kClassTag);
+        reasoning::ObjectView view{cls != tags.end() ? cls->second : std::string("object"), {}, std::string(1, o.modal_region)};
+        if (cls != tags.end()) tags.erase(cls);
+        view.tags = std::move(tags);
+        for (int k = 0; k < std::max(1, o.modal_count); ++k) q.history.push_back(view);
       }
-      q.history_summary = summary.text;
+      // the prompt's summary is built from these views (HistorySummaryText), never from β's names
       d.memory_ms += MsSince(t0);
     }
     auto decision = reasoner_.Decide(q, options_.config);
+    if (decision.ok() && !decision.next_to.empty()) {
+      const auto it = scene.label_of.find(decision.next_to);
+      decision.next_to = it != scene.label_of.end() ? it->second : std::string();
+    }
+    d.query = std::move(q);
     d.reasoning_ms = decision.latency_ms;
     if (decision.ok()) d.decided_region = decision.location[0];
     else d.failure = "reasoner: " + decision.error;
@@ -359,6 +371,30 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
                                                   {"source", d.source}});
   alpha_.Set(memory::keys::kRecommendedPositionFlag, 1);
   return d;
+}
+
+// ---------------------------------------------------------------------------------------------
+// What a reasoner is shown
+
+reasoning::ObjectView ViewOf(const perception::Detection& detection) {
+  return {detection.class_name.empty() ? std::string("object") : detection.class_name, detection.tags, ""};
+}
+
+ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, const sim::Desk& desk, const std::string& exclude) {
+  ReasonerScene scene;
+  std::map<std::string, int> namesakes;
+  for (const auto& d : detections) {  // detections come sorted by label: the numbering is stable
+    if (d.label == exclude) continue;
+    const auto r = desk.RegionAt(d.position_world_m.x(), d.position_world_m.y());
+    if (!r) continue;
+    reasoning::ObjectView v = ViewOf(d);
+    const int n = ++namesakes[v.name];
+    if (n > 1) v.name += " " + std::to_string(n);
+    v.location = std::string(1, *r);
+    scene.label_of[v.name] = d.label;
+    scene.objects.push_back(std::move(v));
+  }
+  return scene;
 }
 
 void DecisionPipeline::FinishTrigger() {

@@ -40,9 +40,10 @@ struct EventTiming {
 };
 
 /// Turns observations into scene events. A label is new once per task (object_memory's is_new);
-/// labels first seen inside the grace window join the initial scene. I_changed follows O_moved
-/// (or an object leaving the view) once the scene has been still for the stillness window; an
-/// O_new alone does not make one.
+/// labels first seen inside the grace window join the initial scene. I_changed follows O_moved,
+/// an object leaving the view, or objects joining the initial scene after its first look (a user
+/// setting the desk up), once the scene has been still for the stillness window; an O_new alone
+/// does not make one (a new object is the reasoner's to place).
 class SceneEventTracker {
  public:
   explicit SceneEventTracker(EventTiming timing = {}) : timing_(timing) {}
@@ -97,11 +98,27 @@ class TargetResolver {
 };
 
 // ---------------------------------------------------------------------------------------------
+// What a reasoner is shown
+
+/// The scene as a reasoner may see it: each detection becomes its class word and attribute tags,
+/// namesakes told apart in label order ("cup", "cup 2"); labels (library names) never reach a
+/// reasoner. `label_of` maps each view name back to its detection.
+struct ReasonerScene {
+  std::vector<reasoning::ObjectView> objects;
+  std::map<std::string, std::string> label_of;
+};
+/// The desk objects other than `exclude` that lie in a region, as views.
+ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, const sim::Desk& desk, const std::string& exclude);
+/// The class word and attribute tags of one detection (the new object's view: no instance number).
+reasoning::ObjectView ViewOf(const perception::Detection& detection);
+
+// ---------------------------------------------------------------------------------------------
 // The decision rule
 
 /// One decision for one object at a tidy trigger.
 struct Decision {
   std::string object, user;
+  std::optional<reasoning::PlacementQuery> query;  // what the reasoner was asked (before VisibleQuery); for baselines
   bool is_new = false;                   // an O_new of this task
   std::string source;                    // "history" (argmax freq) or "reasoner"
   std::optional<reasoning::PlacementDecision> reasoning;  // when the reasoner decided
@@ -113,10 +130,17 @@ struct Decision {
   double latency_ms() const { return perception_ms + memory_ms + reasoning_ms; }
 };
 
+/// Which objects a tidy trigger decides.
+enum class DecideScope {
+  kNewOnly,  // only this task's O_new (the paper: the LLM runs only when O_new is present)
+  kAll,      // every object on the desk, new ones first
+};
+
 struct PipelineOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
   EventTiming timing;
   std::string episode;  // recorded with β snapshots
+  DecideScope scope = DecideScope::kAll;
 };
 
 /// The decision pipeline of one episode run. S3 keeps a β store (history map and summary); S1
@@ -134,7 +158,8 @@ class DecisionPipeline {
   /// One observation with the user identity believes is present. A change of user flushes α's
   /// task namespace and the history map; I_changed commits a snapshot to β for that user (S3).
   std::vector<SceneEvent> Observe(const perception::Observation& observation, const std::optional<std::string>& active_user);
-  /// The objects a tidy trigger decides, in order: every object on the desk, new ones first.
+  /// The objects a tidy trigger decides, in order: this task's O_new, then (scope kAll) every other
+  /// object on the desk.
   std::vector<std::string> TidySet(const perception::Observation& observation) const;
   /// The decision rule for one object: O_new -> reasoner (with the history summary in S3);
   /// otherwise the history map in S3 (the reasoner if the object has no history); in S1/S2 the

@@ -66,27 +66,14 @@ struct ModifierVocabulary {
 
   static ModifierVocabulary Load() {
     ModifierVocabulary v;
-    const auto vocab = DataRoot() / "assets" / "vocab";
-    const auto colors_file = (vocab / "colors.json").string();
-    const auto colors = ReadJsonFile(vocab / "colors.json");
-    JsonReader cr(colors, colors_file);
-    for (const auto& [name, _] : cr.Child("colors").value().items()) v.colors[name] = name;
-    const auto materials_file = (vocab / "materials.json").string();
-    const auto materials = ReadJsonFile(vocab / "materials.json");
-    JsonReader mr(materials, materials_file);
-    for (const auto& [name, _] : mr.Child("materials").value().items()) v.materials[name] = name;
-    const auto modifiers_file = (vocab / "modifiers.json").string();
-    const auto modifiers = ReadJsonFile(vocab / "modifiers.json");
-    JsonReader r(modifiers, modifiers_file);
+    // colour and material words (with synonyms and adjectives) are the attribute head's
+    const auto& attributes = AttributeVocabulary::Shipped();
+    v.colors = attributes.colors;
+    v.materials = attributes.materials;
+    const auto modifiers_path = DataRoot() / "assets" / "vocab" / "modifiers.json";
+    const auto modifiers = ReadJsonFile(modifiers_path);
+    JsonReader r(modifiers, modifiers_path.string());
     r.RejectUnknownKeys({"_doc", "color_synonyms", "material_adjectives", "size_words", "state_words"});
-    for (const char* key : {"color_synonyms", "material_adjectives"}) {
-      const auto child = r.Child(key);
-      if (!child.value().is_object()) r.Fail(key, "must be an object of word -> name");
-      for (const auto& [word, name] : child.value().items()) {
-        if (!name.is_string()) child.Fail(word, "must be a string");
-        (std::string(key) == "color_synonyms" ? v.colors : v.materials)[word] = name.get<std::string>();
-      }
-    }
     for (const char* key : {"size_words", "state_words"}) {
       const auto child = r.Child(key);
       if (!child.value().is_array()) r.Fail(key, "must be an array of words");
@@ -211,7 +198,13 @@ const ObjectFeatures& EmbeddedReasoner::FeaturesOf(const std::string& name, cons
     if (family == "category") category = value;
   }
   // semantic and gloss evidence from the category tag when there is one, else from the name
-  const LexicalEntry& entry = lexicon_->Lookup(category.empty() ? name : category);
+  // without an instance number ("cup 2" is a cup)
+  std::string lexical_name = name;
+  if (const auto space = lexical_name.find_last_of(' '); space != std::string::npos && space + 1 < lexical_name.size() &&
+      lexical_name.find_first_not_of("0123456789", space + 1) == std::string::npos) {
+    lexical_name.resize(space);
+  }
+  const LexicalEntry& entry = lexicon_->Lookup(category.empty() ? lexical_name : category);
   const uint32_t semantic = FamilyId("semantic"), gloss = FamilyId("gloss");
   for (uint32_t s : entry.synsets) features.insert(Pack(semantic, s | 0x80000000u));
   for (const auto& w : entry.gloss_words) features.insert(Pack(gloss, ValueId(w)));
@@ -221,7 +214,7 @@ const ObjectFeatures& EmbeddedReasoner::FeaturesOf(const std::string& name, cons
   }
   // the words in front of the name: what a tag of the same family would say, unless a tag says it
   // (with a category tag, the kind is the category's; the name adds only its modifiers)
-  const LexicalEntry& name_entry = category.empty() ? entry : lexicon_->Lookup(name);
+  const LexicalEntry& name_entry = category.empty() ? entry : lexicon_->Lookup(lexical_name);
   for (const auto& word : name_entry.modifiers) {
     std::string value;
     const std::string family = ModifierFamily(word, value);
@@ -258,11 +251,10 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   const auto start = std::chrono::steady_clock::now();
   PlacementDecision decision;
   decision.backend = "embedded";
-  // what `config` may see (VisibleQuery's rule, applied without copying the query)
-  const PlacementQuery& query = raw_query;
-  const bool see_history = config == AblationConfig::kS3, see_tags = config != AblationConfig::kS1;
-  static const std::map<std::string, std::string> kNoTags;
-  auto tags_of = [&](const ObjectView& o) -> const std::map<std::string, std::string>& { return see_tags ? o.tags : kNoTags; };
+  // what `config` may see: VisibleQuery, the one place that decides it
+  const PlacementQuery query = VisibleQuery(raw_query, config);
+  const bool see_history = config == AblationConfig::kS3;
+  auto tags_of = [](const ObjectView& o) -> const std::map<std::string, std::string>& { return o.tags; };
   auto finish = [&]() -> PlacementDecision {
     decision.latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return decision;
@@ -476,7 +468,7 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   double best_similarity = -1;
   for (const auto& a : anchors) {
     if (a.location != decision.location) continue;
-    const double s = similarity(FeaturesOf(a.name, see_tags ? a.tags : kNoTags));
+    const double s = similarity(FeaturesOf(a.name, a.tags));
     if (s > best_similarity) best_similarity = s, decision.next_to = a.name;
   }
   if (decision.next_to.empty()) {

@@ -46,19 +46,6 @@ std::vector<ObjectView> ObjectList(const JsonReader& r, const char* key, const c
 
 }  // namespace
 
-PlacementQuery VisibleQuery(const PlacementQuery& query, AblationConfig config) {
-  PlacementQuery v = query;
-  if (config != AblationConfig::kS3) {
-    v.history.clear();
-    v.history_summary.clear();
-  }
-  if (config == AblationConfig::kS1) {
-    for (auto& o : v.current_objects) o.tags.clear();
-    v.new_object.tags.clear();
-  }
-  return v;
-}
-
 PlacementQuery PlacementQueryFromJson(const nlohmann::json& json, const std::string& file) {
   JsonReader r(json, file);
   if (!json.is_object()) r.Fail("", "a query must be a JSON object");

@@ -80,6 +80,8 @@ constexpr Backend kBackends[] = {
     {"embedded", MakeEmbedded},
     {"openai", MakeOpenAi},
     {"replay", MakeReplay},
+    {"random", [](const ReasonerOptions&) { return MakeRandomReasoner(0); }},
+    {"majority", [](const ReasonerOptions&) { return MakeMajorityReasoner(); }},
 };
 
 }  // namespace
@@ -93,6 +95,10 @@ std::vector<std::string> ReasonerBackendNames() {
 std::unique_ptr<Reasoner> MakeReasoner(const ReasonerOptions& options) {
   for (const auto& b : kBackends) {
     if (options.backend == b.name) return b.make(options);
+  }
+  if (options.backend == "oracle") {
+    throw InputError("backend", "", "the oracle baseline reads the seated user's hidden rules, so only hitf ablation can build it "
+                                    "(it runs beside every policy there); choose a policy backend (valid: " + JoinNames(ReasonerBackendNames()) + ")");
   }
   throw InputError("backend", "", "unknown reasoner backend '" + options.backend + "' (valid: " + JoinNames(ReasonerBackendNames()) + ")");
 }

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -166,9 +167,28 @@ struct PlacementQuery {
   ObjectView new_object;                    // the object to place (its location is ignored)
 };
 
-/// The query as `config` may see it: S1 drops every tag and the history, S2 drops the history,
-/// S3 keeps everything. Every backend gets the query through this, so none sees more than the
-/// ablation allows.
+/// The attribute vocabularies of the paper's attribute head (colour, shape, material), read once
+/// from assets/vocab/{colors,materials,shapes}.json with their synonyms and adjectives. Every
+/// word maps to its canonical value ("gray" -> "grey", "wooden" -> "wood"). Read-only after the
+/// first call, which throws InputError naming the file if one is malformed.
+struct AttributeVocabulary {
+  std::map<std::string, std::string> colors, materials, shapes;  // word -> canonical value
+  /// The tag keys an attribute head produces: "color", "shape", "material".
+  static const std::vector<std::string>& Keys();
+  /// The shipped vocabularies (loaded on first use, shared by every caller).
+  static const AttributeVocabulary& Shipped();
+  /// True when `word` (any case) is a colour, shape or material word.
+  bool Contains(std::string_view word) const;
+};
+
+/// The query as `config` may see it, the paper's way; every backend gets the query through this,
+/// so none sees more than the ablation allows:
+/// - every config: tags are only the attribute head's (color, shape, material); any other key
+///   (category, function, ...) is dropped, since it is the user's hidden logic;
+/// - S1: no tags at all, and every colour, shape or material word is removed from names
+///   ("red mug" -> "mug"; names that become equal on the desk are told apart as "mug 2"); no history;
+/// - S2: the attribute tags; no history;
+/// - S3: S2 plus the history and its summary text.
 PlacementQuery VisibleQuery(const PlacementQuery& query, AblationConfig config);
 
 /// Reads a query from JSON (the `hitf place` format; see README). Unknown keys, missing or
@@ -228,6 +248,24 @@ std::vector<std::string> ReasonerBackendNames();
 /// Builds the named backend; InputError for an unknown name (listing the valid ones), a missing
 /// or malformed replay file, an unreadable cache or template, or a missing WordNet database.
 std::unique_ptr<Reasoner> MakeReasoner(const ReasonerOptions& options);
+
+// ---------------------------------------------------------------------------------------------
+// Baselines: a ceiling and a floor for the benchmark, through the same interface
+
+/// Ground truth for the oracle baseline: where the seated user's hidden rules put the query's new
+/// object (nullopt when unknown). Supplied by whoever built the scene (the harness), never by a query.
+using GroundTruthFn = std::function<std::optional<std::string>(const PlacementQuery& query)>;
+/// The ceiling, named `oracle`: answers with the ground truth, next to a visible desk object there
+/// if one exists. Not in the factory table, since only the harness has ground truth to give it.
+std::unique_ptr<Reasoner> MakeOracleReasoner(GroundTruthFn truth);
+/// The floor, named `random`: a location drawn uniformly from the candidates (without
+/// candidates: from the visible objects' locations), from its own RNG seeded with `seed`.
+std::unique_ptr<Reasoner> MakeRandomReasoner(uint64_t seed);
+/// `majority`: the location holding the most visible desk objects (with an empty desk: history
+/// objects), ties to the one first in the candidates, else in alphabetical order.
+std::unique_ptr<Reasoner> MakeMajorityReasoner();
+/// The baselines every ablation summary shows beside a policy: "oracle", "random", "majority".
+const std::vector<std::string>& BaselineNames();
 
 /// One recorded answer for the replay backend: the exact prompt and the model's reply.
 struct RecordedAnswer {

@@ -30,7 +30,7 @@ std::string ErrorOf(const std::function<void()>& f) {
   return "no error";
 }
 
-UserProfile Grace() { return UserProfile::FromJsonFile(DataRoot() / "scenes" / "users" / "grace.json"); }
+UserProfile Grace() { return UserProfile::FromJsonFile(DataRoot() / "scenes" / "users" / "dev" / "grace.json"); }
 
 TEST(Rater, MapsGridDistanceToLikert) {
   EXPECT_EQ(RegionDistance('A', 'A'), 0);
@@ -86,9 +86,15 @@ TEST(Rater, UniformlyRandomPlacementScoresAbout54Percent) {
   EXPECT_NEAR(100 * sum / n / 5, 53.6, 0.1);
 }
 
-TEST(Users, TheShippedSetLoadsWithDifferentLogics) {
+TEST(Users, TheShippedSetLoadsWithDifferentLogicsInDevAndTestSplits) {
   const auto users = LoadUsers(DataRoot() / "scenes" / "users");
-  EXPECT_GE(users.size(), 6u);
+  EXPECT_GE(users.size(), 16u);
+  std::map<std::string, int> per_split;
+  for (const auto& [_, u] : users) ++per_split[u.split];
+  EXPECT_GE(per_split["test"], 6);
+  EXPECT_GE(per_split["dev"], 6);
+  EXPECT_EQ(per_split.count(""), 0u);  // every shipped user is in a split
+  EXPECT_EQ(LoadUsers(DataRoot() / "scenes" / "users" / "test").size(), size_t(per_split["test"]));
   const auto library = sim::ObjectLibrary::LoadDefault();
   // every two users disagree on where some library object goes
   for (const auto& [a, ua] : users) {
@@ -119,6 +125,9 @@ TEST(Users, BadProfilesNameTheFileAndField) {
   EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("rulez"), std::string::npos);
   f = write("e.json", R"({"user_id": "x", "rules": [{"when": {}, "region": "E"}],)");
   EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("e.json"), std::string::npos);
+  // a user id names files: nothing that could leave the results folder
+  f = write("f.json", R"({"user_id": "../../victim", "rules": [{"when": {}, "region": "E"}]})");
+  EXPECT_NE(ErrorOf([&] { UserProfile::FromJsonFile(f); }).find("f.json: user_id"), std::string::npos);
 }
 
 TEST(Episodes, TheShippedSetLoadsAndBadScriptsNameTheStep) {
@@ -209,51 +218,101 @@ int RunCommand(const std::string& cmd, std::string& output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-TEST(Ablation, QuickRunWritesTheResultsFolder) {
-  const auto out = TempDir() / "results";
+// a users folder with one dev and one test user (copies of shipped ones)
+std::filesystem::path TwoUsers(const std::filesystem::path& dir) {
+  for (const char* split : {"dev", "test"}) std::filesystem::create_directories(dir / split);
+  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "dev" / "bob.json", dir / "dev" / "bob.json");
+  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "test" / "lena.json", dir / "test" / "lena.json");
+  return dir;
+}
+
+TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
+  const auto dir = TempDir();
+  const auto users = TwoUsers(dir / "users");
+  const auto out = dir / "results";
   std::string output;
-  ASSERT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --out " + out.string(), output), 0) << output;
+  ASSERT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --users " + users.string() + " --out " + out.string(), output), 0)
+      << output;
   EXPECT_NE(output.find("| S1 |"), std::string::npos) << output;
   EXPECT_NE(output.find("| S3 |"), std::string::npos) << output;
+  EXPECT_NE(output.find("baseline `oracle`"), std::string::npos) << output;
   for (const char* f : {"run.json", "decisions.csv", "decisions.jsonl", "summary.json", "summary.md"}) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   }
   const auto summary = ReadJsonFile(out / "summary.json");
-  EXPECT_EQ(summary["runs"], 6);
+  EXPECT_EQ(summary["protocol"], "paper");
+  EXPECT_EQ(summary["runs"], 4);  // 2 users x 1 trial x 2 configs
   for (const char* c : {"S1", "S3"}) {
-    const auto& all = summary["configs"][c]["all_decisions"];
-    EXPECT_GT(all["n"].get<int>(), 0) << c;
-    EXPECT_GE(all["satisfaction_pct"].get<double>(), 20.0) << c;  // Likert >= 1 everywhere
-    EXPECT_LE(all["satisfaction_pct"].get<double>(), 100.0) << c;
+    const auto& cfg = summary["configs"][c];
+    const auto& fresh = cfg["new_objects"];
+    EXPECT_EQ(fresh["n"].get<int>(), 6) << c;  // 3 new objects per trial, only they are decided
+    EXPECT_GE(fresh["satisfaction_pct"].get<double>(), 20.0) << c;
+    EXPECT_LE(fresh["satisfaction_pct"].get<double>(), 100.0) << c;
+    EXPECT_EQ(cfg["by_stratum"]["inferable"]["n"].get<int>() + cfg["by_stratum"]["not_inferable"]["n"].get<int>(), 6) << c;
+    EXPECT_DOUBLE_EQ(cfg["baselines"]["oracle"]["new_objects"]["satisfaction_pct"].get<double>(), 100.0) << c;
+    for (const char* b : {"random", "majority"}) EXPECT_EQ(cfg["baselines"][b]["new_objects"]["n"].get<int>(), 6) << c << " " << b;
+    EXPECT_TRUE(cfg.contains("normalized_score")) << c;
+    EXPECT_EQ(cfg["by_split"]["dev"]["new_objects"]["n"].get<int>(), 3) << c;
+    EXPECT_EQ(cfg["by_split"]["test"]["new_objects"]["n"].get<int>(), 3) << c;
+    EXPECT_EQ(cfg["execution"]["new_objects"]["n"].get<int>(), 6) << c;
   }
+  EXPECT_TRUE(summary["baselines"].contains("oracle"));
   const auto run = ReadJsonFile(out / "run.json");
   EXPECT_EQ(run["backends"]["reasoner"], "embedded");
+  EXPECT_EQ(run["config"]["protocol"], "paper");
   EXPECT_TRUE(run.contains("git_revision"));
-  EXPECT_TRUE(run["config"].contains("configs"));
   std::ifstream jsonl(out / "decisions.jsonl");
   std::string line;
-  int rows = 0;
+  int rows = 0, policy_rows = 0;
   while (std::getline(jsonl, line)) {
     const auto j = nlohmann::json::parse(line);
     EXPECT_TRUE(j["likert"].get<int>() >= 1 && j["likert"].get<int>() <= 5);
+    EXPECT_TRUE(j["is_new"].get<bool>());
+    // no library name reaches a reasoner: the policy's prompt-side text names class words only
+    if (j["policy"] == "policy") {
+      ++policy_rows;
+      EXPECT_EQ(j["analysis"].get<std::string>().find(j["object"].get<std::string>()), std::string::npos) << line;
+    }
     ++rows;
   }
   EXPECT_EQ(rows, summary["decisions"].get<int>());
-  // bad input exits 2 naming it
-  output.clear();
-  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --configs S4 --out " + out.string(), output), 2);
-  EXPECT_NE(output.find("S4"), std::string::npos) << output;
+  EXPECT_EQ(policy_rows, 12);
+}
+
+TEST(Ablation, QuickTidyRunRatesDecisionAndExecutionApart) {
+  const auto out = TempDir() / "results";
+  std::string output;
+  ASSERT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --protocol tidy --quick --configs S1 --out " + out.string(), output), 0) << output;
+  const auto summary = ReadJsonFile(out / "summary.json");
+  EXPECT_EQ(summary["protocol"], "tidy");
+  EXPECT_EQ(summary["runs"], 3);
+  const auto& c = summary["configs"]["S1"];
+  EXPECT_GT(c["all_decisions"]["n"].get<int>(), c["new_objects"]["n"].get<int>());  // every object is decided
+  EXPECT_EQ(c["execution"]["all_decisions"]["n"], c["all_decisions"]["n"]);
+}
+
+TEST(Ablation, BadOptionsAndInputsExit2NamingThem) {
+  const auto dir = TempDir();
+  const auto out = dir / "results";
+  auto run = [&](const std::string& args, const std::string& expect) {
+    std::string output;
+    EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation " + args + " --out " + out.string(), output), 2) << args << "\n" << output;
+    EXPECT_NE(output.find(expect), std::string::npos) << args << "\n" << output;
+  };
+  run("--quick --configs S4", "S4");
+  run("--protocol table3", "table3");
+  run("--trials 0", "--trials");
+  run("--episodes " + (DataRoot() / "scenes" / "episodes").string(), "--protocol tidy");
+  run("--quick --users /nonexistent", "/nonexistent");
   // the reasoner config's backend is the one used (here: replay without its file)
-  std::ofstream(out / "reasoner.json") << R"({"backend": "replay", "replay_file": "/nonexistent/answers.jsonl"})";
-  output.clear();
-  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --reasoner-config " + (out / "reasoner.json").string() + " --out " +
-                           out.string(),
-                       output),
-            2);
-  EXPECT_NE(output.find("/nonexistent/answers.jsonl"), std::string::npos) << output;
-  output.clear();
-  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --users /nonexistent --out " + out.string(), output), 2);
-  EXPECT_NE(output.find("/nonexistent"), std::string::npos) << output;
+  std::ofstream(dir / "reasoner.json") << R"({"backend": "replay", "replay_file": "/nonexistent/answers.jsonl"})";
+  run("--quick --reasoner-config " + (dir / "reasoner.json").string(), "/nonexistent/answers.jsonl");
+  // an episode whose name would leave the results folder is refused
+  std::filesystem::create_directories(dir / "episodes");
+  std::ofstream(dir / "episodes" / "e.json") << R"({"name": "../../../victim", "objects": ["pen_blue_plastic"],
+    "steps": [{"do": "arrive", "user": "grace"}, {"do": "tidy"}]})";
+  run("--protocol tidy --episodes " + (dir / "episodes").string(), "e.json: name");
+  EXPECT_FALSE(std::filesystem::exists(out / "summary.json"));  // nothing was run
 }
 
 }  // namespace

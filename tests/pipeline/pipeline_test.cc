@@ -9,9 +9,14 @@
 namespace hitf::pipeline {
 namespace {
 
+// a detection of `label` at (x, y); a "category" entry becomes the detector's class word
 perception::Detection Det(const std::string& label, double x, double y, std::map<std::string, std::string> tags = {}) {
   perception::Detection d;
   d.label = label;
+  if (auto it = tags.find("category"); it != tags.end()) {
+    d.class_name = it->second;
+    tags.erase(it);
+  }
   d.tags = std::move(tags);
   d.position_world_m = {x, y, 0.75};
   d.footprint.center_xy_m = {x, y};
@@ -47,9 +52,10 @@ TEST(SceneEventTracker, FollowsThePapersWindows) {
   e = t.Update(Obs(2, {Det("a", 0, 0), Det("b", 0.2, 0), Det("c", -0.2, 0)}));
   EXPECT_TRUE(Kinds(e) == std::vector<SceneEventKind>{} || Kinds(e) == std::vector<SceneEventKind>{SceneEventKind::kInitial}) << e.size();
   EXPECT_TRUE(t.new_objects().empty());
-  // after it, a first sighting is O_new
+  // after it, a first sighting is O_new; c, put down after the first look, changed the scene, which
+  // has now been still for 3 s
   e = t.Update(Obs(6, {Det("a", 0, 0), Det("b", 0.2, 0), Det("c", -0.2, 0), Det("d", 0, 0.2)}));
-  ASSERT_EQ(Kinds(e), std::vector<SceneEventKind>{SceneEventKind::kNew});
+  ASSERT_EQ(Kinds(e), (std::vector<SceneEventKind>{SceneEventKind::kNew, SceneEventKind::kChanged}));
   EXPECT_EQ(e[0].objects, std::vector<std::string>{"d"});
   // a 1 cm jitter is no move; 5 cm is
   e = t.Update(Obs(6.5, {Det("a", 0.01, 0), Det("b", 0.2, 0), Det("c", -0.2, 0), Det("d", 0, 0.2)}));

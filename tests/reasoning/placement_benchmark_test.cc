@@ -34,10 +34,13 @@ std::vector<Case> LoadBenchmark() {
   return cases;
 }
 
-// accuracy per grouping kind when the floors were set (2026-12-13); the test fails below them
+// accuracy per grouping kind when the floors were set; the test fails below them. Reset on
+// 2026-12-15, when the benchmark's category and function tags stopped reaching any config (only
+// the attribute head's colour, shape and material are tags): function and mixed groupings then
+// rest on the names alone (function 22 -> 20 of 25, mixed 24 -> 22 of 25).
 const std::map<std::string, double> kFloor = {
-    {"category", 32 / 32.0}, {"color", 22 / 22.0}, {"material", 23 / 23.0}, {"function", 22 / 25.0}, {"mixed", 24 / 25.0}};
-constexpr double kOverallFloor = 123 / 127.0;
+    {"category", 32 / 32.0}, {"color", 22 / 22.0}, {"material", 23 / 23.0}, {"function", 20 / 25.0}, {"mixed", 22 / 25.0}};
+constexpr double kOverallFloor = 119 / 127.0;
 
 TEST(PlacementBenchmark, EmbeddedAccuracyPerGroupingStaysAtItsFloor) {
   const auto cases = LoadBenchmark();

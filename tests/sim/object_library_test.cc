@@ -7,17 +7,17 @@ namespace {
 
 using testing::Library;
 
-TEST(ObjectLibrary, HasAtLeastFortyObjectsWithCompleteMetadata) {
+TEST(ObjectLibrary, HasAtLeastAHundredObjectsWithCompleteMetadata) {
   const ObjectLibrary& lib = Library();
-  ASSERT_GE(lib.objects().size(), 40u);
+  ASSERT_GE(lib.objects().size(), 100u);
   for (const auto& o : lib.objects()) {
     SCOPED_TRACE(o.name);
     for (const auto& [key, value] : o.Attributes()) EXPECT_FALSE(value.empty()) << key;
     EXPECT_TRUE(lib.colors().count(o.color));
     EXPECT_TRUE(lib.colors().count(o.accent_color));
     EXPECT_TRUE(lib.materials().count(o.material));
-    EXPECT_GT(o.mass_kg, 0.001);
-    EXPECT_LT(o.mass_kg, 2.0);
+    EXPECT_GE(o.mass_kg, 0.005);
+    EXPECT_LE(o.mass_kg, 1.5);
     for (double s : o.size_m) EXPECT_GT(s, 0.001);
     EXPECT_LT(o.FootprintRadius(), 0.25);
     EXPECT_FALSE(o.parts.empty());
@@ -28,18 +28,39 @@ TEST(ObjectLibrary, HasAtLeastFortyObjectsWithCompleteMetadata) {
   }
 }
 
-TEST(ObjectLibrary, PaperCategoriesHaveThreeDistinctInstancesAndTwelveMoreCategoriesExist) {
+TEST(ObjectLibrary, PaperCategoriesHaveFourDistinctInstancesAndTwentyFiveCategoriesExist) {
   std::map<std::string, std::vector<const ObjectInfo*>> by_category;
   for (const auto& o : Library().objects()) by_category[o.category].push_back(&o);
   for (const char* cat : {"cup", "pen", "perfume", "watch"}) {
     SCOPED_TRACE(cat);
     const auto& inst = by_category[cat];
-    ASSERT_GE(inst.size(), 3u);
+    ASSERT_GE(inst.size(), 4u);
     std::set<std::map<std::string, std::string>> distinct;
     for (const auto* o : inst) distinct.insert(o->Attributes());
     EXPECT_EQ(distinct.size(), inst.size()) << "instances must differ in at least one attribute";
   }
-  EXPECT_GE(by_category.size(), 4u + 12u);
+  EXPECT_GE(by_category.size(), 25u);
+}
+
+// every colour and material of the vocabularies, and every shape (the six below and any other an
+// object carries), is on at least five objects, so a user who sorts by one value has a group to sort
+TEST(ObjectLibrary, EveryColourShapeAndMaterialValueIsOnFiveObjects) {
+  const ObjectLibrary& lib = Library();
+  std::map<std::string, int> colors, materials, shapes;
+  for (const auto& c : lib.colors()) colors[c.first] = 0;
+  for (const auto& m : lib.materials()) materials[m.first] = 0;
+  for (const char* s : {"rectangular", "cylindrical", "elongated", "flat", "irregular", "round"}) shapes[s] = 0;
+  for (const auto& o : lib.objects()) {
+    ++colors[o.color];
+    ++materials[o.material];
+    ++shapes[o.shape];
+  }
+  auto expect_five = [](const char* kind, const std::map<std::string, int>& counts) {
+    for (const auto& [value, n] : counts) EXPECT_GE(n, 5) << kind << " '" << value << "' is on only " << n << " objects";
+  };
+  expect_five("colour", colors);
+  expect_five("material", materials);
+  expect_five("shape", shapes);
 }
 
 TEST(ObjectLibrary, MaterialsRenderDifferently) {

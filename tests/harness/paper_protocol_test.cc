@@ -1,0 +1,111 @@
+// The paper protocol: trials built from the users' own rules (what goes where, what is held out,
+// the share of inferable new objects), and the same seed giving the same decisions, baselines and
+// ratings.
+#include <unistd.h>
+
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "harness/harness.h"
+
+namespace hitf::harness {
+namespace {
+
+TEST(PaperTrials, HoldNewObjectsOutOfTheDeskAndTheEarlierSessions) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  PaperTrialOptions o;
+  o.trials_per_user = 4;
+  const auto trials = PaperTrials(users, library, o, 3);
+  ASSERT_EQ(trials.size(), users.size() * 4);
+  int inferable = 0, fresh_total = 0;
+  for (const auto& t : trials) {
+    EXPECT_TRUE(t.objects.empty()) << t.name;  // everything is brought in by a step
+    std::set<std::string> history, desk, fresh;
+    std::string user;
+    int sessions = 0, arrivals = 0;
+    for (const auto& s : t.steps) {
+      if (s.kind == "arrive") user = s.user, ++arrivals;
+      if (s.kind == "arrange" && s.earlier_session) ++sessions, history.insert(s.objects.begin(), s.objects.end());
+      if (s.kind == "arrange" && !s.earlier_session) desk.insert(s.objects.begin(), s.objects.end());
+      if (s.kind == "add") fresh.insert(s.object);
+    }
+    EXPECT_EQ(sessions, o.history_sessions) << t.name;
+    EXPECT_EQ(arrivals, o.history_sessions + 2) << t.name;  // each earlier session, the set-up, the trial
+    EXPECT_EQ(desk.size(), size_t(o.desk_objects)) << t.name;
+    EXPECT_EQ(fresh.size(), size_t(o.new_objects)) << t.name;
+    EXPECT_LE(history.size(), size_t(o.history_pool)) << t.name;
+    for (const auto& n : fresh) {
+      EXPECT_FALSE(desk.count(n) || history.count(n)) << t.name << " " << n;
+      // built inferable: some desk object follows the same rule of this user
+      const auto& u = users.at(user);
+      bool same = false;
+      for (const auto& d : desk) same = same || u.RuleIndex(library.Get(d)) == u.RuleIndex(library.Get(n));
+      inferable += same;
+      ++fresh_total;
+    }
+    for (const auto& d : desk) EXPECT_FALSE(history.count(d)) << t.name << " " << d;
+  }
+  // about 70 % by construction (some users have too few objects of the other kind)
+  const double share = double(inferable) / fresh_total;
+  EXPECT_GT(share, 0.6) << share;
+  EXPECT_LT(share, 0.85) << share;
+  // the same seed gives the same trials; another seed others
+  const auto again = PaperTrials(users, library, o, 3), other = PaperTrials(users, library, o, 4);
+  ASSERT_EQ(again.size(), trials.size());
+  for (size_t i = 0; i < trials.size(); ++i) EXPECT_EQ(again[i].AllObjects(), trials[i].AllObjects());
+  int differ = 0;
+  for (size_t i = 0; i < trials.size(); ++i) differ += other[i].AllObjects() != trials[i].AllObjects();
+  EXPECT_GT(differ, int(trials.size()) / 2);
+}
+
+TEST(PaperTrials, RefuseImpossibleOptions) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users" / "dev" / "bob.json");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  PaperTrialOptions o;
+  o.history_objects = o.history_pool + 1;
+  EXPECT_THROW(PaperTrials(users, library, o, 0), InputError);
+  o = {};
+  o.desk_objects = 1000;
+  EXPECT_THROW(PaperTrials(users, library, o, 0), InputError);
+}
+
+TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users" / "test" / "lena.json");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  PaperTrialOptions po;
+  po.trials_per_user = 1;
+  const auto trial = PaperTrials(users, library, po, 0).front();
+  RunOptions o;
+  o.config = reasoning::AblationConfig::kS3;
+  o.new_only = true;
+  o.human_move_s = 0.25;
+  o.after_tidy_s = 1.0;
+  o.store_dir = std::filesystem::temp_directory_path() / ("hitf_paper_protocol_" + std::to_string(getpid()));
+  auto run = [&] {
+    auto reasoner = reasoning::MakeReasoner({});
+    return RunEpisode(trial, users, o, *reasoner, library);
+  };
+  const auto a = run(), b = run();
+  EXPECT_GE(a.snapshots_committed, po.history_sessions);  // β holds the earlier sessions
+  ASSERT_EQ(a.decisions.size(), size_t(po.new_objects) * 4);  // the policy and three baselines per new object
+  ASSERT_EQ(a.decisions.size(), b.decisions.size());
+  std::map<std::string, int> per_policy;
+  for (size_t i = 0; i < a.decisions.size(); ++i) {
+    auto ja = a.decisions[i].ToJson(), jb = b.decisions[i].ToJson();
+    for (const char* k : {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms"}) ja.erase(k), jb.erase(k);
+    EXPECT_EQ(ja, jb) << i;
+    const auto& d = a.decisions[i];
+    ++per_policy[d.policy];
+    EXPECT_TRUE(d.is_new);
+    EXPECT_EQ(d.user_split, "test");
+    EXPECT_TRUE(d.stratum == "inferable" || d.stratum == "not_inferable") << d.stratum;
+    if (d.policy == "oracle") EXPECT_EQ(d.likert, 5);
+    if (d.policy != "policy") EXPECT_EQ(d.status, "not_executed");
+  }
+  EXPECT_EQ(per_policy, (std::map<std::string, int>{{"majority", 3}, {"oracle", 3}, {"policy", 3}, {"random", 3}}));
+}
+
+}  // namespace
+}  // namespace hitf::harness
