@@ -283,6 +283,11 @@ class World {
   /// Advances physics by `steps` timesteps. Returns false if MuJoCo reported a warning
   /// (instability, contact buffer full); the state is still valid.
   bool Step(int steps = 1);
+  /// Like Step, but once every degree of freedom is at rest (each |qvel| below `rest_speed` and
+  /// |qacc| below `rest_accel`, after a real step), the remaining steps only advance the clock:
+  /// a resting world stepped on would stay where it is. The first step is always taken, so a
+  /// teleport or a new control target is simulated. Returns false on a MuJoCo warning.
+  bool StepUnlessAtRest(int steps, double rest_speed = 1e-3, double rest_accel = 1e-2);
   double time_s() const;
   double timestep_s() const;
 

@@ -425,6 +425,25 @@ bool World::Step(int steps) {
   return warnings_after == warnings_before;
 }
 
+bool World::StepUnlessAtRest(int steps, double rest_speed, double rest_accel) {
+  const mjModel* m = state_->model.get();
+  mjData* d = state_->data.get();
+  int warnings_before = 0;
+  for (int w = 0; w < mjNWARNING; ++w) warnings_before += d->warning[w].number;
+  for (int i = 0; i < steps; ++i) {
+    mj_step(m, d);
+    bool at_rest = true;
+    for (int k = 0; k < m->nv && at_rest; ++k) at_rest = std::abs(d->qvel[k]) < rest_speed && std::abs(d->qacc[k]) < rest_accel;
+    if (at_rest) {
+      d->time += (steps - i - 1) * m->opt.timestep;
+      break;
+    }
+  }
+  int warnings_after = 0;
+  for (int w = 0; w < mjNWARNING; ++w) warnings_after += d->warning[w].number;
+  return warnings_after == warnings_before;
+}
+
 ObjectState World::ObjectStateOf(std::string_view name) const {
   const size_t i = IndexOf(name);
   const int body = state_->ids.object_bodies[i];

@@ -11,9 +11,12 @@ namespace hitf::app {
 
 int AblationCommand(int argc, char** argv, int first) {
   const std::vector<OptionSpec> specs = {
-      {"protocol", "NAME", "paper (the paper's Table 3: the user's own desk, new objects one at a time) or tidy (the scripted "
-                           "multi-user episodes of --episodes)", "paper"},
+      {"protocol", "NAME", "paper (the paper's Table 3: the user's own desk, new objects one at a time), tidy (the scripted "
+                           "multi-user episodes of --episodes) or sessions (ten sessions per user with corrections: a learning curve)", "paper"},
+      {"sessions", "N", "sessions protocol: sessions per user", "10"},
       {"configs", "LIST", "ablation configs to run", "S1,S2,S3"},
+      {"commit-policy", "NAME", "which settled scenes S3's store keeps: as_left (the desk as the user leaves it and after each tidy) "
+                                "or every_change (the paper's rule)", "as_left"},
       {"trials", "N", "paper protocol: trials per user", "3"},
       {"users", "DIR|FILE", "simulated user profiles, a folder with dev/ and test/ (default: the shipped scenes/users)", ""},
       {"episodes", "DIR|FILE", "tidy protocol: episode scripts (default: the shipped scenes/episodes)", ""},
@@ -29,7 +32,7 @@ int AblationCommand(int argc, char** argv, int first) {
       {"identity", "NAME", "identity backend", "oracle"},
       {"executor", "NAME", "executor backend", "kinematic"},
       {"out", "DIR", "results folder", "out/ablation"},
-      {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; tidy: the first 3 episodes", ""},
+      {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; sessions: 2 sessions; tidy: the first 3 episodes", ""},
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
   };
   Args args(specs, argc, argv, first);
@@ -46,6 +49,9 @@ int AblationCommand(int argc, char** argv, int first) {
   if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
   harness::AblationOptions o;
   o.protocol = harness::ParseProtocol(args.Require("protocol"));
+  o.commit_policy = pipeline::ParseCommitPolicy(args.Require("commit-policy"));
+  o.sessions.sessions = int(args.Integer("sessions"));
+  if (o.sessions.sessions < 1 || o.sessions.sessions > 100) throw UsageError("--sessions must lie in 1..100");
   o.paper.trials_per_user = int(args.Integer("trials"));
   if (o.paper.trials_per_user < 1 || o.paper.trials_per_user > 100) throw UsageError("--trials must lie in 1..100");
   if (o.protocol != harness::Protocol::kTidy && args.Get("episodes")) {

@@ -160,10 +160,12 @@ std::string Fixed(double v, int digits) {
 nlohmann::json AblationOptions::ToJson() const {
   nlohmann::json c = nlohmann::json::array();
   for (auto cfg : configs) c.push_back(std::string(reasoning::AblationConfigName(cfg)));
-  return {{"protocol", ProtocolName(protocol)},
+  return {{"protocol", ProtocolName(protocol)}, {"commit_policy", pipeline::CommitPolicyName(commit_policy)},
           {"paper", {{"trials_per_user", paper.trials_per_user}, {"desk_objects", paper.desk_objects}, {"new_objects", paper.new_objects},
                      {"history_sessions", paper.history_sessions}, {"history_pool", paper.history_pool}, {"history_objects", paper.history_objects},
                      {"inferable_share", paper.inferable_share}}},
+          {"sessions", {{"sessions", sessions.sessions}, {"pool_objects", sessions.pool_objects}, {"desk_objects", sessions.desk_objects},
+                        {"new_objects", sessions.new_objects}}},
           {"configs", c}, {"users", users.string()}, {"episodes", episodes.string()}, {"seeds", seeds}, {"lighting", lighting},
           {"reasoner", reasoner.ToJson()}, {"perception", perception}, {"identity", identity}, {"executor", executor},
           {"out", out.string()}, {"quick", quick}, {"pictures", pictures}};
@@ -181,15 +183,19 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   std::vector<EpisodeScript> episodes;
   if (options.protocol == Protocol::kPaper) {
     if (options.quick) options.paper.trials_per_user = 1;
+  } else if (options.protocol == Protocol::kSessions) {
+    if (options.quick) options.sessions.sessions = 2;
   } else {
     episodes = LoadEpisodes(options.episodes, users, library);
     if (options.quick && episodes.size() > 3) episodes.resize(3);
   }
-  // the paper protocol's trials depend on the seed: built per seed below
+  // the generated protocols' episodes depend on the seed: built per seed below
   auto episodes_for_seed = [&](int seed) {
-    return options.protocol == Protocol::kPaper ? PaperTrials(users, library, options.paper, uint64_t(seed)) : episodes;
+    if (options.protocol == Protocol::kPaper) return PaperTrials(users, library, options.paper, uint64_t(seed));
+    if (options.protocol == Protocol::kSessions) return SessionEpisodes(users, library, options.sessions, uint64_t(seed));
+    return episodes;
   };
-  if (options.protocol == Protocol::kPaper) episodes = episodes_for_seed(0);
+  episodes = episodes_for_seed(0);
   std::vector<std::optional<std::string>> lightings;
   for (const auto& l : options.lighting) lightings.push_back(l);
   if (lightings.empty()) lightings.push_back(std::nullopt);
@@ -224,9 +230,10 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           ro.perception = options.perception;
           ro.identity = options.identity;
           ro.executor = options.executor;
-          if (options.protocol == Protocol::kPaper) {
-            // the paper protocol's arranging is set-up, not under study: quick moves, and no watching
-            // after a decision, since the object is taken away again
+          ro.commit_policy = options.commit_policy;
+          if (options.protocol != Protocol::kTidy) {
+            // the generated protocols' arranging is set-up, not under study: quick moves, and a short
+            // watch after a decision (the user corrects or takes the object away)
             ro.new_only = true;
             ro.human_move_s = 0.25;
             ro.after_tidy_s = 1.0;
@@ -300,6 +307,12 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
       by_user[r->user].push_back(r);
     }
     for (const auto& [l, list] : by_lighting) c["by_lighting"][l] = Satisfaction(list);
+    // the learning curve of the sessions protocol: new-object satisfaction per session
+    std::map<int, Rows> by_session;
+    for (const auto* r : fresh) {
+      if (r->session > 0) by_session[r->session].push_back(r);
+    }
+    for (const auto& [k, list] : by_session) c["by_session"][std::to_string(k)] = Satisfaction(list);
     for (const auto& [u, list] : by_user) c["by_user"][u] = Satisfaction(list);
     summary["configs"][name] = c;
   }
@@ -396,6 +409,27 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
            << " | " << sat(at(sc, {"baselines", "random", "new_objects"})) << " | " << sat(at(sc, {"baselines", "majority", "new_objects"}))
            << " | " << norm(sc["normalized_score"]) << " |\n";
       }
+    }
+  }
+  bool curve = false;
+  for (const auto& [name, c] : summary["configs"].items()) curve = curve || c.contains("by_session");
+  if (curve) {
+    size_t sessions = 0;
+    for (const auto& [name, c] : summary["configs"].items()) {
+      if (c.contains("by_session")) sessions = std::max(sessions, c["by_session"].size());
+    }
+    md << "\nLearning curve: satisfaction on new objects per session.\n\n| config |";
+    for (size_t k = 1; k <= sessions; ++k) md << " " << k << " |";
+    md << "\n|---|";
+    for (size_t k = 1; k <= sessions; ++k) md << "---|";
+    md << "\n";
+    for (const auto& [name, c] : summary["configs"].items()) {
+      md << "| " << name << " |";
+      for (size_t k = 1; k <= sessions; ++k) {
+        const auto s = at(c, {"by_session", std::to_string(k).c_str()});
+        md << " " << (s.is_object() && s.value("n", 0) ? Fixed(s["satisfaction_pct"].get<double>(), 1) : std::string("-")) << " |";
+      }
+      md << "\n";
     }
   }
   if (protocol == "tidy") {

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pipeline/pipeline.h"
 #include "reasoning/reasoning.h"
 #include "sim/sim.h"
 
@@ -55,12 +56,14 @@ std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_o
 
 /// One step of a script. Kinds: arrive (user), leave, arrange (optionally `objects`: brought from
 /// off the desk and arranged), clear (the user packs everything away), scatter (fraction), add
-/// (object), remove (object), lighting (preset), wait (seconds), tidy.
+/// (object), remove (object), lighting (preset), wait (seconds), tidy, correct (after a tidy, the
+/// seated user moves what they rate 2 or less to where they want it).
 struct EpisodeStep {
   std::string kind, user, object, preset;
   std::vector<std::string> objects;  // arrange: objects the user brings to the desk and puts in place
   double fraction = 0, seconds = 0;
   bool earlier_session = false;      // part of a session before the trial, which only β keeps: runs without β skip it
+  int session = 0;                   // the sessions protocol: which session (1-based) the step belongs to
 };
 
 /// A scripted episode (scenes/episodes/*.json).
@@ -109,8 +112,9 @@ int RegionDistance(char a, char b);
 enum class Protocol {
   kPaper,  // the paper's Table 3: a user's own arranged desk, new objects one at a time, only O_new decided
   kTidy,   // scripted multi-user episodes (scenes/episodes), every object decided at each tidy
+  kSessions,  // each user's ten sessions with one pool of objects and corrections after each decision: a learning curve
 };
-/// "paper" | "tidy"; InputError naming `field` otherwise.
+/// "paper" | "tidy" | "sessions"; InputError naming `field` otherwise.
 Protocol ParseProtocol(std::string_view name, const std::string& field = "--protocol");
 std::string_view ProtocolName(Protocol protocol);
 
@@ -131,6 +135,20 @@ struct PaperTrialOptions {
 std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
                                        const PaperTrialOptions& options, uint64_t seed);
 
+/// How the sessions protocol builds its episodes (see SessionEpisodes).
+struct SessionOptions {
+  int sessions = 10;
+  int pool_objects = 14;  // the user's own things, which recur across sessions
+  int desk_objects = 6;   // set up by the user at the start of each session
+  int new_objects = 3;    // brought one at a time, decided, executed, corrected by the user, taken away
+};
+
+/// One episode per user ("sessions_<user>"): in each session the user sets up the desk with some of
+/// their things, then the others arrive one at a time; each is decided, executed and corrected
+/// (`correct`), which S3's β keeps. Steps carry their session number. Deterministic in the inputs.
+std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
+                                           const SessionOptions& options, uint64_t seed);
+
 /// How an episode run is set up.
 struct RunOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
@@ -144,6 +162,8 @@ struct RunOptions {
   std::filesystem::path pictures_dir;   // if set: overview pictures before and after each tidy
   bool new_only = false;                // a tidy decides only this task's O_new (the paper protocol)
   bool baselines = true;                // also ask the oracle, random and majority baselines at every reasoner decision
+  bool skip_idle_physics = true;        // while everything rests, simulated time advances without stepping (same outcomes, faster)
+  pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kAsLeft;  // which settled scenes β keeps (S3)
 };
 
 /// One placement decision with everything the results files report. `policy` is "policy" for the
@@ -153,6 +173,7 @@ struct RunOptions {
 struct DecisionRow {
   std::string episode, config, backend, user, believed_user, object, source, lighting;
   std::string policy = "policy", user_split, stratum;  // stratum: "inferable" | "not_inferable" (reasoner decisions)
+  int session = 0;                                      // the sessions protocol: the session (1-based); 0 elsewhere
   uint64_t seed = 0;
   int step = 0;
   bool is_new = false, fallback = false, already_in_place = false;
@@ -185,7 +206,9 @@ EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string
 
 struct AblationOptions {
   Protocol protocol = Protocol::kPaper;
+  pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kAsLeft;
   PaperTrialOptions paper;
+  SessionOptions sessions;
   std::vector<reasoning::AblationConfig> configs = {reasoning::AblationConfig::kS1, reasoning::AblationConfig::kS2,
                                                     reasoning::AblationConfig::kS3};
   std::filesystem::path users, episodes;   // empty: the shipped scenes/users and scenes/episodes

@@ -71,6 +71,7 @@ class EpisodeRun {
     pipeline::PipelineOptions po;
     po.config = options_.config;
     po.scope = options_.new_only ? pipeline::DecideScope::kNewOnly : pipeline::DecideScope::kAll;
+    po.commit_policy = options_.commit_policy;
     po.episode = script_.name;
     pipeline_.emplace(po, reasoner_, store_ ? &*store_ : nullptr, world_->manifest().desk);
 
@@ -122,7 +123,9 @@ class EpisodeRun {
     const int steps_per_look = std::max(1, int(std::lround(options_.observe_period_s / world_->timestep_s())));
     const int total = std::max(1, int(std::lround(seconds / world_->timestep_s())));
     for (int done = 0; done < total; done += steps_per_look) {
-      world_->Step(std::min(steps_per_look, total - done));
+      const int n = std::min(steps_per_look, total - done);
+      if (options_.skip_idle_physics) world_->StepUnlessAtRest(n);
+      else world_->Step(n);
       Look();
     }
   }
@@ -223,6 +226,16 @@ class EpisodeRun {
       // objects the user brings along go straight to their places (no room: they stay away)
       for (const auto& name : step.objects) PutInPlace(u, name);
       Wait(kSettleAfterHumanS);
+    } else if (step.kind == "correct") {
+      // the user moves what they rate 2 or less (where it rests) to where they want it
+      const UserProfile& u = users_.at(*seated_);
+      int moved = 0;
+      for (const auto& name : OnDesk()) {
+        if (Rate(u, library_.Get(name), world_->ObjectStateOf(name), true).likert > 2) continue;
+        moved += PutInPlace(u, name);
+      }
+      if (moved) result_.events.push_back(Clock(world_->time_s()) + " " + u.user_id + " corrects " + std::to_string(moved) + " object(s)");
+      Wait(kSettleAfterHumanS);
     } else if (step.kind == "clear") {
       for (const auto& name : OnDesk()) world_->ParkObject(name);
       Wait(kAddedObjectLookS);
@@ -277,6 +290,7 @@ class EpisodeRun {
       row.config = std::string(reasoning::AblationConfigName(options_.config));
       row.seed = options_.seed;
       row.step = index;
+      row.session = script_.steps[size_t(index)].session;
       row.user = rater.user_id;
       row.believed_user = believed.value_or("");
       row.object = object;
@@ -347,6 +361,7 @@ class EpisodeRun {
           br.config = row.config;
           br.seed = row.seed;
           br.step = row.step;
+          br.session = row.session;
           br.user = row.user;
           br.believed_user = row.believed_user;
           br.user_split = row.user_split;
@@ -367,7 +382,7 @@ class EpisodeRun {
       }
       result_.decisions.push_back(std::move(row));
     }
-    pipeline_->FinishTrigger();
+    pipeline_->FinishTrigger(world_->time_s());
     Picture(index, "after");
     Wait(options_.after_tidy_s);
   }
@@ -425,7 +440,7 @@ nlohmann::json DecisionRow::ToJson() const {
           {"target_region", target_region}, {"target_xy_m", {target_x_m, target_y_m}}, {"status", status}, {"failure", failure},
           {"already_in_place", already_in_place}, {"rest_xy_m", {rest_x_m, rest_y_m}}, {"rest_region", rest_region},
           {"preferred_region", preferred_region}, {"analysis", analysis}, {"rationale", rationale}, {"likert", likert}, {"distance", distance},
-          {"execution_likert", execution_likert}, {"execution_distance", execution_distance}, {"policy", policy}, {"user_split", user_split},
+          {"execution_likert", execution_likert}, {"execution_distance", execution_distance}, {"policy", policy}, {"user_split", user_split}, {"session", session},
           {"stratum", stratum}, {"lighting", lighting},
           {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms}};
 }

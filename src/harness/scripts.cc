@@ -11,7 +11,7 @@ namespace hitf::harness {
 namespace {
 
 const std::vector<std::string> kRuleAttributes = {"category", "color", "shape", "material", "function", "name"};
-const std::vector<std::string> kStepKinds = {"arrive", "leave", "arrange", "clear", "scatter", "add", "remove", "lighting", "wait", "tidy"};
+const std::vector<std::string> kStepKinds = {"arrive", "leave", "arrange", "clear", "scatter", "add", "remove", "lighting", "wait", "tidy", "correct"};
 
 // names that become file names: letters, digits, '_', '-' and '.', not starting with '.'
 bool SafeFileStem(const std::string& name) {
@@ -211,7 +211,7 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
       s.RejectUnknownKeys({"do"});
       if (!seated) fail("nobody is seated to leave");
       seated.reset();
-    } else if (step.kind == "arrange" || step.kind == "tidy") {
+    } else if (step.kind == "arrange" || step.kind == "tidy" || step.kind == "correct") {
       s.RejectUnknownKeys(step.kind == "arrange" ? std::initializer_list<std::string_view>{"do", "objects"} : std::initializer_list<std::string_view>{"do"});
       if (!seated) fail("'" + step.kind + "' needs a seated user (add an arrive step before it)");
       if (step.kind == "arrange" && s.Has("objects")) {
@@ -293,10 +293,70 @@ std::vector<EpisodeScript> LoadEpisodes(const std::filesystem::path& file_or_dir
 Protocol ParseProtocol(std::string_view name, const std::string& field) {
   if (name == "paper") return Protocol::kPaper;
   if (name == "tidy") return Protocol::kTidy;
-  throw InputError(field, "", "unknown protocol '" + std::string(name) + "' (valid: paper, tidy)");
+  if (name == "sessions") return Protocol::kSessions;
+  throw InputError(field, "", "unknown protocol '" + std::string(name) + "' (valid: paper, tidy, sessions)");
 }
 
-std::string_view ProtocolName(Protocol protocol) { return protocol == Protocol::kPaper ? "paper" : "tidy"; }
+std::string_view ProtocolName(Protocol protocol) {
+  switch (protocol) {
+    case Protocol::kPaper: return "paper";
+    case Protocol::kTidy: return "tidy";
+    case Protocol::kSessions: return "sessions";
+  }
+  return "?";
+}
+
+std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
+                                           const SessionOptions& o, uint64_t seed) {
+  if (o.sessions < 1 || o.desk_objects < 1 || o.new_objects < 1 || o.pool_objects < o.desk_objects + o.new_objects) {
+    throw InputError("sessions protocol", "options", "sessions and object counts must be positive, the pool at least desk + new objects");
+  }
+  if (library.objects().size() < size_t(o.pool_objects)) throw InputError("sessions protocol", "options", "the library is smaller than the pool");
+  std::vector<EpisodeScript> out;
+  for (const auto& [id, user] : users) {
+    std::mt19937_64 rng(SubSeed(seed, "sessions." + id));
+    std::vector<std::string> pool;
+    for (const auto& obj : library.objects()) pool.push_back(obj.name);
+    std::shuffle(pool.begin(), pool.end(), rng);
+    pool.resize(size_t(o.pool_objects));
+    EpisodeScript e;
+    e.name = "sessions_" + id;
+    e.seed = SubSeed(seed, e.name);
+    e.source = "sessions protocol (generated)";
+    for (int session = 1; session <= o.sessions; ++session) {
+      auto step = [&](std::string kind, std::string object = "") {
+        EpisodeStep st;
+        st.kind = std::move(kind);
+        st.user = id;
+        st.object = std::move(object);
+        st.session = session;
+        return st;
+      };
+      std::shuffle(pool.begin(), pool.end(), rng);
+      // the user sets the desk up with some of their things, steps away and sits down to it
+      e.steps.push_back(step("arrive"));
+      auto arrange = step("arrange");
+      arrange.objects.assign(pool.begin(), pool.begin() + o.desk_objects);
+      e.steps.push_back(std::move(arrange));
+      e.steps.push_back(step("leave"));
+      e.steps.push_back(step("arrive"));
+      auto grace = step("wait");
+      grace.seconds = 5.0;
+      e.steps.push_back(std::move(grace));
+      for (int k = 0; k < o.new_objects; ++k) {
+        const std::string& name = pool[size_t(o.desk_objects + k)];
+        e.steps.push_back(step("add", name));
+        e.steps.push_back(step("tidy"));
+        e.steps.push_back(step("correct"));
+        e.steps.push_back(step("remove", name));
+      }
+      e.steps.push_back(step("leave"));
+      e.steps.push_back(step("clear"));
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
+}
 
 std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
                                        const PaperTrialOptions& o, uint64_t seed) {

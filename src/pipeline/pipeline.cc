@@ -244,32 +244,60 @@ void DecisionPipeline::SwitchUser(const std::optional<std::string>& user) {
   if (user && store_) store_->EnsureUser(*user, *user);  // a confirmed user has a (possibly empty) history
 }
 
+CommitPolicy ParseCommitPolicy(std::string_view name, const std::string& field) {
+  if (name == "every_change") return CommitPolicy::kEveryChange;
+  if (name == "as_left") return CommitPolicy::kAsLeft;
+  throw InputError(field, "", "unknown commit policy '" + std::string(name) + "' (valid: every_change, as_left)");
+}
+
+std::string_view CommitPolicyName(CommitPolicy policy) { return policy == CommitPolicy::kEveryChange ? "every_change" : "as_left"; }
+
+void DecisionPipeline::Commit(const perception::Observation& obs, const std::string& user) {
+  store_->EnsureUser(user, user);
+  memory::Record r;
+  r.user_id = user;
+  r.timestamp_unix_s = kTimestampBase + obs.sim_time_s;
+  r.action_type = memory::ActionType::kSceneSnapshot;
+  r.episode = options_.episode;
+  for (const auto& d : obs.detections) {
+    memory::Item it;
+    it.object_name = d.label;
+    it.tags = d.tags;
+    it.tags[kClassTag] = d.class_name;  // the class word history views are named by
+    it.x_m = d.position_world_m.x();
+    it.y_m = d.position_world_m.y();
+    it.z_m = d.position_world_m.z();
+    it.region = desk_.RegionAt(it.x_m, it.y_m).value_or(0);
+    it.bbox_px = d.bbox_px;
+    r.items.push_back(std::move(it));
+  }
+  if (store_->AddRecord(r)) ++snapshots_committed_;
+}
+
 std::vector<SceneEvent> DecisionPipeline::Observe(const perception::Observation& obs, const std::optional<std::string>& active_user) {
+  if (active_user != user_) {
+    // as_left: the desk as the leaving user left it
+    if (unsaved_ && store_ && user_) Commit(*unsaved_, *user_);
+    unsaved_.reset();
+    after_trigger_ = false;
+  }
   SwitchUser(active_user);
   auto events = tracker_.Update(obs);
   for (const auto& e : events) {
     alpha_.Set(memory::keys::kSceneEvent, {{"kind", SceneEventKindName(e.kind)}, {"sim_time_s", e.sim_time_s}, {"objects", e.objects}});
     if (e.kind == SceneEventKind::kInitial) alpha_.Set(memory::keys::kSceneInitial, SnapshotJson(obs, desk_));
     if (e.kind != SceneEventKind::kChanged || !store_ || !user_) continue;
-    store_->EnsureUser(*user_, *user_);
-    memory::Record r;
-    r.user_id = *user_;
-    r.timestamp_unix_s = kTimestampBase + obs.sim_time_s;
-    r.action_type = memory::ActionType::kSceneSnapshot;
-    r.episode = options_.episode;
-    for (const auto& d : obs.detections) {
-      memory::Item it;
-      it.object_name = d.label;
-      it.tags = d.tags;
-      it.tags[kClassTag] = d.class_name;  // the class word history views are named by
-      it.x_m = d.position_world_m.x();
-      it.y_m = d.position_world_m.y();
-      it.z_m = d.position_world_m.z();
-      it.region = desk_.RegionAt(it.x_m, it.y_m).value_or(0);
-      it.bbox_px = d.bbox_px;
-      r.items.push_back(std::move(it));
+    if (options_.commit_policy == CommitPolicy::kEveryChange || after_trigger_) {
+      Commit(obs, *user_);
+      unsaved_.reset();
+      after_trigger_ = false;
+    } else {
+      unsaved_ = obs;
     }
-    if (store_->AddRecord(r)) ++snapshots_committed_;
+  }
+  // a tidy that changed nothing has no outcome to commit
+  if (after_trigger_ && !tracker_.change_pending() && obs.sim_time_s - trigger_time_s_ >= tracker_.timing().stillness_s) {
+    after_trigger_ = false;
   }
   return events;
 }
@@ -397,7 +425,9 @@ ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, co
   return scene;
 }
 
-void DecisionPipeline::FinishTrigger() {
+void DecisionPipeline::FinishTrigger(double sim_time_s) {
+  after_trigger_ = options_.commit_policy == CommitPolicy::kAsLeft;
+  trigger_time_s_ = sim_time_s;
   alpha_.Set(memory::keys::kRecommend, 0);
   alpha_.Set(memory::keys::kRecommendedPositionFlag, 0);
 }

@@ -54,6 +54,8 @@ class SceneEventTracker {
   /// Labels that were O_new in this task.
   const std::set<std::string>& new_objects() const { return new_objects_; }
   const EventTiming& timing() const { return timing_; }
+  /// True while a change waits for the stillness window (an I_changed is due).
+  bool change_pending() const { return change_pending_; }
 
  private:
   EventTiming timing_;
@@ -136,11 +138,22 @@ enum class DecideScope {
   kAll,      // every object on the desk, new ones first
 };
 
+/// Which settled scenes (I_changed) β keeps for the active user.
+enum class CommitPolicy {
+  kEveryChange,  // the paper's rule: every I_changed is committed
+  kAsLeft,       // the desk as the user leaves it, and as it settles after a tidy (the robot's placements
+                 // with the user's corrections); working states in between, a mess included, are not kept
+};
+/// "every_change" | "as_left"; InputError naming `field` otherwise.
+CommitPolicy ParseCommitPolicy(std::string_view name, const std::string& field = "--commit-policy");
+std::string_view CommitPolicyName(CommitPolicy policy);
+
 struct PipelineOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
   EventTiming timing;
   std::string episode;  // recorded with β snapshots
   DecideScope scope = DecideScope::kAll;
+  CommitPolicy commit_policy = CommitPolicy::kEveryChange;
 };
 
 /// The decision pipeline of one episode run. S3 keeps a β store (history map and summary); S1
@@ -156,7 +169,8 @@ class DecisionPipeline {
   /// A task starts (a user sat down): α's task namespace is reset and the tracker restarts.
   void StartTask(double sim_time_s);
   /// One observation with the user identity believes is present. A change of user flushes α's
-  /// task namespace and the history map; I_changed commits a snapshot to β for that user (S3).
+  /// task namespace and the history map; settled scenes go to β for that user (S3) as the commit
+  /// policy says.
   std::vector<SceneEvent> Observe(const perception::Observation& observation, const std::optional<std::string>& active_user);
   /// The objects a tidy trigger decides, in order: this task's O_new, then (scope kAll) every other
   /// object on the desk.
@@ -165,12 +179,14 @@ class DecisionPipeline {
   /// otherwise the history map in S3 (the reasoner if the object has no history); in S1/S2 the
   /// reasoner with the current scene. Writes α's recommendation keys.
   Decision Decide(const std::string& object, const perception::Observation& observation, const std::optional<std::string>& user);
-  /// Marks the end of a trigger (α's flags back to 0).
-  void FinishTrigger();
+  /// Marks the end of a trigger (α's flags back to 0); under kAsLeft the next settled scene is the
+  /// tidy's outcome and is committed.
+  void FinishTrigger(double sim_time_s);
   int snapshots_committed() const { return snapshots_committed_; }
 
  private:
   void SwitchUser(const std::optional<std::string>& user);
+  void Commit(const perception::Observation& observation, const std::string& user);
   PipelineOptions options_;
   reasoning::Reasoner& reasoner_;
   memory::Store* store_;
@@ -181,6 +197,9 @@ class DecisionPipeline {
   SceneEventTracker tracker_;
   std::optional<std::string> user_;
   int snapshots_committed_ = 0;
+  std::optional<perception::Observation> unsaved_;  // kAsLeft: the latest settled scene not yet committed
+  bool after_trigger_ = false;                      // kAsLeft: the next settled scene is a tidy's outcome
+  double trigger_time_s_ = 0;
 };
 
 }  // namespace hitf::pipeline

@@ -3,6 +3,8 @@
 // ratings.
 #include <unistd.h>
 
+#include <cstdio>
+
 #include <set>
 
 #include <gtest/gtest.h>
@@ -101,10 +103,96 @@ TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {
     EXPECT_TRUE(d.is_new);
     EXPECT_EQ(d.user_split, "test");
     EXPECT_TRUE(d.stratum == "inferable" || d.stratum == "not_inferable") << d.stratum;
-    if (d.policy == "oracle") EXPECT_EQ(d.likert, 5);
-    if (d.policy != "policy") EXPECT_EQ(d.status, "not_executed");
+    if (d.policy == "oracle") {
+      EXPECT_EQ(d.likert, 5);
+    }
+    if (d.policy != "policy") {
+      EXPECT_EQ(d.status, "not_executed");
+    }
   }
   EXPECT_EQ(per_policy, (std::map<std::string, int>{{"majority", 3}, {"oracle", 3}, {"policy", 3}, {"random", 3}}));
+}
+
+TEST(PaperProtocol, SkippingIdlePhysicsChangesNoDecisionOrRating) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users" / "dev" / "ivan.json");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  PaperTrialOptions po;
+  po.trials_per_user = 1;
+  const auto trial = PaperTrials(users, library, po, 1).front();
+  RunOptions o;
+  o.config = reasoning::AblationConfig::kS3;
+  o.new_only = true;
+  o.human_move_s = 0.25;
+  o.after_tidy_s = 1.0;
+  o.store_dir = std::filesystem::temp_directory_path() / ("hitf_idle_" + std::to_string(getpid()));
+  auto run = [&](bool skip) {
+    o.skip_idle_physics = skip;
+    auto reasoner = reasoning::MakeReasoner({});
+    return RunEpisode(trial, users, o, *reasoner, library);
+  };
+  const auto stepped = run(false), skipped = run(true);
+  ASSERT_EQ(stepped.decisions.size(), skipped.decisions.size());
+  EXPECT_EQ(stepped.snapshots_committed, skipped.snapshots_committed);
+  EXPECT_NEAR(stepped.sim_time_s, skipped.sim_time_s, 1e-6);
+  for (size_t i = 0; i < stepped.decisions.size(); ++i) {
+    const auto &a = stepped.decisions[i], &b = skipped.decisions[i];
+    EXPECT_EQ(a.object, b.object) << i;
+    EXPECT_EQ(a.policy, b.policy) << i;
+    EXPECT_EQ(a.decided_region, b.decided_region) << i;
+    EXPECT_EQ(a.next_to, b.next_to) << i;
+    EXPECT_EQ(a.likert, b.likert) << i;
+    EXPECT_EQ(a.status, b.status) << i;
+    EXPECT_EQ(a.rest_region, b.rest_region) << i;
+    EXPECT_EQ(a.execution_likert, b.execution_likert) << i;
+    EXPECT_EQ(a.stratum, b.stratum) << i;
+  }
+}
+
+TEST(SessionEpisodes, ReuseOnePoolPerUserWithCorrectionsAfterEveryDecision) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users" / "dev");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  SessionOptions o;
+  const auto episodes = SessionEpisodes(users, library, o, 0);
+  ASSERT_EQ(episodes.size(), users.size());
+  for (const auto& e : episodes) {
+    const auto objects = e.AllObjects();
+    const std::set<std::string> all(objects.begin(), objects.end());
+    EXPECT_EQ(all.size(), size_t(o.pool_objects)) << e.name;
+    std::map<int, int> tidies, corrections;
+    for (size_t i = 0; i < e.steps.size(); ++i) {
+      const auto& s = e.steps[i];
+      EXPECT_GE(s.session, 1);
+      if (s.kind == "tidy") {
+        ++tidies[s.session];
+        ASSERT_LT(i + 1, e.steps.size());
+        EXPECT_EQ(e.steps[i + 1].kind, "correct");
+      }
+      corrections[s.session] += s.kind == "correct";
+    }
+    EXPECT_EQ(tidies.size(), size_t(o.sessions)) << e.name;
+    for (const auto& [k, n] : tidies) EXPECT_EQ(n, o.new_objects) << e.name << " session " << k;
+  }
+  o.pool_objects = 2;
+  EXPECT_THROW(SessionEpisodes(users, library, o, 0), InputError);
+}
+
+TEST(SessionsProtocol, QuickRunReportsALearningCurve) {
+  const auto dir = std::filesystem::temp_directory_path() / ("hitf_sessions_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  const auto out = dir / "results";
+  const std::string cmd = std::string(HITF_BINARY) + " ablation --protocol sessions --quick --configs S3 --users " +
+                          (DataRoot() / "scenes" / "users" / "dev" / "carol.json").string() + " --out " + out.string() + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string output;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) output.append(buf, n);
+  ASSERT_EQ(pclose(p), 0) << output;
+  EXPECT_NE(output.find("Learning curve"), std::string::npos) << output;
+  const auto summary = ReadJsonFile(out / "summary.json");
+  const auto& curve = summary["configs"]["S3"]["by_session"];
+  ASSERT_EQ(curve.size(), 2u) << curve.dump();
+  for (const char* k : {"1", "2"}) EXPECT_EQ(curve[k]["n"].get<int>(), 3) << k;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -181,7 +181,7 @@ TEST_F(PipelineTest, S3UsesTheHistoryForKnownObjectsAndTheReasonerForNewOnes) {
   EXPECT_EQ(stapler.decided_region, 'A') << stapler.reasoning->rationale;  // red things live at A
   EXPECT_EQ(p.alpha().Get(memory::keys::kRecommendedPositionFlag), nlohmann::json(1));
   EXPECT_EQ((*p.alpha().Get(memory::keys::kRecommendedPosition))["object"], "red_stapler");
-  p.FinishTrigger();
+  p.FinishTrigger(t);
   EXPECT_EQ(p.alpha().Get(memory::keys::kRecommend), nlohmann::json(0));
 
   const auto blue = p.Decide("blue_pen", obs, "u1");
@@ -222,6 +222,53 @@ TEST_F(PipelineTest, AUserChangeFlushesTheCacheAndSwitchesHistories) {
   EXPECT_EQ(p.Decide("red_mug", obs, "u1").decided_region, 'A');
   EXPECT_EQ(p.Decide("red_mug", obs, "u2").decided_region, 'G');
   EXPECT_EQ(p.alpha().Get(memory::keys::kActiveUser), nlohmann::json("u2"));
+}
+
+// the user arranges (u1), messes the desk while working, then leaves: which settled scenes β keeps
+TEST_F(PipelineTest, CommitPoliciesDecideWhetherAMessOutvotesTheArrangement) {
+  auto messy = Arranged();
+  MoveTo(messy[0], desk_.LetterToCoord().at('I').head<2>() + Eigen::Vector2d(0.08, 0.05));  // the red mug ends up at I
+  for (auto policy : {CommitPolicy::kEveryChange, CommitPolicy::kAsLeft}) {
+    store_.reset();
+    for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path_.string() + s);
+    store_.emplace(memory::Store::Open(path_));
+    PipelineOptions o{reasoning::AblationConfig::kS3, {}, "test"};
+    o.commit_policy = policy;
+    DecisionPipeline p(o, *reasoner_, &*store_, desk_);
+    double t = 0;
+    p.StartTask(t);
+    Settle(p, Arranged(), "u1", t);
+    const int after_arranging = p.snapshots_committed();
+    for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, messy), "u1");  // the mess, settled
+    const int after_mess = p.snapshots_committed();
+    p.Observe(Obs(t += 0.5, messy), std::nullopt);  // u1 leaves
+    const auto mug = p.Decide("red_mug", Obs(t += 0.5, messy), "u1");
+    if (policy == CommitPolicy::kEveryChange) {
+      EXPECT_EQ(after_arranging, 1);
+      EXPECT_EQ(after_mess, 2);
+      EXPECT_EQ(mug.decided_region, 'I');  // one arrangement, one mess: the tie goes to the latest, the mess
+    } else {
+      EXPECT_EQ(after_arranging, 0);  // work in progress is not kept...
+      EXPECT_EQ(after_mess, 0);
+      EXPECT_EQ(p.snapshots_committed(), 1);  // ...the desk as the user left it is
+    }
+  }
+  // as_left: the scene that settles after a tidy (the robot's placements, the user's corrections) is kept
+  PipelineOptions o{reasoning::AblationConfig::kS3, {}, "test"};
+  o.commit_policy = CommitPolicy::kAsLeft;
+  DecisionPipeline p(o, *reasoner_, &*store_, desk_);
+  double t = 100;
+  p.StartTask(t);
+  for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, messy), "u2");
+  const int before = p.snapshots_committed();
+  p.FinishTrigger(t);
+  for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, Arranged()), "u2");  // the tidy's outcome, settled
+  EXPECT_EQ(p.snapshots_committed(), before + 1);
+  for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, messy), "u2");  // a later mess is work in progress again
+  EXPECT_EQ(p.snapshots_committed(), before + 1);
+  EXPECT_EQ(ParseCommitPolicy("as_left"), CommitPolicy::kAsLeft);
+  EXPECT_EQ(CommitPolicyName(CommitPolicy::kEveryChange), "every_change");
+  EXPECT_THROW(ParseCommitPolicy("always"), InputError);
 }
 
 }  // namespace

@@ -141,7 +141,9 @@ TEST(VisibleQuery, NoBackendReceivesAnAttributeWordInS1) {
     EXPECT_TRUE(AttributeWordsIn(said).empty()) << b->name() << ": " << said;
     // S2 does see them, so the test can fail
     const auto d2 = b->Decide(q, AblationConfig::kS2);
-    if (b->name() == "openai" || b->name() == "replay") EXPECT_FALSE(AttributeWordsIn(d2.prompt).empty()) << d2.prompt;
+    if (b->name() == "openai" || b->name() == "replay") {
+      EXPECT_FALSE(AttributeWordsIn(d2.prompt).empty()) << d2.prompt;
+    }
   }
   for (const char* n : {"embedded", "openai", "replay", "random", "majority", "oracle"}) EXPECT_TRUE(seen.count(n)) << n;
 }
