@@ -99,19 +99,18 @@ Rows Where(const Rows& rows, const std::function<bool(const DecisionRow&)>& keep
   return out;
 }
 
-int LikertOfDistance(int d) { return d == 0 ? 5 : d == 1 ? 4 : d == 2 ? 2 : 1; }
-
 // the random floor's expected satisfaction: for each decision, the mean rating over the nine regions
 double AnalyticRandomPct(const Rows& rows) {
-  if (rows.empty()) return 0;
   double sum = 0;
+  int n = 0;
   for (const auto* r : rows) {
     if (r->preferred_region.empty()) continue;
     double mean = 0;
     for (char region = 'A'; region <= 'I'; ++region) mean += LikertOfDistance(RegionDistance(region, r->preferred_region[0]));
     sum += mean / 9;
+    ++n;
   }
-  return 100 * sum / double(rows.size()) / 5;
+  return n ? 100 * sum / n / 5 : 0;
 }
 
 // new-object satisfaction overall, per stratum and per user split
@@ -123,10 +122,12 @@ nlohmann::json Scores(const Rows& fresh) {
   return j;
 }
 
-// (policy - random) / (oracle - random) on new-object satisfaction; null when undefined
+// (policy - random) / (oracle - random) on new-object satisfaction, with random's analytic value
+// (its expectation on these decisions, free of the draw's noise); null when undefined
 nlohmann::json Normalized(const nlohmann::json& policy, const nlohmann::json& oracle, const nlohmann::json& random) {
   auto pct = [](const nlohmann::json& s) { return s.value("n", 0) ? s.value("satisfaction_pct", 0.0) : std::nan(""); };
-  const double p = pct(policy), o = pct(oracle), r = pct(random);
+  const double p = pct(policy["new_objects"]), o = pct(oracle["new_objects"]);
+  const double r = random["new_objects"].value("n", 0) ? random.value("analytic_pct", std::nan("")) : std::nan("");
   if (std::isnan(p) || std::isnan(o) || std::isnan(r) || o - r < 1e-9) return nullptr;
   return (p - r) / (o - r);
 }
@@ -272,7 +273,10 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
       c["baselines"][b] = Scores(base);
       if (b == "random") c["baselines"][b]["analytic_pct"] = AnalyticRandomPct(base);
     }
-    c["normalized_score"] = Normalized(c["new_objects"], c["baselines"]["oracle"]["new_objects"], c["baselines"]["random"]["new_objects"]);
+    for (const auto& b : reasoning::BaselineNames()) {
+      c["baselines"][b]["normalized_score"] = Normalized(c["baselines"][b], c["baselines"]["oracle"], c["baselines"]["random"]);
+    }
+    c["normalized_score"] = Normalized(c, c["baselines"]["oracle"], c["baselines"]["random"]);
     // the same per user split (dev users for developing a policy, test users held apart)
     for (const char* split : {"dev", "test"}) {
       auto in_split = [&](const Rows& list) { return Where(list, [&](const DecisionRow& r) { return r.user_split == split; }); };
@@ -284,7 +288,10 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
         sc["baselines"][b] = Scores(base);
         if (b == "random") sc["baselines"][b]["analytic_pct"] = AnalyticRandomPct(base);
       }
-      sc["normalized_score"] = Normalized(sc["new_objects"], sc["baselines"]["oracle"]["new_objects"], sc["baselines"]["random"]["new_objects"]);
+      for (const auto& b : reasoning::BaselineNames()) {
+        sc["baselines"][b]["normalized_score"] = Normalized(sc["baselines"][b], sc["baselines"]["oracle"], sc["baselines"]["random"]);
+      }
+      sc["normalized_score"] = Normalized(sc, sc["baselines"]["oracle"], sc["baselines"]["random"]);
       c["by_split"][split] = sc;
     }
     // what the executor then achieved, rated where the object came to rest
@@ -374,7 +381,8 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
   const std::string protocol = summary.value("protocol", "tidy");
   const auto& paper = summary.contains("paper_reference") ? summary["paper_reference"] : nlohmann::json::object();
   md << "Protocol `" << protocol << "`. Satisfaction rates the region each decision names (Likert 5/4/2/1 by grid distance to the "
-        "user's region, as %); new objects only. Normalized = (policy - random) / (oracle - random).\n\n";
+        "user's region, as %); new objects only. Normalized = (policy - random) / (oracle - random), with random's analytic "
+        "value. CIs treat decisions as independent (they cluster by trial and user, so the true spread is wider).\n\n";
   md << "| config | satisfaction, new objects | inferable | not inferable | normalized | paper (GPT-4o, real desk) | "
         "executed: rated where it rests | decision latency median / p95 |\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, c] : summary["configs"].items()) {
@@ -388,7 +396,7 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
   if (summary.contains("baselines")) {
     for (const auto& [b, s] : summary["baselines"].items()) {
       md << "| baseline `" << b << "` | " << sat(s["new_objects"]) << " | " << sat(at(s, {"by_stratum", "inferable"})) << " | "
-         << sat(at(s, {"by_stratum", "not_inferable"})) << " | " << (b == "oracle" ? "1.00" : b == "random" ? "0.00" : "") << " | "
+         << sat(at(s, {"by_stratum", "not_inferable"})) << " | " << norm(at(s, {"normalized_score"})) << " | "
          << (b == "random" && s.contains("analytic_pct") ? "analytic " + Fixed(s["analytic_pct"].get<double>(), 1) + " %" : std::string("-"))
          << " | - | - |\n";
     }
@@ -416,7 +424,8 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
   if (curve) {
     size_t sessions = 0;
     for (const auto& [name, c] : summary["configs"].items()) {
-      if (c.contains("by_session")) sessions = std::max(sessions, c["by_session"].size());
+      if (!c.contains("by_session")) continue;
+      for (const auto& [k, _] : c["by_session"].items()) sessions = std::max(sessions, size_t(std::stoul(k)));
     }
     md << "\nLearning curve: satisfaction on new objects per session.\n\n| config |";
     for (size_t k = 1; k <= sessions; ++k) md << " " << k << " |";

@@ -104,6 +104,8 @@ struct Rating {
 Rating Rate(const UserProfile& user, const sim::ObjectInfo& object, const sim::ObjectState& rest, bool placed);
 /// The Manhattan distance between two region letters of the 3x3 grid A-I.
 int RegionDistance(char a, char b);
+/// The rater's Likert for a grid distance: 0 -> 5, 1 -> 4, 2 -> 2, >= 3 -> 1.
+int LikertOfDistance(int distance);
 
 // ---------------------------------------------------------------------------------------------
 // Running episodes

@@ -37,9 +37,8 @@ class EpisodeRun {
         base_seed_(script.seed ^ (options.seed * 0x9E3779B97F4A7C15ull)), rng_(SubSeed(base_seed_, "harness.users")) {
     if (options_.baselines) {
       // the ceiling reads the seated user's hidden rules for the object being decided (set in Tidy)
-      baselines_.push_back(reasoning::MakeOracleReasoner([this](const reasoning::PlacementQuery&) { return truth_; }));
-      baselines_.push_back(reasoning::MakeRandomReasoner(SubSeed(base_seed_, "baseline.random")));
-      baselines_.push_back(reasoning::MakeMajorityReasoner());
+      oracle_ = reasoning::MakeOracleReasoner([this](const reasoning::PlacementQuery&) { return truth_; });
+      majority_ = reasoning::MakeMajorityReasoner();
     }
   }
 
@@ -48,8 +47,9 @@ class EpisodeRun {
     const auto manifest = sim::SceneManifest::Resolve(script_.scene);
     sim::WorldOptions wo;
     wo.seed = SubSeed(script_.seed ^ (options_.seed * 0x9E3779B97F4A7C15ull), "harness.world");
-    // objects that appear later wait off the desk; those of skipped earlier sessions are not built
-    for (const auto& name : RunObjects()) {
+    // objects that appear later wait off the desk (every config builds the same world, earlier
+    // sessions' objects included)
+    for (const auto& name : script_.AllObjects()) {
       const bool later = std::find(script_.objects.begin(), script_.objects.end(), name) == script_.objects.end();
       wo.objects.push_back({name, std::nullopt, std::nullopt, later});
     }
@@ -89,15 +89,6 @@ class EpisodeRun {
 
  private:
   bool HasStore() const { return options_.config == reasoning::AblationConfig::kS3; }
-
-  // the objects this run needs: the script's, less those only earlier sessions use when they are skipped
-  std::vector<std::string> RunObjects() const {
-    if (HasStore()) return script_.AllObjects();
-    EpisodeScript kept = script_;
-    kept.steps.erase(std::remove_if(kept.steps.begin(), kept.steps.end(), [](const EpisodeStep& s) { return s.earlier_session; }),
-                     kept.steps.end());
-    return kept.AllObjects();
-  }
 
   std::optional<std::string> Believed() {
     identity::IdentityInput in{&*world_, renderer_.get(), seated_};
@@ -321,7 +312,7 @@ class EpisodeRun {
       auto rate_region = [&](char region, DecisionRow& r) {
         r.preferred_region = Letter(preferred);
         r.distance = region ? RegionDistance(region, preferred) : -1;
-        r.likert = !region ? 1 : r.distance == 0 ? 5 : r.distance == 1 ? 4 : r.distance == 2 ? 2 : 1;
+        r.likert = region ? LikertOfDistance(r.distance) : 1;
       };
       rate_region(d.decided_region, row);
       if (d.query) row.stratum = Inferable(object, obs, believed, rater) ? "inferable" : "not_inferable";
@@ -352,29 +343,30 @@ class EpisodeRun {
       row.execution_likert = rating.likert;
       row.execution_distance = rating.distance;
       // the baselines at the same point, on the same query (rated, never executed)
-      if (d.query) {
+      if (d.query && oracle_) {
         truth_ = std::string(1, preferred);
-        for (auto& b : baselines_) {
-          const auto bd = b->Decide(*d.query, options_.config);
-          DecisionRow br;
-          br.episode = row.episode;
-          br.config = row.config;
-          br.seed = row.seed;
-          br.step = row.step;
-          br.session = row.session;
-          br.user = row.user;
-          br.believed_user = row.believed_user;
-          br.user_split = row.user_split;
-          br.object = row.object;
-          br.is_new = row.is_new;
-          br.lighting = row.lighting;
-          br.stratum = row.stratum;
-          br.policy = br.backend = std::string(b->name());
+        // the floor's draw depends only on the decision point, not on how many came before
+        const auto random = reasoning::MakeRandomReasoner(SubSeed(base_seed_, "baseline.random." + std::to_string(index) + "." + object));
+        for (reasoning::Reasoner* baseline : {oracle_.get(), random.get(), majority_.get()}) {
+          const auto bd = baseline->Decide(*d.query, options_.config);
+          DecisionRow br = row;  // the same decision point, with the baseline's decision and no execution
+          br.policy = br.backend = std::string(baseline->name());
           br.source = "baseline";
           br.status = "not_executed";
+          br.fallback = br.already_in_place = false;
+          br.fallback_reason.clear();
+          br.next_to = bd.next_to;
+          br.analysis = bd.analysis;
+          br.rationale = bd.rationale;
+          br.target_region.clear();
+          br.rest_region.clear();
+          br.target_x_m = br.target_y_m = br.rest_x_m = br.rest_y_m = 0;
+          br.execution_likert = 1;
+          br.execution_distance = -1;
+          br.perception_ms = br.memory_ms = 0;
           br.latency_ms = br.reasoning_ms = bd.latency_ms;
-          if (bd.ok()) br.decided_region = bd.location.substr(0, 1);
-          else br.failure = bd.error;
+          br.decided_region = bd.ok() ? bd.location.substr(0, 1) : std::string();
+          br.failure = bd.ok() ? std::string() : bd.error;
           rate_region(bd.ok() ? bd.location[0] : char(0), br);
           result_.decisions.push_back(std::move(br));
         }
@@ -388,24 +380,27 @@ class EpisodeRun {
   }
 
   // does the evidence this config sees (the desk's other objects; in S3 also the believed user's
-  // history in β) hold an object that the rater's rules send to the same region by the same rule?
+  // history in β, at each object's modal region) hold an object that the rater's rules send to
+  // the same region by the same rule, shown in that region?
   bool Inferable(const std::string& object, const perception::Observation& obs, const std::optional<std::string>& believed,
                  const UserProfile& rater) const {
     const size_t rule = rater.RuleIndex(library_.Get(object));
-    auto same_rule = [&](const std::string& name) {
+    const char region = rater.rules[rule].region;
+    // an object of the same rule shown where that rule puts it
+    auto shows_rule = [&](const std::string& name, std::optional<char> at) {
       const auto* info = library_.Find(name);
-      return name != object && info && rater.RuleIndex(*info) == rule;
+      return name != object && info && at == region && rater.RuleIndex(*info) == rule;
     };
     const auto& desk = world_->manifest().desk;
     for (const auto& d : obs.detections) {
-      if (desk.RegionAt(d.position_world_m.x(), d.position_world_m.y()) && same_rule(d.label)) return true;
+      if (shows_rule(d.label, desk.RegionAt(d.position_world_m.x(), d.position_world_m.y()))) return true;
     }
     if (store_ && believed && options_.config == reasoning::AblationConfig::kS3) {
       memory::SummaryLimits everything;
       everything.max_objects = std::numeric_limits<size_t>::max();
       everything.max_chars = std::numeric_limits<size_t>::max();
       for (const auto& o : store_->Summarize(*believed, everything).objects) {
-        if (o.modal_region && same_rule(o.object_name)) return true;
+        if (o.modal_region && shows_rule(o.object_name, o.modal_region)) return true;
       }
     }
     return false;
@@ -418,7 +413,7 @@ class EpisodeRun {
   const sim::ObjectLibrary& library_;
   uint64_t base_seed_;
   std::mt19937_64 rng_;
-  std::vector<std::unique_ptr<reasoning::Reasoner>> baselines_;
+  std::unique_ptr<reasoning::Reasoner> oracle_, majority_;  // the baselines (when options.baselines)
   std::optional<std::string> truth_;  // the oracle's ground truth for the decision being made
   std::optional<sim::World> world_;
   std::unique_ptr<sim::Renderer> renderer_;

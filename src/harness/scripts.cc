@@ -123,7 +123,8 @@ std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_o
       const auto dir = file_or_dir / split;
       if (!std::filesystem::is_directory(dir, ec)) continue;
       bool any = false;
-      for (const auto& e : std::filesystem::directory_iterator(dir)) any = any || e.path().extension() == ".json";
+      for (const auto& e : std::filesystem::directory_iterator(dir, ec)) any = any || e.path().extension() == ".json";
+      if (ec) throw InputError(dir.string(), "", "cannot read the folder: " + ec.message());
       if (any) {
         for (auto& f : JsonFilesIn(dir, "user profile")) files.push_back(std::move(f));
       }
@@ -290,6 +291,28 @@ std::vector<EpisodeScript> LoadEpisodes(const std::filesystem::path& file_or_dir
 // ---------------------------------------------------------------------------------------------
 // The paper protocol's trials
 
+namespace {
+
+// a task at the user's own desk: they arrange `desk`, step away and sit down again, so the
+// arrangement is the task's O_initial; then the 5 s grace passes. `arrive` is the template step.
+void SitDownToOwnDesk(std::vector<EpisodeStep>& steps, const EpisodeStep& arrive, std::vector<std::string> desk) {
+  EpisodeStep s = arrive;
+  steps.push_back(s);
+  s.kind = "arrange";
+  s.objects = std::move(desk);
+  steps.push_back(s);
+  s.objects.clear();
+  s.kind = "leave";
+  steps.push_back(s);
+  s.kind = "arrive";
+  steps.push_back(s);
+  s.kind = "wait";
+  s.seconds = 5.0;
+  steps.push_back(s);
+}
+
+}  // namespace
+
 Protocol ParseProtocol(std::string_view name, const std::string& field) {
   if (name == "paper") return Protocol::kPaper;
   if (name == "tidy") return Protocol::kTidy;
@@ -334,15 +357,7 @@ std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfi
       };
       std::shuffle(pool.begin(), pool.end(), rng);
       // the user sets the desk up with some of their things, steps away and sits down to it
-      e.steps.push_back(step("arrive"));
-      auto arrange = step("arrange");
-      arrange.objects.assign(pool.begin(), pool.begin() + o.desk_objects);
-      e.steps.push_back(std::move(arrange));
-      e.steps.push_back(step("leave"));
-      e.steps.push_back(step("arrive"));
-      auto grace = step("wait");
-      grace.seconds = 5.0;
-      e.steps.push_back(std::move(grace));
+      SitDownToOwnDesk(e.steps, step("arrive"), {pool.begin(), pool.begin() + o.desk_objects});
       for (int k = 0; k < o.new_objects; ++k) {
         const std::string& name = pool[size_t(o.desk_objects + k)];
         e.steps.push_back(step("add", name));
@@ -422,15 +437,7 @@ std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>&
       }
       // the trial: the user arranges the desk and steps away; sitting down again starts the task at
       // their own arrangement (O_initial); after the grace, each new object is decided and taken away
-      e.steps.push_back(step("arrive"));
-      auto arrange = step("arrange");
-      arrange.objects = desk;
-      e.steps.push_back(std::move(arrange));
-      e.steps.push_back(step("leave"));
-      e.steps.push_back(step("arrive"));
-      auto grace = step("wait");
-      grace.seconds = 5.0;
-      e.steps.push_back(std::move(grace));
+      SitDownToOwnDesk(e.steps, step("arrive"), desk);
       for (const auto& name : fresh) {
         auto add = step("add");
         add.object = name;
@@ -455,6 +462,8 @@ int RegionDistance(char a, char b) {
   return std::abs(ia / 3 - ib / 3) + std::abs(ia % 3 - ib % 3);
 }
 
+int LikertOfDistance(int distance) { return distance == 0 ? 5 : distance == 1 ? 4 : distance == 2 ? 2 : 1; }
+
 Rating Rate(const UserProfile& user, const sim::ObjectInfo& object, const sim::ObjectState& rest, bool placed) {
   Rating r;
   r.preferred = user.PreferredRegion(object);
@@ -472,7 +481,7 @@ Rating Rate(const UserProfile& user, const sim::ObjectInfo& object, const sim::O
     return r;
   }
   r.distance = RegionDistance(r.rest, r.preferred);
-  r.likert = r.distance == 0 ? 5 : r.distance == 1 ? 4 : r.distance == 2 ? 2 : 1;
+  r.likert = LikertOfDistance(r.distance);
   r.reason = "placed";
   return r;
 }

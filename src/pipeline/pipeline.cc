@@ -237,6 +237,10 @@ void DecisionPipeline::StartTask(double sim_time_s) {
 
 void DecisionPipeline::SwitchUser(const std::optional<std::string>& user) {
   if (user == user_) return;
+  // as_left: the desk as the leaving user left it, filed under that user before anything else
+  if (unsaved_ && store_ && user_) Commit(*unsaved_, *user_);
+  unsaved_.reset();
+  after_trigger_ = false;
   user_ = user;
   alpha_.ResetTask();  // the cache is flushed when the user changes
   if (user) alpha_.Set(memory::keys::kActiveUser, *user);
@@ -275,12 +279,6 @@ void DecisionPipeline::Commit(const perception::Observation& obs, const std::str
 }
 
 std::vector<SceneEvent> DecisionPipeline::Observe(const perception::Observation& obs, const std::optional<std::string>& active_user) {
-  if (active_user != user_) {
-    // as_left: the desk as the leaving user left it
-    if (unsaved_ && store_ && user_) Commit(*unsaved_, *user_);
-    unsaved_.reset();
-    after_trigger_ = false;
-  }
   SwitchUser(active_user);
   auto events = tracker_.Update(obs);
   for (const auto& e : events) {
@@ -411,7 +409,16 @@ reasoning::ObjectView ViewOf(const perception::Detection& detection) {
 ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, const sim::Desk& desk, const std::string& exclude) {
   ReasonerScene scene;
   std::map<std::string, int> namesakes;
-  for (const auto& d : detections) {  // detections come sorted by label: the numbering is stable
+  // namesakes are numbered by where they are (x, then y), never by their labels, which are
+  // library names that sort by colour and material
+  std::vector<const perception::Detection*> order;
+  for (const auto& d : detections) order.push_back(&d);
+  std::stable_sort(order.begin(), order.end(), [](const perception::Detection* a, const perception::Detection* b) {
+    if (a->position_world_m.x() != b->position_world_m.x()) return a->position_world_m.x() < b->position_world_m.x();
+    return a->position_world_m.y() < b->position_world_m.y();
+  });
+  for (const auto* dp : order) {
+    const auto& d = *dp;
     if (d.label == exclude) continue;
     const auto r = desk.RegionAt(d.position_world_m.x(), d.position_world_m.y());
     if (!r) continue;

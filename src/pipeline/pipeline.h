@@ -103,8 +103,8 @@ class TargetResolver {
 // What a reasoner is shown
 
 /// The scene as a reasoner may see it: each detection becomes its class word and attribute tags,
-/// namesakes told apart in label order ("cup", "cup 2"); labels (library names) never reach a
-/// reasoner. `label_of` maps each view name back to its detection.
+/// namesakes told apart by position, left to right ("cup", "cup 2"); labels (library names) never
+/// reach a reasoner. `label_of` maps each view name back to its detection.
 struct ReasonerScene {
   std::vector<reasoning::ObjectView> objects;
   std::map<std::string, std::string> label_of;
@@ -141,8 +141,9 @@ enum class DecideScope {
 /// Which settled scenes (I_changed) β keeps for the active user.
 enum class CommitPolicy {
   kEveryChange,  // the paper's rule: every I_changed is committed
-  kAsLeft,       // the desk as the user leaves it, and as it settles after a tidy (the robot's placements
-                 // with the user's corrections); working states in between, a mess included, are not kept
+  kAsLeft,       // the last settled scene before the user leaves, and the first one after a tidy (the
+                 // robot's placements, with the user's corrections when they make them at once);
+                 // working states in between, a mess included, are not kept
 };
 /// "every_change" | "as_left"; InputError naming `field` otherwise.
 CommitPolicy ParseCommitPolicy(std::string_view name, const std::string& field = "--commit-policy");

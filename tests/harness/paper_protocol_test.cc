@@ -14,6 +14,17 @@
 namespace hitf::harness {
 namespace {
 
+// S3 with the paper protocol's timing, as hitf ablation runs it
+RunOptions PaperRunOptions() {
+  RunOptions o;
+  o.config = reasoning::AblationConfig::kS3;
+  o.new_only = true;
+  o.human_move_s = 0.25;
+  o.after_tidy_s = 1.0;
+  o.store_dir = std::filesystem::temp_directory_path() / ("hitf_paper_protocol_" + std::to_string(getpid()));
+  return o;
+}
+
 TEST(PaperTrials, HoldNewObjectsOutOfTheDeskAndTheEarlierSessions) {
   const auto users = LoadUsers(DataRoot() / "scenes" / "users");
   const auto library = sim::ObjectLibrary::LoadDefault();
@@ -79,12 +90,7 @@ TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {
   PaperTrialOptions po;
   po.trials_per_user = 1;
   const auto trial = PaperTrials(users, library, po, 0).front();
-  RunOptions o;
-  o.config = reasoning::AblationConfig::kS3;
-  o.new_only = true;
-  o.human_move_s = 0.25;
-  o.after_tidy_s = 1.0;
-  o.store_dir = std::filesystem::temp_directory_path() / ("hitf_paper_protocol_" + std::to_string(getpid()));
+  RunOptions o = PaperRunOptions();
   auto run = [&] {
     auto reasoner = reasoning::MakeReasoner({});
     return RunEpisode(trial, users, o, *reasoner, library);
@@ -119,12 +125,7 @@ TEST(PaperProtocol, SkippingIdlePhysicsChangesNoDecisionOrRating) {
   PaperTrialOptions po;
   po.trials_per_user = 1;
   const auto trial = PaperTrials(users, library, po, 1).front();
-  RunOptions o;
-  o.config = reasoning::AblationConfig::kS3;
-  o.new_only = true;
-  o.human_move_s = 0.25;
-  o.after_tidy_s = 1.0;
-  o.store_dir = std::filesystem::temp_directory_path() / ("hitf_idle_" + std::to_string(getpid()));
+  RunOptions o = PaperRunOptions();
   auto run = [&](bool skip) {
     o.skip_idle_physics = skip;
     auto reasoner = reasoning::MakeReasoner({});

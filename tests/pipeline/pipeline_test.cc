@@ -117,6 +117,24 @@ TEST(TargetResolver, FindsFreeSpotsBesideAnchorsAndInRegions) {
   EXPECT_FALSE(r.InRegion("obj", 'I', full).found);
 }
 
+TEST(ViewScene, NamesByClassWordAndNumbersNamesakesByPositionNotByLabel) {
+  const auto desk = TestDesk();
+  const auto c = desk.LetterToCoord();
+  // the red cup is on the left, the blue one on the right: label order would say blue first
+  std::vector<perception::Detection> scene = {Det("cup_blue_plastic", c.at('C').x(), c.at('C').y(), {{"category", "cup"}, {"color", "blue"}}),
+                                              Det("cup_red_ceramic", c.at('A').x(), c.at('A').y(), {{"category", "cup"}, {"color", "red"}}),
+                                              Det("pen_black_metal", c.at('E').x(), c.at('E').y(), {{"category", "pen"}})};
+  const auto view = ViewScene(scene, desk, "pen_black_metal");
+  ASSERT_EQ(view.objects.size(), 2u);
+  EXPECT_EQ(view.objects[0].name, "cup");
+  EXPECT_EQ(view.objects[0].location, "A");
+  EXPECT_EQ(view.objects[1].name, "cup 2");
+  EXPECT_EQ(view.label_of.at("cup"), "cup_red_ceramic");
+  EXPECT_EQ(view.label_of.at("cup 2"), "cup_blue_plastic");
+  for (const auto& o : view.objects) EXPECT_EQ(o.name.find('_'), std::string::npos);  // no library name
+  EXPECT_EQ(ViewOf(scene[2]).name, "pen");
+}
+
 class PipelineTest : public testing::Test {
  protected:
   void SetUp() override {
@@ -266,6 +284,19 @@ TEST_F(PipelineTest, CommitPoliciesDecideWhetherAMessOutvotesTheArrangement) {
   EXPECT_EQ(p.snapshots_committed(), before + 1);
   for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, messy), "u2");  // a later mess is work in progress again
   EXPECT_EQ(p.snapshots_committed(), before + 1);
+  // a change of user seen first by a decision still files the leaving user's desk under them
+  {
+    store_.reset();
+    for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path_.string() + s);
+    store_.emplace(memory::Store::Open(path_));
+    DecisionPipeline q(o, *reasoner_, &*store_, desk_);
+    double tq = 0;
+    q.StartTask(tq);
+    Settle(q, Arranged(), "u1", tq);
+    q.Decide("red_mug", Obs(tq += 0.5, Arranged()), "u3");
+    EXPECT_EQ(store_->History("u1").size(), 1u);
+    EXPECT_TRUE(store_->History("u3").empty());
+  }
   EXPECT_EQ(ParseCommitPolicy("as_left"), CommitPolicy::kAsLeft);
   EXPECT_EQ(CommitPolicyName(CommitPolicy::kEveryChange), "every_change");
   EXPECT_THROW(ParseCommitPolicy("always"), InputError);
