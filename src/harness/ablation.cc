@@ -45,17 +45,23 @@ double Quantile(std::vector<double> v, double q) {
 
 using Rows = std::vector<const DecisionRow*>;
 
-// satisfaction % with a 95 % confidence interval (normal approximation), and the share of 4-5;
-// of the decision's rating, or with `execution` of where the object came to rest
-nlohmann::json Satisfaction(const Rows& rows, bool execution = false) {
+// which rating a satisfaction figure is of
+enum class Rated {
+  kDecision,   // the region the decision names
+  kExecution,  // where the object came to rest
+  kDraws,      // the random baseline: the mean over its draws at each point (share of 4-5: first draws)
+};
+
+// satisfaction % with a 95 % confidence interval (normal approximation), and the share of 4-5
+nlohmann::json Satisfaction(const Rows& rows, Rated rated = Rated::kDecision) {
   if (rows.empty()) return {{"n", 0}};
   double sum = 0, sum2 = 0;
   int high = 0;
   for (const auto* r : rows) {
-    const int likert = execution ? r->execution_likert : r->likert;
+    const double likert = rated == Rated::kExecution ? r->execution_likert : rated == Rated::kDraws ? r->draws_mean_likert : r->likert;
     sum += likert;
     sum2 += likert * likert;
-    high += likert >= 4;
+    high += (rated == Rated::kExecution ? r->execution_likert : r->likert) >= 4;
   }
   const double n = double(rows.size());
   const double mean = sum / n;
@@ -113,12 +119,21 @@ double AnalyticRandomPct(const Rows& rows) {
   return n ? 100 * sum / n / 5 : 0;
 }
 
-// new-object satisfaction overall, per stratum and per user split
-nlohmann::json Scores(const Rows& fresh) {
-  nlohmann::json j = {{"new_objects", Satisfaction(fresh)}};
+// new-object satisfaction overall and per stratum
+nlohmann::json Scores(const Rows& fresh, Rated rated = Rated::kDecision) {
+  nlohmann::json j = {{"new_objects", Satisfaction(fresh, rated)}};
   for (const char* stratum : {"inferable", "not_inferable"}) {
-    j["by_stratum"][stratum] = Satisfaction(Where(fresh, [&](const DecisionRow& r) { return r.stratum == stratum; }));
+    j["by_stratum"][stratum] = Satisfaction(Where(fresh, [&](const DecisionRow& r) { return r.stratum == stratum; }), rated);
   }
+  return j;
+}
+
+// a baseline's scores; the random one's over its draws, with its analytic value beside
+nlohmann::json BaselineScores(const std::string& name, const Rows& rows) {
+  if (name != "random") return Scores(rows);
+  nlohmann::json j = Scores(rows, Rated::kDraws);
+  j["analytic_pct"] = AnalyticRandomPct(rows);
+  j["draws_per_decision"] = kRandomDraws;
   return j;
 }
 
@@ -269,9 +284,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     c["all_decisions"] = Satisfaction(policy);
     // the baselines on the same new-object decisions, and the policy normalized between them
     for (const auto& b : reasoning::BaselineNames()) {
-      const Rows base = Where(mine, [&](const DecisionRow& r) { return r.policy == b && r.is_new; });
-      c["baselines"][b] = Scores(base);
-      if (b == "random") c["baselines"][b]["analytic_pct"] = AnalyticRandomPct(base);
+      c["baselines"][b] = BaselineScores(b, Where(mine, [&](const DecisionRow& r) { return r.policy == b && r.is_new; }));
     }
     for (const auto& b : reasoning::BaselineNames()) {
       c["baselines"][b]["normalized_score"] = Normalized(c["baselines"][b], c["baselines"]["oracle"], c["baselines"]["random"]);
@@ -284,9 +297,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
       if (split_fresh.empty()) continue;
       nlohmann::json sc = Scores(split_fresh);
       for (const auto& b : reasoning::BaselineNames()) {
-        const Rows base = in_split(Where(mine, [&](const DecisionRow& r) { return r.policy == b && r.is_new; }));
-        sc["baselines"][b] = Scores(base);
-        if (b == "random") sc["baselines"][b]["analytic_pct"] = AnalyticRandomPct(base);
+        sc["baselines"][b] = BaselineScores(b, in_split(Where(mine, [&](const DecisionRow& r) { return r.policy == b && r.is_new; })));
       }
       for (const auto& b : reasoning::BaselineNames()) {
         sc["baselines"][b]["normalized_score"] = Normalized(sc["baselines"][b], sc["baselines"]["oracle"], sc["baselines"]["random"]);
@@ -302,7 +313,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
       not_placed += !(r->status == "placed" || r->status == "already_in_place");
       fallbacks += r->fallback;
     }
-    c["execution"] = {{"new_objects", Satisfaction(fresh, true)}, {"all_decisions", Satisfaction(policy, true)},
+    c["execution"] = {{"new_objects", Satisfaction(fresh, Rated::kExecution)}, {"all_decisions", Satisfaction(policy, Rated::kExecution)},
                       {"statuses", statuses}, {"not_placed", not_placed}};
     c["latency_all"] = Latency(policy);
     c["latency_reasoner"] = Latency(reasoned);
@@ -401,7 +412,7 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
          << " | - | - |\n";
     }
     md << "\nBaselines are asked at the same decision points as " << summary.value("baselines_config", std::string("the first config"))
-       << " (the strata are that config's).\n";
+       << " (the strata are that config's); `random` is the mean over its " << kRandomDraws << " draws at each point.\n";
   }
   // dev and test users apart
   bool splits = false;

@@ -151,6 +151,10 @@ struct SessionOptions {
 std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
                                            const SessionOptions& options, uint64_t seed);
 
+/// How often the random baseline draws at each decision point: its satisfaction is the mean over
+/// the draws, which estimates a uniform policy's expectation on these very decisions.
+constexpr int kRandomDraws = 16;
+
 /// How an episode run is set up.
 struct RunOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
@@ -185,6 +189,7 @@ struct DecisionRow {
   std::string rest_region, preferred_region;
   int likert = 1, distance = -1;                       // the decision's rating (region decided vs preferred)
   int execution_likert = 1, execution_distance = -1;   // the execution's rating (where it came to rest)
+  double draws_mean_likert = 0;  // the random baseline: the mean rating of its kRandomDraws draws here (the first is `likert`)
   double latency_ms = 0, perception_ms = 0, memory_ms = 0, reasoning_ms = 0;
   nlohmann::json ToJson() const;
 };

@@ -345,8 +345,9 @@ class EpisodeRun {
       // the baselines at the same point, on the same query (rated, never executed)
       if (d.query && oracle_) {
         truth_ = std::string(1, preferred);
-        // the floor's draw depends only on the decision point, not on how many came before
-        const auto random = reasoning::MakeRandomReasoner(SubSeed(base_seed_, "baseline.random." + std::to_string(index) + "." + object));
+        // the floor's draws depend only on the decision point, not on how many came before
+        const std::string point = "baseline.random." + std::to_string(index) + "." + object;
+        const auto random = reasoning::MakeRandomReasoner(SubSeed(base_seed_, point));
         for (reasoning::Reasoner* baseline : {oracle_.get(), random.get(), majority_.get()}) {
           const auto bd = baseline->Decide(*d.query, options_.config);
           DecisionRow br = row;  // the same decision point, with the baseline's decision and no execution
@@ -368,6 +369,18 @@ class EpisodeRun {
           br.decided_region = bd.ok() ? bd.location.substr(0, 1) : std::string();
           br.failure = bd.ok() ? std::string() : bd.error;
           rate_region(bd.ok() ? bd.location[0] : char(0), br);
+          br.draws_mean_likert = br.likert;
+          if (baseline == random.get()) {
+            // more draws at the same point (the first is the row's decision)
+            double sum = br.likert;
+            DecisionRow draw = br;
+            for (int k = 1; k < kRandomDraws; ++k) {
+              const auto dk = reasoning::MakeRandomReasoner(SubSeed(base_seed_, point + "." + std::to_string(k)))->Decide(*d.query, options_.config);
+              rate_region(dk.ok() ? dk.location[0] : char(0), draw);
+              sum += draw.likert;
+            }
+            br.draws_mean_likert = sum / kRandomDraws;
+          }
           result_.decisions.push_back(std::move(br));
         }
         truth_.reset();
@@ -435,7 +448,8 @@ nlohmann::json DecisionRow::ToJson() const {
           {"target_region", target_region}, {"target_xy_m", {target_x_m, target_y_m}}, {"status", status}, {"failure", failure},
           {"already_in_place", already_in_place}, {"rest_xy_m", {rest_x_m, rest_y_m}}, {"rest_region", rest_region},
           {"preferred_region", preferred_region}, {"analysis", analysis}, {"rationale", rationale}, {"likert", likert}, {"distance", distance},
-          {"execution_likert", execution_likert}, {"execution_distance", execution_distance}, {"policy", policy}, {"user_split", user_split}, {"session", session},
+          {"execution_likert", execution_likert}, {"execution_distance", execution_distance},
+          {"draws_mean_likert", draws_mean_likert}, {"policy", policy}, {"user_split", user_split}, {"session", session},
           {"stratum", stratum}, {"lighting", lighting},
           {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms}};
 }

@@ -251,6 +251,9 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
     EXPECT_EQ(cfg["by_stratum"]["inferable"]["n"].get<int>() + cfg["by_stratum"]["not_inferable"]["n"].get<int>(), 6) << c;
     EXPECT_DOUBLE_EQ(cfg["baselines"]["oracle"]["new_objects"]["satisfaction_pct"].get<double>(), 100.0) << c;
     for (const char* b : {"random", "majority"}) EXPECT_EQ(cfg["baselines"][b]["new_objects"]["n"].get<int>(), 6) << c << " " << b;
+    // the floor, 16 draws at each of 6 points, near its expectation
+    EXPECT_NEAR(cfg["baselines"]["random"]["new_objects"]["satisfaction_pct"].get<double>(),
+                cfg["baselines"]["random"]["analytic_pct"].get<double>(), 8.0) << c;
     EXPECT_TRUE(cfg.contains("normalized_score")) << c;
     EXPECT_EQ(cfg["by_split"]["dev"]["new_objects"]["n"].get<int>(), 3) << c;
     EXPECT_EQ(cfg["by_split"]["test"]["new_objects"]["n"].get<int>(), 3) << c;

@@ -14,6 +14,27 @@
 namespace hitf::harness {
 namespace {
 
+// what S1's guarantee rests on: every attribute value of the library is in the vocabularies that
+// S1 strips, and no class word is itself such a word (it would vanish from S1's names)
+TEST(Library, AttributeValuesAreInTheVocabulariesAndClassWordsAreNot) {
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  const auto& vocabulary = reasoning::AttributeVocabulary::Shipped();
+  for (const auto& o : library.objects()) {
+    EXPECT_TRUE(vocabulary.colors.count(o.color)) << o.name;
+    EXPECT_TRUE(vocabulary.materials.count(o.material)) << o.name;
+    EXPECT_TRUE(vocabulary.shapes.count(o.shape)) << o.name;
+    std::string word;
+    for (char c : o.category + "_") {
+      if (c != '_') {
+        word += c;
+        continue;
+      }
+      EXPECT_FALSE(vocabulary.Contains(word)) << o.category << ": " << word;
+      word.clear();
+    }
+  }
+}
+
 // S3 with the paper protocol's timing, as hitf ablation runs it
 RunOptions PaperRunOptions() {
   RunOptions o;
