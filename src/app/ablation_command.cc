@@ -15,8 +15,8 @@ int AblationCommand(int argc, char** argv, int first) {
                            "multi-user episodes of --episodes) or sessions (ten sessions per user with corrections: a learning curve)", "paper"},
       {"sessions", "N", "sessions protocol: sessions per user", "10"},
       {"configs", "LIST", "ablation configs to run", "S1,S2,S3"},
-      {"commit-policy", "NAME", "which settled scenes S3's store keeps: as_left (the desk as the user leaves it and after each tidy) "
-                                "or every_change (the paper's rule)", "as_left"},
+      {"commit-policy", "NAME", "which settled scenes S3's store keeps: tidy_ups (the desk as the user sets it up, after each tidy and as they leave it) "
+                                "or every_change (the paper's rule)", "tidy_ups"},
       {"trials", "N", "paper protocol: trials per user", "3"},
       {"users", "DIR|FILE", "simulated user profiles, a folder with dev/ and test/ (default: the shipped scenes/users)", ""},
       {"episodes", "DIR|FILE", "tidy protocol: episode scripts (default: the shipped scenes/episodes)", ""},

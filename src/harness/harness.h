@@ -169,7 +169,7 @@ struct RunOptions {
   bool new_only = false;                // a tidy decides only this task's O_new (the paper protocol)
   bool baselines = true;                // also ask the oracle, random and majority baselines at every reasoner decision
   bool skip_idle_physics = true;        // while everything rests, simulated time advances without stepping (same outcomes, faster)
-  pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kAsLeft;  // which settled scenes β keeps (S3)
+  pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kTidyUps;  // which settled scenes β keeps (S3)
 };
 
 /// One placement decision with everything the results files report. `policy` is "policy" for the
@@ -213,7 +213,7 @@ EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string
 
 struct AblationOptions {
   Protocol protocol = Protocol::kPaper;
-  pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kAsLeft;
+  pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kTidyUps;
   PaperTrialOptions paper;
   SessionOptions sessions;
   std::vector<reasoning::AblationConfig> configs = {reasoning::AblationConfig::kS1, reasoning::AblationConfig::kS2,

@@ -237,10 +237,11 @@ void DecisionPipeline::StartTask(double sim_time_s) {
 
 void DecisionPipeline::SwitchUser(const std::optional<std::string>& user) {
   if (user == user_) return;
-  // as_left: the desk as the leaving user left it, filed under that user before anything else
+  // tidy_ups: the desk as the leaving user left it, filed under that user before anything else
   if (unsaved_ && store_ && user_) Commit(*unsaved_, *user_);
   unsaved_.reset();
   after_trigger_ = false;
+  first_of_visit_ = user.has_value();
   user_ = user;
   alpha_.ResetTask();  // the cache is flushed when the user changes
   if (user) alpha_.Set(memory::keys::kActiveUser, *user);
@@ -250,11 +251,11 @@ void DecisionPipeline::SwitchUser(const std::optional<std::string>& user) {
 
 CommitPolicy ParseCommitPolicy(std::string_view name, const std::string& field) {
   if (name == "every_change") return CommitPolicy::kEveryChange;
-  if (name == "as_left") return CommitPolicy::kAsLeft;
-  throw InputError(field, "", "unknown commit policy '" + std::string(name) + "' (valid: every_change, as_left)");
+  if (name == "tidy_ups") return CommitPolicy::kTidyUps;
+  throw InputError(field, "", "unknown commit policy '" + std::string(name) + "' (valid: every_change, tidy_ups)");
 }
 
-std::string_view CommitPolicyName(CommitPolicy policy) { return policy == CommitPolicy::kEveryChange ? "every_change" : "as_left"; }
+std::string_view CommitPolicyName(CommitPolicy policy) { return policy == CommitPolicy::kEveryChange ? "every_change" : "tidy_ups"; }
 
 void DecisionPipeline::Commit(const perception::Observation& obs, const std::string& user) {
   store_->EnsureUser(user, user);
@@ -285,10 +286,10 @@ std::vector<SceneEvent> DecisionPipeline::Observe(const perception::Observation&
     alpha_.Set(memory::keys::kSceneEvent, {{"kind", SceneEventKindName(e.kind)}, {"sim_time_s", e.sim_time_s}, {"objects", e.objects}});
     if (e.kind == SceneEventKind::kInitial) alpha_.Set(memory::keys::kSceneInitial, SnapshotJson(obs, desk_));
     if (e.kind != SceneEventKind::kChanged || !store_ || !user_) continue;
-    if (options_.commit_policy == CommitPolicy::kEveryChange || after_trigger_) {
+    if (options_.commit_policy == CommitPolicy::kEveryChange || after_trigger_ || first_of_visit_) {
       Commit(obs, *user_);
       unsaved_.reset();
-      after_trigger_ = false;
+      after_trigger_ = first_of_visit_ = false;
     } else {
       unsaved_ = obs;
     }
@@ -433,7 +434,7 @@ ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, co
 }
 
 void DecisionPipeline::FinishTrigger(double sim_time_s) {
-  after_trigger_ = options_.commit_policy == CommitPolicy::kAsLeft;
+  after_trigger_ = options_.commit_policy == CommitPolicy::kTidyUps;
   trigger_time_s_ = sim_time_s;
   alpha_.Set(memory::keys::kRecommend, 0);
   alpha_.Set(memory::keys::kRecommendedPositionFlag, 0);

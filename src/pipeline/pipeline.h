@@ -141,11 +141,12 @@ enum class DecideScope {
 /// Which settled scenes (I_changed) β keeps for the active user.
 enum class CommitPolicy {
   kEveryChange,  // the paper's rule: every I_changed is committed
-  kAsLeft,       // the last settled scene before the user leaves, and the first one after a tidy (the
-                 // robot's placements, with the user's corrections when they make them at once);
+  kTidyUps,      // the user's tidy-ups: the first settled scene of each visit (the desk as they set it
+                 // up), the first one after each tidy (the robot's placements, with the user's
+                 // corrections when they make them at once) and the last one before they leave;
                  // working states in between, a mess included, are not kept
 };
-/// "every_change" | "as_left"; InputError naming `field` otherwise.
+/// "every_change" | "tidy_ups"; InputError naming `field` otherwise.
 CommitPolicy ParseCommitPolicy(std::string_view name, const std::string& field = "--commit-policy");
 std::string_view CommitPolicyName(CommitPolicy policy);
 
@@ -180,7 +181,7 @@ class DecisionPipeline {
   /// otherwise the history map in S3 (the reasoner if the object has no history); in S1/S2 the
   /// reasoner with the current scene. Writes α's recommendation keys.
   Decision Decide(const std::string& object, const perception::Observation& observation, const std::optional<std::string>& user);
-  /// Marks the end of a trigger (α's flags back to 0); under kAsLeft the next settled scene is the
+  /// Marks the end of a trigger (α's flags back to 0); under kTidyUps the next settled scene is the
   /// tidy's outcome and is committed.
   void FinishTrigger(double sim_time_s);
   int snapshots_committed() const { return snapshots_committed_; }
@@ -198,8 +199,9 @@ class DecisionPipeline {
   SceneEventTracker tracker_;
   std::optional<std::string> user_;
   int snapshots_committed_ = 0;
-  std::optional<perception::Observation> unsaved_;  // kAsLeft: the latest settled scene not yet committed
-  bool after_trigger_ = false;                      // kAsLeft: the next settled scene is a tidy's outcome
+  std::optional<perception::Observation> unsaved_;  // kTidyUps: the latest settled scene not yet committed
+  bool after_trigger_ = false;                      // kTidyUps: the next settled scene is a tidy's outcome
+  bool first_of_visit_ = false;                     // kTidyUps: the next settled scene is the visit's set-up
   double trigger_time_s_ = 0;
 };
 

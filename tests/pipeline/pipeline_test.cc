@@ -242,11 +242,11 @@ TEST_F(PipelineTest, AUserChangeFlushesTheCacheAndSwitchesHistories) {
   EXPECT_EQ(p.alpha().Get(memory::keys::kActiveUser), nlohmann::json("u2"));
 }
 
-// the user arranges (u1), messes the desk while working, then leaves: which settled scenes β keeps
+// the user arranges (u1) and then messes the desk while working: which settled scenes β keeps
 TEST_F(PipelineTest, CommitPoliciesDecideWhetherAMessOutvotesTheArrangement) {
   auto messy = Arranged();
   MoveTo(messy[0], desk_.LetterToCoord().at('I').head<2>() + Eigen::Vector2d(0.08, 0.05));  // the red mug ends up at I
-  for (auto policy : {CommitPolicy::kEveryChange, CommitPolicy::kAsLeft}) {
+  for (auto policy : {CommitPolicy::kEveryChange, CommitPolicy::kTidyUps}) {
     store_.reset();
     for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(path_.string() + s);
     store_.emplace(memory::Store::Open(path_));
@@ -256,29 +256,30 @@ TEST_F(PipelineTest, CommitPoliciesDecideWhetherAMessOutvotesTheArrangement) {
     double t = 0;
     p.StartTask(t);
     Settle(p, Arranged(), "u1", t);
-    const int after_arranging = p.snapshots_committed();
+    EXPECT_EQ(p.snapshots_committed(), 1);  // the desk as the user set it up
     for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, messy), "u1");  // the mess, settled
-    const int after_mess = p.snapshots_committed();
-    p.Observe(Obs(t += 0.5, messy), std::nullopt);  // u1 leaves
     const auto mug = p.Decide("red_mug", Obs(t += 0.5, messy), "u1");
     if (policy == CommitPolicy::kEveryChange) {
-      EXPECT_EQ(after_arranging, 1);
-      EXPECT_EQ(after_mess, 2);
+      EXPECT_EQ(p.snapshots_committed(), 2);
       EXPECT_EQ(mug.decided_region, 'I');  // one arrangement, one mess: the tie goes to the latest, the mess
     } else {
-      EXPECT_EQ(after_arranging, 0);  // work in progress is not kept...
-      EXPECT_EQ(after_mess, 0);
-      EXPECT_EQ(p.snapshots_committed(), 1);  // ...the desk as the user left it is
+      EXPECT_EQ(p.snapshots_committed(), 1);  // work in progress is not kept...
+      EXPECT_EQ(mug.decided_region, 'A');     // ...so the user's own arrangement still decides
+      p.Observe(Obs(t += 0.5, messy), std::nullopt);  // u1 leaves the desk messy: that is how they left it
+      EXPECT_EQ(p.snapshots_committed(), 2);
     }
   }
-  // as_left: the scene that settles after a tidy (the robot's placements, the user's corrections) is kept
+  // tidy_ups: the scene that settles after a tidy (the robot's placements, the user's corrections) is kept
   PipelineOptions o{reasoning::AblationConfig::kS3, {}, "test"};
-  o.commit_policy = CommitPolicy::kAsLeft;
+  o.commit_policy = CommitPolicy::kTidyUps;
   DecisionPipeline p(o, *reasoner_, &*store_, desk_);
   double t = 100;
   p.StartTask(t);
-  for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, messy), "u2");
+  p.Observe(Obs(t, messy), "u2");                                        // u2 sits down to a mess (O_initial),
+  for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, Arranged()), "u2");  // sets the desk up (kept),
+  for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, messy), "u2");       // then works (not kept)
   const int before = p.snapshots_committed();
+  EXPECT_EQ(before, 1);
   p.FinishTrigger(t);
   for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, Arranged()), "u2");  // the tidy's outcome, settled
   EXPECT_EQ(p.snapshots_committed(), before + 1);
@@ -297,7 +298,7 @@ TEST_F(PipelineTest, CommitPoliciesDecideWhetherAMessOutvotesTheArrangement) {
     EXPECT_EQ(store_->History("u1").size(), 1u);
     EXPECT_TRUE(store_->History("u3").empty());
   }
-  EXPECT_EQ(ParseCommitPolicy("as_left"), CommitPolicy::kAsLeft);
+  EXPECT_EQ(ParseCommitPolicy("tidy_ups"), CommitPolicy::kTidyUps);
   EXPECT_EQ(CommitPolicyName(CommitPolicy::kEveryChange), "every_change");
   EXPECT_THROW(ParseCommitPolicy("always"), InputError);
 }
