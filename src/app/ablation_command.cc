@@ -37,12 +37,13 @@ int AblationCommand(int argc, char** argv, int first) {
   };
   Args args(specs, argc, argv, first);
   if (args.help()) {
-    std::cout << HelpText("hitf ablation [--configs S1,S2,S3] [--users DIR|FILE] [--episodes DIR|FILE] [--seeds N] [OPTIONS]",
+    std::cout << HelpText("hitf ablation [--protocol paper|tidy|sessions] [--configs S1,S2,S3] [--users DIR|FILE] [--seeds N] [OPTIONS]",
                           "Runs the benchmark under each ablation config: by default the paper's protocol (each user's\n"
-                          "own arranged desk, new objects one at a time, only O_new decided), or the scripted multi-user\n"
-                          "episodes (--protocol tidy). Rates every decision with the seated user's hidden rules, beside the\n"
-                          "oracle, random and majority baselines asked at the same points; prints the table and writes\n"
-                          "run.json, decisions.csv, decisions.jsonl, summary.json and summary.md into --out.",
+                          "own arranged desk, new objects one at a time, only O_new decided); or the scripted multi-user\n"
+                          "episodes (--protocol tidy); or ten sessions per user with corrections (--protocol sessions).\n"
+                          "Rates every decision with the seated user's hidden rules, beside the oracle, random and\n"
+                          "majority baselines asked at the same points; prints the tables and writes run.json,\n"
+                          "decisions.csv, decisions.jsonl, summary.json and summary.md into --out.",
                           specs);
     return 0;
   }

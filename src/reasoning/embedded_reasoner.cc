@@ -252,9 +252,15 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   PlacementDecision decision;
   decision.backend = "embedded";
   // what `config` may see: VisibleQuery, the one place that decides it
-  const PlacementQuery query = VisibleQuery(raw_query, config);
+  // (the history, which can be long, is not copied: S3 sees it whole but for non-attribute tags,
+  // which are skipped as it is read, by VisibleQuery's own rule)
+  PlacementQuery without_history;
+  without_history.user_id = raw_query.user_id;
+  without_history.current_objects = raw_query.current_objects;
+  without_history.candidates = raw_query.candidates;
+  without_history.new_object = raw_query.new_object;
+  const PlacementQuery query = VisibleQuery(without_history, config);
   const bool see_history = config == AblationConfig::kS3;
-  auto tags_of = [](const ObjectView& o) -> const std::map<std::string, std::string>& { return o.tags; };
   auto finish = [&]() -> PlacementDecision {
     decision.latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return decision;
@@ -270,9 +276,16 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   auto add = [&](const ObjectView& o, bool from_history) {
     if (o.location.empty()) return;
     key = o.name;
-    for (const auto& [k, v] : tags_of(o)) key.append("\x1f").append(k).append("=").append(v);
+    for (const auto& [k, v] : o.tags) {
+      if (IsVisibleTag(k)) key.append("\x1f").append(k).append("=").append(v);
+    }
     auto [it, inserted] = object_index.emplace(key, objects.size());
-    if (inserted) objects.push_back({o.name, tags_of(o), {}, -1, "", false, 0, nullptr, {}});
+    if (inserted) {
+      objects.push_back({o.name, {}, {}, -1, "", false, 0, nullptr, {}});
+      for (const auto& [k, v] : o.tags) {
+        if (IsVisibleTag(k)) objects.back().tags.emplace(k, v);
+      }
+    }
     auto& e = objects[it->second];
     if (!from_history && e.from_history) return;
     e.from_history = from_history;
@@ -281,7 +294,7 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
     e.last_location = o.location;
   };
   if (see_history) {
-    for (const auto& h : query.history) add(h, true);
+    for (const auto& h : raw_query.history) add(h, true);
   }
   for (const auto& c : query.current_objects) add(c, false);
 
@@ -331,7 +344,7 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
       at[size_t(it->second) * L + e.home] += 1;
     }
   }
-  const ObjectFeatures& query_object = FeaturesOf(query.new_object.name, tags_of(query.new_object));
+  const ObjectFeatures& query_object = FeaturesOf(query.new_object.name, query.new_object.tags);
   const auto& query_features = query_object.features;
 
   // reliability of each family: leave-one-object-out accuracy of its own prediction
@@ -461,7 +474,7 @@ PlacementDecision EmbeddedReasoner::Decide(const PlacementQuery& raw_query, Abla
   };
   std::vector<ObjectView> anchors;
   if (!query.current_objects.empty()) {
-    for (const auto& c : query.current_objects) anchors.push_back({c.name, tags_of(c), c.location});
+    for (const auto& c : query.current_objects) anchors.push_back({c.name, c.tags, c.location});
   } else if (see_history) {
     anchors = Anchors(query);
   }

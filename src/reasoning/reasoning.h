@@ -181,6 +181,10 @@ struct AttributeVocabulary {
   bool Contains(std::string_view word) const;
 };
 
+/// True for the tag keys every config may see (the attribute head's: color, shape, material);
+/// VisibleQuery drops every other key.
+bool IsVisibleTag(std::string_view key);
+
 /// The query as `config` may see it, the paper's way; every backend gets the query through this,
 /// so none sees more than the ablation allows:
 /// - every config: tags are only the attribute head's (color, shape, material); any other key

@@ -88,13 +88,15 @@ std::string WithoutAttributeWords(const std::string& name, const AttributeVocabu
 }
 
 void KeepAttributeTags(std::map<std::string, std::string>& tags) {
-  const auto& keys = AttributeVocabulary::Keys();
-  for (auto it = tags.begin(); it != tags.end();) {
-    it = std::find(keys.begin(), keys.end(), it->first) == keys.end() ? tags.erase(it) : std::next(it);
-  }
+  for (auto it = tags.begin(); it != tags.end();) it = IsVisibleTag(it->first) ? std::next(it) : tags.erase(it);
 }
 
 }  // namespace
+
+bool IsVisibleTag(std::string_view key) {
+  const auto& keys = AttributeVocabulary::Keys();
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
 
 const std::vector<std::string>& AttributeVocabulary::Keys() {
   static const std::vector<std::string> kKeys = {"color", "shape", "material"};
