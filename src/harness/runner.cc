@@ -308,13 +308,8 @@ class EpisodeRun {
       const sim::ObjectInfo& info = library_.Get(object);
       row.user_split = rater.split;
       // the decision is rated on the region it names; the execution below on where the object rests
-      const char preferred = rater.PreferredRegion(info);
-      auto rate_region = [&](char region, DecisionRow& r) {
-        r.preferred_region = Letter(preferred);
-        r.distance = region ? RegionDistance(region, preferred) : -1;
-        r.likert = region ? LikertOfDistance(r.distance) : 1;
-      };
-      rate_region(d.decided_region, row);
+      row.preferred_region = Letter(rater.PreferredRegion(info));
+      RateDecision(d.decided_region, row);
       if (d.query) row.stratum = Inferable(object, obs, believed, rater) ? "inferable" : "not_inferable";
       bool placed = false;
       if (d.target.found) {
@@ -343,53 +338,63 @@ class EpisodeRun {
       row.execution_likert = rating.likert;
       row.execution_distance = rating.distance;
       // the baselines at the same point, on the same query (rated, never executed)
-      if (d.query && oracle_) {
-        truth_ = std::string(1, preferred);
-        // the floor's draws depend only on the decision point, not on how many came before
-        const std::string point = "baseline.random." + std::to_string(index) + "." + object;
-        const auto random = reasoning::MakeRandomReasoner(SubSeed(base_seed_, point));
-        for (reasoning::Reasoner* baseline : {oracle_.get(), random.get(), majority_.get()}) {
-          const auto bd = baseline->Decide(*d.query, options_.config);
-          DecisionRow br = row;  // the same decision point, with the baseline's decision and no execution
-          br.policy = br.backend = std::string(baseline->name());
-          br.source = "baseline";
-          br.status = "not_executed";
-          br.fallback = br.already_in_place = false;
-          br.fallback_reason.clear();
-          br.next_to = bd.next_to;
-          br.analysis = bd.analysis;
-          br.rationale = bd.rationale;
-          br.target_region.clear();
-          br.rest_region.clear();
-          br.target_x_m = br.target_y_m = br.rest_x_m = br.rest_y_m = 0;
-          br.execution_likert = 1;
-          br.execution_distance = -1;
-          br.perception_ms = br.memory_ms = 0;
-          br.latency_ms = br.reasoning_ms = bd.latency_ms;
-          br.decided_region = bd.ok() ? bd.location.substr(0, 1) : std::string();
-          br.failure = bd.ok() ? std::string() : bd.error;
-          rate_region(bd.ok() ? bd.location[0] : char(0), br);
-          br.draws_mean_likert = br.likert;
-          if (baseline == random.get()) {
-            // more draws at the same point (the first is the row's decision)
-            double sum = br.likert;
-            DecisionRow draw = br;
-            for (int k = 1; k < kRandomDraws; ++k) {
-              const auto dk = reasoning::MakeRandomReasoner(SubSeed(base_seed_, point + "." + std::to_string(k)))->Decide(*d.query, options_.config);
-              rate_region(dk.ok() ? dk.location[0] : char(0), draw);
-              sum += draw.likert;
-            }
-            br.draws_mean_likert = sum / kRandomDraws;
-          }
-          result_.decisions.push_back(std::move(br));
-        }
-        truth_.reset();
-      }
+      if (d.query && oracle_) AskBaselines(*d.query, row, index);
       result_.decisions.push_back(std::move(row));
     }
     pipeline_->FinishTrigger(world_->time_s());
     Picture(index, "after");
     Wait(options_.after_tidy_s);
+  }
+
+  // rates the region a decision names against the row's preferred region (none named: 1)
+  static void RateDecision(char region, DecisionRow& row) {
+    row.distance = region ? RegionDistance(region, row.preferred_region[0]) : -1;
+    row.likert = region ? LikertOfDistance(row.distance) : 1;
+  }
+
+  // the oracle, random and majority baselines on the policy's query at the policy's decision point
+  // (`row`): one row each, rated and never executed. The random floor draws kRandomDraws times from
+  // a stream seeded by the point alone, not by how many decisions came before.
+  void AskBaselines(const reasoning::PlacementQuery& query, const DecisionRow& row, int index) {
+    truth_ = row.preferred_region;
+    const auto random = reasoning::MakeRandomReasoner(SubSeed(base_seed_, "baseline.random." + std::to_string(index) + "." + row.object));
+    for (reasoning::Reasoner* baseline : {oracle_.get(), random.get(), majority_.get()}) {
+      auto region_of = [](const reasoning::PlacementDecision& d) { return d.ok() ? d.location[0] : char(0); };
+      const auto bd = baseline->Decide(query, options_.config);
+      const char region = region_of(bd);
+      DecisionRow br = row;  // the same decision point, with the baseline's decision and no execution
+      br.policy = br.backend = std::string(baseline->name());
+      br.source = "baseline";
+      br.status = "not_executed";
+      br.fallback = br.already_in_place = false;
+      br.fallback_reason.clear();
+      br.next_to = bd.next_to;
+      br.analysis = bd.analysis;
+      br.rationale = bd.rationale;
+      br.target_region.clear();
+      br.rest_region.clear();
+      br.target_x_m = br.target_y_m = br.rest_x_m = br.rest_y_m = 0;
+      br.execution_likert = 1;
+      br.execution_distance = -1;
+      br.perception_ms = br.memory_ms = 0;
+      br.latency_ms = br.reasoning_ms = bd.latency_ms;
+      br.decided_region = region ? std::string(1, region) : std::string();
+      br.failure = bd.ok() ? std::string() : bd.error;
+      RateDecision(region, br);
+      br.draws_mean_likert = br.likert;
+      if (baseline == random.get()) {
+        // the floor's further draws at this point (the first is the row's decision)
+        double sum = br.likert;
+        DecisionRow draw = br;
+        for (int k = 1; k < kRandomDraws; ++k) {
+          RateDecision(region_of(baseline->Decide(query, options_.config)), draw);
+          sum += draw.likert;
+        }
+        br.draws_mean_likert = sum / kRandomDraws;
+      }
+      result_.decisions.push_back(std::move(br));
+    }
+    truth_.reset();
   }
 
   // does the evidence this config sees (the desk's other objects; in S3 also the believed user's
