@@ -414,10 +414,7 @@ class EpisodeRun {
       if (shows_rule(d.label, desk.RegionAt(d.position_world_m.x(), d.position_world_m.y()))) return true;
     }
     if (store_ && believed && options_.config == reasoning::AblationConfig::kS3) {
-      memory::SummaryLimits everything;
-      everything.max_objects = std::numeric_limits<size_t>::max();
-      everything.max_chars = std::numeric_limits<size_t>::max();
-      for (const auto& o : store_->Summarize(*believed, everything).objects) {
+      for (const auto& o : store_->Summarize(*believed).objects) {
         if (o.modal_region && shows_rule(o.object_name, o.modal_region)) return true;
       }
     }

@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -181,26 +182,21 @@ struct RegionCount {
 /// object name -> its regions, most frequent first (ties: most recent first).
 using RegionFrequency = std::map<std::string, std::vector<RegionCount>>;
 
-/// One object in a history summary.
+/// One object of a user's history, as data (no prompt text: reasoning formats it once for every
+/// backend).
 struct ObjectSummary {
   std::string object_name;
   std::map<std::string, std::string> tags;  // from its latest sighting
-  char modal_region = 0;
+  std::vector<RegionCount> regions;         // every desk region it was seen in, most frequent first
+  char modal_region = 0;                    // regions.front(), or 0 when never seen in a region
   int modal_count = 0, sightings = 0;
   double last_seen_unix_s = 0;
 };
 
-/// Caps for the reasoning prompt's history summary.
-struct SummaryLimits {
-  size_t max_objects = 20;
-  size_t max_chars = 2000;
-};
-
-/// A size-bounded summary of a user's history: the most recently seen objects first.
+/// A user's history per object, the most recently seen first; `max_objects` caps it.
 struct HistorySummary {
   std::vector<ObjectSummary> objects;
-  size_t omitted_objects = 0;  // objects left out by the caps
-  std::string text;            // one line per object, at most max_chars characters
+  size_t omitted_objects = 0;  // objects left out by the cap
 };
 
 /// Counts for `hitf db stats`.
@@ -264,8 +260,9 @@ class Store {
   RegionFrequency Frequency(std::string_view user_id) const;
   /// The id of the user's newest snapshot record (0 when none): a cheap change marker.
   int64_t LatestSnapshotId(std::string_view user_id) const;
-  /// The compact history summary for the reasoning prompt.
-  HistorySummary Summarize(std::string_view user_id, const SummaryLimits& limits = {}) const;
+  /// The user's history per object (tags, regions with counts, sightings), most recent first, at
+  /// most `max_objects` of them. Data only: the prompt's text is reasoning's to write.
+  HistorySummary Summarize(std::string_view user_id, size_t max_objects = std::numeric_limits<size_t>::max()) const;
 
   /// Stores a template; returns std::nullopt (storing nothing) without biometric consent.
   std::optional<int64_t> AddTemplate(std::string_view user_id, const std::vector<float>& embedding,

@@ -131,15 +131,6 @@ std::map<std::string, std::string> TagsFromJson(const std::string& text, const s
   }
 }
 
-std::string IsoTime(double unix_s) {
-  const std::time_t t = std::time_t(unix_s);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  std::ostringstream s;
-  s << std::put_time(&tm, "%Y-%m-%dT%H:%M:%SZ");
-  return s.str();
-}
-
 }  // namespace
 
 nlohmann::json RecordJson(const Record& r) {
@@ -392,7 +383,7 @@ int64_t Store::LatestSnapshotId(std::string_view user_id) const {
   return s.Int(0);
 }
 
-HistorySummary Store::Summarize(std::string_view user_id, const SummaryLimits& limits) const {
+HistorySummary Store::Summarize(std::string_view user_id, size_t max_objects) const {
   const RegionFrequency freq = Frequency(user_id);
   // per object: sightings, and tags and time of the latest sighting (SQLite takes the bare
   // columns from the row holding max(record_id))
@@ -404,42 +395,22 @@ HistorySummary Store::Summarize(std::string_view user_id, const SummaryLimits& l
   Statement& s = *s_use;
   s.Bind(1, user_id);
   HistorySummary out;
-  std::vector<ObjectSummary> all;
   while (s.Step()) {
+    if (out.objects.size() >= max_objects) {
+      ++out.omitted_objects;
+      continue;
+    }
     ObjectSummary o;
     o.object_name = s.Text(0);
     o.sightings = int(s.Int(1));
     o.last_seen_unix_s = s.Real(3);
     o.tags = TagsFromJson(s.Text(4), impl_->path);
     if (auto it = freq.find(o.object_name); it != freq.end() && !it->second.empty()) {
-      o.modal_region = it->second.front().region;
-      o.modal_count = it->second.front().count;
+      o.regions = it->second;
+      o.modal_region = o.regions.front().region;
+      o.modal_count = o.regions.front().count;
     }
-    all.push_back(std::move(o));
-  }
-  for (const ObjectSummary& o : all) {
-    std::string line = "- " + o.object_name;
-    if (!o.tags.empty()) {
-      line += " (";
-      bool first = true;
-      for (const auto& [k, v] : o.tags) line += (first ? "" : ", ") + k + "=" + v, first = false;
-      line += ")";
-    }
-    if (o.modal_region) {
-      line += ": usually in region " + std::string(1, o.modal_region) + " (" + std::to_string(o.modal_count) + " of " +
-              std::to_string(o.sightings) + " sightings)";
-    } else {
-      line += ": seen " + std::to_string(o.sightings) + " times, never in a desk region";
-    }
-    line += ", last seen " + IsoTime(o.last_seen_unix_s) + "\n";
-    if (out.objects.size() >= limits.max_objects || out.text.size() + line.size() > limits.max_chars) break;
-    out.text += line;
-    out.objects.push_back(o);
-  }
-  out.omitted_objects = all.size() - out.objects.size();
-  if (out.omitted_objects) {
-    const std::string more = "(+" + std::to_string(out.omitted_objects) + " more objects)\n";
-    if (out.text.size() + more.size() <= limits.max_chars) out.text += more;
+    out.objects.push_back(std::move(o));
   }
   return out;
 }

@@ -347,22 +347,21 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
     for (const auto& [letter, _] : desk_.LetterToCoord()) q.candidates.push_back(std::string(1, letter));
     if (store_ && user_) {
       const auto t0 = Clock::now();
-      // the evidence: every object the user was seen with (no caps), each at its modal region as
-      // often as it was seen there, so that a long history outweighs a single messy look at the
-      // desk
-      memory::SummaryLimits everything;
-      everything.max_objects = std::numeric_limits<size_t>::max();
-      everything.max_chars = std::numeric_limits<size_t>::max();
-      const auto all = store_->Summarize(*user_, everything);
-      for (const auto& o : all.objects) {
-        if (!o.modal_region) continue;
+      // the evidence: every object the user was seen with (no caps), once per sighting in a desk
+      // region, oldest object first and its usual region last; reasoning summarizes it (one
+      // summary for the prompt and the embedded reasoner alike)
+      const auto all = store_->Summarize(*user_);
+      for (auto o = all.objects.rbegin(); o != all.objects.rend(); ++o) {
         // named by the class word like the desk's objects; the library name stays in β
-        auto tags = o.tags;
+        auto tags = o->tags;
         const auto cls = tags.find(kClassTag);
-        reasoning::ObjectView view{cls != tags.end() ? cls->second : std::string("object"), {}, std::string(1, o.modal_region)};
+        reasoning::ObjectView view{cls != tags.end() ? cls->second : std::string("object"), {}, ""};
         if (cls != tags.end()) tags.erase(cls);
         view.tags = std::move(tags);
-        for (int k = 0; k < std::max(1, o.modal_count); ++k) q.history.push_back(view);
+        for (auto r = o->regions.rbegin(); r != o->regions.rend(); ++r) {
+          view.location = std::string(1, r->region);
+          for (int k = 0; k < r->count; ++k) q.history.push_back(view);
+        }
       }
       // the prompt's summary is built from these views (HistorySummaryText), never from β's names
       d.memory_ms += MsSince(t0);

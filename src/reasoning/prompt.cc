@@ -6,8 +6,12 @@
 namespace hitf::reasoning {
 namespace {
 
-constexpr const char* kPlaceholders[] = {"{history_summary}", "{current_objects_summary}", "{new_object_name}",
-                                         "{new_object_tags}"};
+// the paper's placeholders (Appendix B); a template may also spell the new object's as
+// {new_object_name} / {new_object_tags}, the form of templates written for earlier versions
+constexpr const char* kHistory = "{history_summary}";
+constexpr const char* kObjects = "{current_objects_summary}";
+constexpr const char* kName[] = {"{new_object['name']}", "{new_object_name}"};
+constexpr const char* kTags[] = {"{new_object['tags']}", "{new_object_tags}"};
 
 // one pass over the template: each placeholder is replaced once and values are never rescanned,
 // so an object name that looks like a placeholder stays as it is
@@ -64,13 +68,18 @@ PromptTemplate PromptTemplate::Load(const std::filesystem::path& path) {
   buffer << in.rdbuf();
   PromptTemplate t;
   t.text_ = buffer.str();
-  for (const char* p : kPlaceholders) {
-    if (t.text_.find(p) == std::string::npos) throw InputError(path.string(), p, "placeholder missing from the template");
+  auto has = [&](const char* p) { return t.text_.find(p) != std::string::npos; };
+  for (const char* p : {kHistory, kObjects}) {
+    if (!has(p)) throw InputError(path.string(), p, "placeholder missing from the template");
   }
+  if (!has(kName[0]) && !has(kName[1])) throw InputError(path.string(), kName[0], "placeholder missing from the template");
+  if (!has(kTags[0]) && !has(kTags[1])) throw InputError(path.string(), kTags[0], "placeholder missing from the template");
   return t;
 }
 
 PromptTemplate PromptTemplate::LoadDefault() { return Load(DataRoot() / "assets" / "prompts" / "placement.txt"); }
+
+PromptTemplate PromptTemplate::LoadStrict() { return Load(DataRoot() / "assets" / "prompts" / "placement_strict.txt"); }
 
 std::string PromptTemplate::Build(AblationConfig config, const std::string& history_summary,
                                   const std::vector<ObjectView>& current_objects, const ObjectView& new_object) const {
@@ -86,10 +95,13 @@ std::string PromptTemplate::Build(AblationConfig config, const std::string& hist
   objects.pop_back();
   std::string history = config == AblationConfig::kS3 && !history_summary.empty() ? history_summary : "(no history available)";
   while (!history.empty() && history.back() == '\n') history.pop_back();
-  return Substitute(text_, {{"{history_summary}", history},
-                            {"{current_objects_summary}", objects},
-                            {"{new_object_name}", new_object.name},
-                            {"{new_object_tags}", tags ? internal::TagsText(new_object.tags) : "(not available)"}});
+  const std::string tag_text = tags ? internal::TagsText(new_object.tags) : "(not available)";
+  return Substitute(text_, {{kHistory, history},
+                            {kObjects, objects},
+                            {kName[0], new_object.name},
+                            {kName[1], new_object.name},
+                            {kTags[0], tag_text},
+                            {kTags[1], tag_text}});
 }
 
 }  // namespace hitf::reasoning

@@ -90,42 +90,52 @@ std::vector<ObjectView> Anchors(const PlacementQuery& query) {
   }
   if (!anchors.empty()) return anchors;
   // the history's objects at their most frequent location (ties: the latest)
-  for (const auto& s : internal::ByObject(query.history)) anchors.push_back({s.latest.name, s.latest.tags, s.modal_location});
+  for (auto& s : SummarizeHistory(query.history)) anchors.push_back(std::move(s.object));
   return anchors;
 }
 
-namespace internal {
-
-std::vector<SeenObject> ByObject(const std::vector<ObjectView>& history) {
+std::vector<HistoryObject> SummarizeHistory(const std::vector<ObjectView>& history, TagFilter keep_tag) {
+  struct Where {
+    std::map<std::string, std::pair<int, size_t>> at;  // location -> (count, last index)
+  };
   std::unordered_map<std::string, size_t> index;
-  std::vector<SeenObject> out;
-  std::vector<std::map<std::string, std::pair<int, size_t>>> where;  // location -> (count, last index)
+  std::vector<HistoryObject> out;
+  std::vector<Where> where;
+  std::string key;
   for (size_t i = 0; i < history.size(); ++i) {
     const auto& h = history[i];
-    auto [it, inserted] = index.emplace(h.name, out.size());
+    if (h.location.empty()) continue;
+    key = h.name;
+    for (const auto& [k, v] : h.tags) {
+      if (!keep_tag || keep_tag(k)) key.append("\x1f").append(k).append("=").append(v);
+    }
+    auto [it, inserted] = index.emplace(key, out.size());
     if (inserted) {
       out.emplace_back();
       where.emplace_back();
     }
-    SeenObject& s = out[it->second];
-    s.latest = h;
+    HistoryObject& s = out[it->second];
     s.last_index = i;
     ++s.sightings;
-    auto& w = where[it->second][h.location];
+    auto& w = where[it->second].at[h.location];
     ++w.first;
     w.second = i;
   }
   for (size_t a = 0; a < out.size(); ++a) {
+    // the latest sighting's name and tags (copied once, not per sighting)
+    const ObjectView& latest = history[out[a].last_index];
+    out[a].object.name = latest.name;
+    for (const auto& [k, v] : latest.tags) {
+      if (!keep_tag || keep_tag(k)) out[a].object.tags.emplace(k, v);
+    }
     std::pair<int, size_t> best{-1, 0};
-    for (const auto& [location, cw] : where[a]) {
-      if (cw > best) best = cw, out[a].modal_location = location;
+    for (const auto& [location, cw] : where[a].at) {
+      if (cw > best) best = cw, out[a].object.location = location;
     }
     out[a].modal_count = best.first;
   }
   return out;
 }
-
-}  // namespace internal
 
 nlohmann::json PlacementDecisionToJson(const PlacementDecision& d) {
   nlohmann::json j;

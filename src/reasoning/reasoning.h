@@ -35,14 +35,18 @@ struct ObjectView {
   std::string location;
 };
 
-/// The prompt template with its placeholders {history_summary}, {current_objects_summary},
-/// {new_object_name} and {new_object_tags}.
+/// The prompt template with the paper's placeholders {history_summary}, {current_objects_summary},
+/// {new_object['name']} and {new_object['tags']} ({new_object_name} / {new_object_tags} also work).
 class PromptTemplate {
  public:
   /// Reads a template file; InputError if unreadable or a placeholder is missing.
   static PromptTemplate Load(const std::filesystem::path& path);
-  /// The shipped template, assets/prompts/placement.txt.
+  /// The shipped template, assets/prompts/placement.txt: the paper's Appendix-B prompt word for word.
   static PromptTemplate LoadDefault();
+  /// The shipped alternative, assets/prompts/placement_strict.txt: the paper's prompt with one more
+  /// line requiring <OBJECT_NAME> to be a desk item spelled as listed (fewer unparseable answers
+  /// from small models).
+  static PromptTemplate LoadStrict();
   /// The prompt for a new object. The history summary is used only in S3 and tags only from S2
   /// on; what a config may not see is left out, not merely hidden.
   std::string Build(AblationConfig config, const std::string& history_summary,
@@ -281,9 +285,30 @@ std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path);
 /// The JSONL line that records a prompt and its answer (what `hitf place --record` writes).
 std::string ReplayLine(const std::string& prompt, const std::string& answer);
 
-/// The history as prompt text, one line per object (tags, most frequent location, how often),
-/// the most recently seen first, capped like the store's summary.
-std::string HistorySummaryText(const std::vector<ObjectView>& history, const memory::SummaryLimits& limits = {});
+/// One object of a user's history as every backend reads it: the object (its name, the tags of its
+/// latest sighting, and its most frequent location, ties to the one seen latest), how often it was
+/// seen there and in all.
+struct HistoryObject {
+  ObjectView object;
+  int modal_count = 0, sightings = 0;
+  size_t last_index = 0;  // index of its latest sighting in the history
+};
+/// Which tag keys take part (nullptr: all of them).
+using TagFilter = bool (*)(std::string_view key);
+/// The history per object, told apart by name and by the tags `keep_tag` keeps (others are left
+/// out of the result too), in order of first sighting. The one summary of a history: the prompt's
+/// text and the embedded reasoner's evidence are both made from it. Sightings without a location
+/// are skipped.
+std::vector<HistoryObject> SummarizeHistory(const std::vector<ObjectView>& history, TagFilter keep_tag = nullptr);
+
+/// Caps for the prompt's history text.
+struct HistoryTextLimits {
+  size_t max_objects = 20;
+  size_t max_chars = 2000;
+};
+/// The history as prompt text, from SummarizeHistory: one line per object (tags, most frequent
+/// location, how often), the most recently seen first, within `limits`, then how many were left out.
+std::string HistorySummaryText(const std::vector<ObjectView>& history, const HistoryTextLimits& limits = {});
 
 /// The prompt a text backend sends for a query as `config` sees it (apply VisibleQuery first):
 /// the anchors as the desk's items, and in S3 the history summary (query.history_summary, or

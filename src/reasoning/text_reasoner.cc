@@ -8,15 +8,15 @@
 
 namespace hitf::reasoning {
 
-std::string HistorySummaryText(const std::vector<ObjectView>& history, const memory::SummaryLimits& limits) {
-  auto order = internal::ByObject(history);
+std::string HistorySummaryText(const std::vector<ObjectView>& history, const HistoryTextLimits& limits) {
+  auto order = SummarizeHistory(history);
   std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.last_index > b.last_index; });  // latest first
   std::string text;
   size_t shown = 0;
   for (const auto& s : order) {
-    std::string line = "- " + s.latest.name;
-    if (!s.latest.tags.empty()) line += " (" + internal::TagsText(s.latest.tags) + ")";
-    line += ": usually at " + s.modal_location + " (" + std::to_string(s.modal_count) + " of " + std::to_string(s.sightings) + " times)\n";
+    std::string line = "- " + s.object.name;
+    if (!s.object.tags.empty()) line += " (" + internal::TagsText(s.object.tags) + ")";
+    line += ": usually at " + s.object.location + " (" + std::to_string(s.modal_count) + " of " + std::to_string(s.sightings) + " times)\n";
     if (shown >= limits.max_objects || text.size() + line.size() > limits.max_chars) break;
     text += line;
     ++shown;

@@ -202,12 +202,12 @@ TEST(Store, FrequencyArgmaxBreaksTiesByMostRecent) {
   EXPECT_EQ(policy.recomputations(), 4);
 }
 
-TEST(Store, SummaryIsBoundedInObjectsAndCharacters) {
+TEST(Store, SummaryIsDataPerObjectAndBoundedInObjects) {
   Store s = Store::Open(TempDir() / "h.db");
   s.AddUser({"alice", "Alice"});
   // 40 objects seen 30 times each; object i always in region "ABCDEFGHI"[i % 9]
   for (int k = 0; k < 30; ++k) s.AddRecord(Snapshot("alice", 40, "ABCDEFGHI", "object_with_a_long_name_", 1.7e9 + k));
-  const HistorySummary full = s.Summarize("alice", {100, 100000});
+  const HistorySummary full = s.Summarize("alice");
   ASSERT_EQ(full.objects.size(), 40u);
   EXPECT_EQ(full.omitted_objects, 0u);
   for (const ObjectSummary& o : full.objects) {
@@ -215,26 +215,34 @@ TEST(Store, SummaryIsBoundedInObjectsAndCharacters) {
     EXPECT_EQ(o.sightings, 30);
     EXPECT_EQ(o.modal_region, "ABCDEFGHI"[i % 9]) << o.object_name;
     EXPECT_EQ(o.modal_count, 30);
+    ASSERT_EQ(o.regions.size(), 1u);
+    EXPECT_EQ(o.regions[0].region, o.modal_region);
     EXPECT_EQ(o.tags.at("material"), "glass");
   }
-  EXPECT_NE(full.text.find("usually in region"), std::string::npos);
 
   // a later snapshot that sees object 7 alone puts it first (most recent first)
   Record late = Snapshot("alice", 8, "ABCDEFGHI", "object_with_a_long_name_", 1.8e9);
   late.items.erase(late.items.begin(), late.items.begin() + 7);
   s.AddRecord(late);
-  const HistorySummary recent = s.Summarize("alice", {100, 100000});
+  const HistorySummary recent = s.Summarize("alice");
   EXPECT_EQ(recent.objects[0].object_name, "object_with_a_long_name_7");
   EXPECT_EQ(recent.objects[0].sightings, 31);
   EXPECT_DOUBLE_EQ(recent.objects[0].last_seen_unix_s, 1.8e9);
 
-  const HistorySummary few = s.Summarize("alice", {5, 100000});
-  EXPECT_EQ(few.objects.size(), 5u);
-  EXPECT_EQ(few.omitted_objects, 35u);
-  EXPECT_NE(few.text.find("(+35 more objects)"), std::string::npos);
-  for (size_t cap : {0, 50, 300, 1000}) {
-    const HistorySummary capped = s.Summarize("alice", {100, cap});
-    EXPECT_LE(capped.text.size(), cap);
+  // seen once elsewhere: two regions, the usual one first
+  Record moved = Snapshot("alice", 1, "E", "object_with_a_long_name_", 1.9e9);
+  s.AddRecord(moved);
+  const ObjectSummary zero = s.Summarize("alice").objects[0];
+  EXPECT_EQ(zero.object_name, "object_with_a_long_name_0");
+  ASSERT_EQ(zero.regions.size(), 2u);
+  EXPECT_EQ(zero.regions[0].region, 'A');
+  EXPECT_EQ(zero.regions[0].count, 30);
+  EXPECT_EQ(zero.regions[1].region, 'E');
+  EXPECT_EQ(zero.regions[1].count, 1);
+
+  for (size_t cap : {0, 5, 39, 100}) {
+    const HistorySummary capped = s.Summarize("alice", cap);
+    EXPECT_EQ(capped.objects.size(), std::min<size_t>(cap, 40));
     EXPECT_EQ(capped.objects.size() + capped.omitted_objects, 40u);
   }
 }

@@ -37,6 +37,24 @@ TEST(Prompt, EachConfigSeesOnlyItsEvidence) {
   EXPECT_NE(s3.find("(tags: color=green"), std::string::npos);
 }
 
+TEST(Prompt, TheDefaultIsThePapersAppendixBAndTheStrictOneAddsOneLine) {
+  const std::string paper = PromptTemplate::LoadDefault().text();
+  EXPECT_NE(paper.find("- name: {new_object['name']}\n- tags: {new_object['tags']}"), std::string::npos);
+  EXPECT_NE(paper.find("1. Analysis: <summarize the user's organization logic>"), std::string::npos);
+  EXPECT_NE(paper.find("3. Rationale: <one sentence explaining the reason>"), std::string::npos);
+  EXPECT_EQ(paper.find("must be the name"), std::string::npos) << "the paper's prompt has no extra instruction";
+  const PromptTemplate strict = PromptTemplate::LoadStrict();
+  EXPECT_NE(strict.text().find("<OBJECT_NAME> must be the name of one of the items currently on the desk"), std::string::npos);
+  const std::string built = strict.Build(AblationConfig::kS2, kHistory, kDesk, kNew);
+  EXPECT_NE(built.find("- name: cup_white_ceramic\n- tags: color=white, material=ceramic"), std::string::npos) << built;
+  // a template in the older spelling of the new object's placeholders still works
+  const auto path = std::filesystem::temp_directory_path() / "hitf_prompt_old.txt";
+  std::ofstream(path) << "{history_summary} {current_objects_summary} {new_object_name} {new_object_tags}";
+  EXPECT_EQ(PromptTemplate::Load(path).Build(AblationConfig::kS1, "", {}, kNew),
+            "(no history available) (the desk is empty) cup_white_ceramic (not available)");
+  std::filesystem::remove(path);
+}
+
 TEST(Prompt, ValuesAreNotExpandedAndTemplatesAreChecked) {
   const PromptTemplate t = PromptTemplate::LoadDefault();
   ObjectView odd = kNew;

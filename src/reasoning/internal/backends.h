@@ -10,16 +10,6 @@
 
 namespace hitf::reasoning::internal {
 
-/// One object of a history: its latest sighting and its most frequent location.
-struct SeenObject {
-  ObjectView latest;
-  std::string modal_location;  // ties: the one seen latest
-  int modal_count = 0, sightings = 0;
-  size_t last_index = 0;       // index of the latest sighting in the history
-};
-/// The history per object name, in order of first sighting.
-std::vector<SeenObject> ByObject(const std::vector<ObjectView>& history);
-
 /// Tags as "key=value, key=value" ("(none)" when empty), as the prompt shows them.
 std::string TagsText(const std::map<std::string, std::string>& tags);
 
