@@ -1,0 +1,193 @@
+// The embedded reasoner's features: what WordNet and the attribute vocabulary say about a name
+// and its tags, as (family, value) features.
+#include <algorithm>
+#include <cctype>
+
+#include "reasoning/internal/embedded.h"
+
+namespace hitf::reasoning::internal {
+namespace {
+
+// families with the accuracy assumed before the evidence can tell, and how their features vote
+struct FamilyPriorVote {
+  const char* name;
+  double accuracy;
+  Vote vote;
+};
+// "identity" must stay first (FeatureSpace::identity() is 0)
+constexpr FamilyPriorVote kFamilies[] = {
+    {"identity", 1.0, Vote::kBest}, {"semantic", 0.6, Vote::kBest}, {"category", 0.6, Vote::kBest},
+    {"function", 0.5, Vote::kBest}, {"gloss", 0.4, Vote::kBest},    {"color", 0.4, Vote::kBest},
+    {"material", 0.4, Vote::kBest}, {"shape", 0.3, Vote::kBest},    {"size", 0.25, Vote::kBest},
+    {"state", 0.25, Vote::kBest},   {"modifier", 0.3, Vote::kBest}};
+constexpr double kOtherTagPrior = 0.3;
+constexpr uint32_t kSynsetBit = 0x80000000u;
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string Normalized(std::string s) {
+  s = Lower(std::move(s));
+  std::replace(s.begin(), s.end(), '_', ' ');
+  std::replace(s.begin(), s.end(), '-', ' ');
+  std::string out;
+  for (char c : s) {
+    if (c == ' ' && (out.empty() || out.back() == ' ')) continue;
+    out.push_back(c);
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+// the name without an instance number ("cup 2" is a cup)
+std::string WithoutInstanceNumber(std::string name) {
+  if (const auto space = name.find_last_of(' '); space != std::string::npos && space + 1 < name.size() &&
+      name.find_first_not_of("0123456789", space + 1) == std::string::npos) {
+    name.resize(space);
+  }
+  return name;
+}
+
+}  // namespace
+
+ModifierVocabulary ModifierVocabulary::Load() {
+  ModifierVocabulary v;
+  // colour and material words (with synonyms and adjectives) are the attribute head's
+  const auto& attributes = AttributeVocabulary::Shipped();
+  v.colors = attributes.colors;
+  v.materials = attributes.materials;
+  const auto modifiers_path = DataRoot() / "assets" / "vocab" / "modifiers.json";
+  const auto modifiers = ReadJsonFile(modifiers_path);
+  JsonReader r(modifiers, modifiers_path.string());
+  r.RejectUnknownKeys({"_doc", "color_synonyms", "material_adjectives", "size_words", "state_words"});
+  for (const char* key : {"size_words", "state_words"}) {
+    const auto child = r.Child(key);
+    if (!child.value().is_array()) r.Fail(key, "must be an array of words");
+    for (size_t i = 0; i < child.value().size(); ++i) {
+      if (!child.value()[i].is_string()) r.Fail(key, "must be an array of words");
+      (std::string(key) == "size_words" ? v.sizes : v.states).insert(child.value()[i].get<std::string>());
+    }
+  }
+  return v;
+}
+
+FeatureSpace::FeatureSpace(std::shared_ptr<Lexicon> lexicon, ModifierVocabulary vocabulary)
+    : lexicon_(std::move(lexicon)), vocabulary_(std::move(vocabulary)) {
+  for (const auto& f : kFamilies) Family(f.name);
+  Value("");  // value 0 of family 0 stays unused: feature 0 means "no feature"
+}
+
+uint32_t FeatureSpace::Family(const std::string& family) {
+  if (auto it = family_ids_.find(family); it != family_ids_.end()) return it->second;
+  const auto id = uint32_t(family_names_.size());
+  family_names_.push_back(family);
+  double prior = kOtherTagPrior;
+  Vote vote = Vote::kBest;
+  for (const auto& f : kFamilies) {
+    if (family == f.name) prior = f.accuracy, vote = f.vote;
+  }
+  family_priors_.push_back(prior);
+  family_votes_.push_back(vote);
+  family_ids_.emplace(family, id);
+  return id;
+}
+
+uint32_t FeatureSpace::Value(const std::string& value) {
+  if (auto it = value_ids_.find(value); it != value_ids_.end()) return it->second;
+  const auto id = uint32_t(value_names_.size());
+  value_names_.push_back(value);
+  value_ids_.emplace(value, id);
+  return id;
+}
+
+size_t FeatureSpace::Specificity(Feature f) {
+  const uint32_t v = uint32_t(f);
+  return (v & kSynsetBit) ? lexicon_->Depth(v & ~kSynsetBit) : 0;
+}
+
+std::string FeatureSpace::FamilyLabel(const std::string& family) {
+  if (family == "semantic") return "kind of object";
+  if (family == "gloss") return "what things are for (WordNet definitions)";
+  if (family == "identity") return "object";
+  return family;
+}
+
+std::string FeatureSpace::ModifierFamily(const std::string& word, std::string& value) {
+  if (auto it = vocabulary_.colors.find(word); it != vocabulary_.colors.end()) return value = it->second, "color";
+  if (auto it = vocabulary_.materials.find(word); it != vocabulary_.materials.end()) return value = it->second, "material";
+  value = word;
+  if (vocabulary_.sizes.count(word)) return "size";
+  if (vocabulary_.states.count(word)) return "state";
+  auto cached = modifier_cache_.find(word);
+  if (cached == modifier_cache_.end()) {
+    std::string family = "modifier";
+    if (lexicon_->IsA(word, "material")) family = "material";
+    else if (lexicon_->IsA(word, "chromatic_color") && !lexicon_->IsA(word, "substance")) family = "color";
+    cached = modifier_cache_.emplace(word, family).first;
+  }
+  return cached->second;
+}
+
+const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<std::string, std::string>& tags) {
+  std::string key = Normalized(name);
+  for (const auto& [k, v] : tags) key += "\x1f" + Lower(k) + "=" + Normalized(v);
+  if (auto it = cache_.find(key); it != cache_.end()) return *it->second;
+
+  std::map<Feature, double> features;  // feature -> weight (the largest it gets)
+  auto add = [&](Feature f, double w) {
+    auto [it, inserted] = features.emplace(f, w);
+    if (!inserted) it->second = std::max(it->second, w);
+  };
+  add(Pack(identity(), Value(key)), 1.0);
+  std::set<std::string> tag_families;
+  for (const auto& [k, v] : tags) {
+    const std::string family = Lower(k), value = Normalized(v);
+    if (value.empty()) continue;
+    add(Pack(Family(family), Value(value)), 1.0);
+    tag_families.insert(family);
+  }
+  // semantic and gloss evidence from the head noun
+  const std::string lexical_name = WithoutInstanceNumber(name);
+  const LexicalEntry& entry = lexicon_->Lookup(lexical_name);
+  const uint32_t semantic = Family("semantic"), gloss = Family("gloss");
+  // a shared synset says as much as it is specific (like Wu-Palmer): "writing implement" more
+  // than "artifact", and far more than "abstraction" from some rare sense
+  size_t deepest = 1;
+  for (uint32_t s : entry.synsets) deepest = std::max(deepest, lexicon_->Depth(s));
+  for (uint32_t s : entry.synsets) add(Pack(semantic, s | kSynsetBit), double(lexicon_->Depth(s)) / double(deepest));
+  for (const auto& w : entry.gloss_words) add(Pack(gloss, Value(w)), 1.0);
+  if (entry.lemma.empty() && !entry.words.empty()) {
+    // a head noun WordNet lacks still matches itself
+    add(Pack(semantic, Value(entry.words.back())), 1.0);
+  }
+  // the words in front of the name: what a tag of the same family would say, unless a tag says it
+  for (const auto& word : entry.modifiers) {
+    std::string value;
+    const std::string family = ModifierFamily(word, value);
+    if (tag_families.count(family)) continue;
+    add(Pack(Family(family), Value(value)), 1.0);
+  }
+  auto object = std::make_unique<ObjectFeatures>();
+  for (const auto& [f, w] : features) {
+    object->features.push_back(f);
+    object->weights.push_back(w);
+  }
+  return *cache_.emplace(key, std::move(object)).first->second;
+}
+
+std::string FeatureSpace::Describe(Feature f) {
+  const std::string& family = family_names_[FamilyOf(f)];
+  const uint32_t value = uint32_t(f);
+  if (family == "semantic") {
+    if (value & kSynsetBit) return "both are kinds of " + lexicon_->SynsetName(value & ~kSynsetBit);
+    return "both are called " + value_names_[value];
+  }
+  if (family == "gloss") return "both are defined in terms of '" + value_names_[value] + "'";
+  if (family == "identity") return "it is the same object";
+  if (family == "modifier") return "both are '" + value_names_[value] + "'";
+  return "both have " + family + " " + value_names_[value];
+}
+
+}  // namespace hitf::reasoning::internal
