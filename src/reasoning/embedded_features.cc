@@ -17,10 +17,11 @@ struct FamilyPriorVote {
 // "identity" must stay first (FeatureSpace::identity() is 0)
 constexpr FamilyPriorVote kFamilies[] = {
     {"identity", 1.0, Vote::kBest}, {"semantic", 0.6, Vote::kBest}, {"category", 0.6, Vote::kBest},
-    {"function", 0.5, Vote::kBest}, {"gloss", 0.4, Vote::kBest},    {"color", 0.4, Vote::kBest},
+    {"function", 0.5, Vote::kBest}, {"gloss", 0.4, Vote::kMean},    {"color", 0.4, Vote::kBest},
     {"material", 0.4, Vote::kBest}, {"shape", 0.3, Vote::kBest},    {"size", 0.25, Vote::kBest},
     {"state", 0.25, Vote::kBest},   {"modifier", 0.3, Vote::kBest}};
 constexpr double kOtherTagPrior = 0.3;
+constexpr double kModifierKindWeight = 0.3;  // a noun in front of the head, as a kind, against the head's own
 constexpr uint32_t kSynsetBit = 0x80000000u;
 
 std::string Lower(std::string s) {
@@ -114,6 +115,11 @@ std::string FeatureSpace::FamilyLabel(const std::string& family) {
   return family;
 }
 
+std::string FeatureSpace::BaseForm(const std::string& word) {
+  const std::string lemma = lexicon_->NounLemma(word);
+  return lemma.empty() || lemma.find('_') != std::string::npos ? word : lemma;
+}
+
 std::string FeatureSpace::ModifierFamily(const std::string& word, std::string& value) {
   if (auto it = vocabulary_.colors.find(word); it != vocabulary_.colors.end()) return value = it->second, "color";
   if (auto it = vocabulary_.materials.find(word); it != vocabulary_.materials.end()) return value = it->second, "material";
@@ -158,6 +164,9 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
   for (uint32_t s : entry.synsets) deepest = std::max(deepest, lexicon_->Depth(s));
   for (uint32_t s : entry.synsets) add(Pack(semantic, s | kSynsetBit), double(lexicon_->Depth(s)) / double(deepest));
   for (const auto& w : entry.gloss_words) add(Pack(gloss, Value(w)), 1.0);
+  // and the words defining what it is a kind of: a "pencil" is an "implement", an "implement" a
+  // tool for work
+  for (const auto& w : entry.parent_gloss_words) add(Pack(gloss, Value(w)), 1.0);
   if (entry.lemma.empty() && !entry.words.empty()) {
     // a head noun WordNet lacks still matches itself
     add(Pack(semantic, Value(entry.words.back())), 1.0);
@@ -166,8 +175,26 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
   for (const auto& word : entry.modifiers) {
     std::string value;
     const std::string family = ModifierFamily(word, value);
+    if (family == "modifier") {
+      add(Pack(gloss, Value(BaseForm(word))), 1.0);  // "coffee" in "coffee grinder" is a topic
+      // and a weaker kind: a "keyboard brush" goes with the keyboard
+      const LexicalEntry& m = lexicon_->Lookup(word);
+      size_t m_deepest = 1;
+      for (uint32_t s : m.synsets) m_deepest = std::max(m_deepest, lexicon_->Depth(s));
+      for (uint32_t s : m.synsets) add(Pack(semantic, s | kSynsetBit), kModifierKindWeight * double(lexicon_->Depth(s)) / double(m_deepest));
+    }
     if (tag_families.count(family)) continue;
     add(Pack(Family(family), Value(value)), 1.0);
+  }
+  // the head noun is a topic word too: a "percolator" is defined in terms of coffee
+  if (!entry.lemma.empty()) {
+    for (size_t b = 0, e; b <= entry.lemma.size(); b = e + 1) {
+      e = entry.lemma.find('_', b);
+      if (e == std::string::npos) e = entry.lemma.size();
+      if (e > b) add(Pack(gloss, Value(entry.lemma.substr(b, e - b))), 1.0);
+    }
+  } else if (!entry.words.empty()) {
+    add(Pack(gloss, Value(BaseForm(entry.words.back()))), 1.0);
   }
   auto object = std::make_unique<ObjectFeatures>();
   for (const auto& [f, w] : features) {
@@ -180,10 +207,11 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
 std::string FeatureSpace::Describe(Feature f) {
   const std::string& family = family_names_[FamilyOf(f)];
   const uint32_t value = uint32_t(f);
-  if (family == "semantic") {
-    if (value & kSynsetBit) return "both are kinds of " + lexicon_->SynsetName(value & ~kSynsetBit);
-    return "both are called " + value_names_[value];
+  if (value & kSynsetBit) {
+    const std::string synset = lexicon_->SynsetName(value & ~kSynsetBit);
+    return family == "semantic" ? "both are kinds of " + synset : "both have to do with " + synset;
   }
+  if (family == "semantic") return "both are called " + value_names_[value];
   if (family == "gloss") return "both are defined in terms of '" + value_names_[value] + "'";
   if (family == "identity") return "it is the same object";
   if (family == "modifier") return "both are '" + value_names_[value] + "'";

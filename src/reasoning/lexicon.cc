@@ -126,6 +126,7 @@ const std::vector<uint32_t>& Lexicon::Closure(uint32_t offset) {
       if ((s->ptrtyp[p] == HYPERPTR || s->ptrtyp[p] == INSTANCE) && s->ppos[p] == NOUN) parents.push_back(uint32_t(s->ptroff[p]));
     }
     glosses_[offset] = s->defn ? s->defn : "";
+    parents_[offset] = parents;
     free_synset(s);
   }
   for (uint32_t parent : parents) {
@@ -161,16 +162,19 @@ LexicalEntry Lexicon::Resolve(std::string_view name) {
   entry.lemma = found->wd;
   entry.modifiers.assign(entry.words.begin(), entry.words.begin() + long(start));
   std::set<uint32_t> synsets;
-  std::set<std::string> gloss;
+  std::set<std::string> gloss, parent_gloss;
   for (int i = 0; i < found->off_cnt; ++i) {
     const auto offset = uint32_t(found->offset[i]);
     const auto& up = Closure(offset);
     synsets.insert(up.begin(), up.end());
     AddGlossWords(glosses_[offset], gloss, base_forms_);
+    for (uint32_t parent : parents_[offset]) AddGlossWords(glosses_[parent], parent_gloss, base_forms_);
   }
   free_index(found);
   // the name's own words say nothing beyond the lemma itself
-  for (const auto& w : entry.words) gloss.erase(w);
+  for (const auto& w : entry.words) gloss.erase(w), parent_gloss.erase(w);
+  for (const auto& w : gloss) parent_gloss.erase(w);
+  entry.parent_gloss_words.assign(parent_gloss.begin(), parent_gloss.end());
   entry.synsets.assign(synsets.begin(), synsets.end());
   entry.gloss_words.assign(gloss.begin(), gloss.end());
   return entry;

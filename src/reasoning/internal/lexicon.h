@@ -19,6 +19,7 @@ struct LexicalEntry {
   std::vector<std::string> modifiers;  // the words before the lemma (all but the last if no lemma)
   std::vector<uint32_t> synsets;       // hypernym closure of every noun sense, senses included (sorted)
   std::vector<std::string> gloss_words;  // content words of the senses' glosses, base forms (sorted, unique)
+  std::vector<std::string> parent_gloss_words;  // those of the senses' direct hypernyms, less those above
 };
 
 /// The WordNet noun database, opened once per process. Lookups are cached per instance and are
@@ -49,6 +50,7 @@ class Lexicon {
   std::unordered_map<std::string, std::unique_ptr<LexicalEntry>> entries_;
   std::unordered_map<uint32_t, std::vector<uint32_t>> closures_;
   std::unordered_map<uint32_t, std::string> glosses_;
+  std::unordered_map<uint32_t, std::vector<uint32_t>> parents_;  // direct hypernyms
   std::unordered_map<std::string, std::string> base_forms_;  // gloss word -> base form
   std::unordered_map<uint32_t, std::string> synset_names_;
 };
