@@ -74,6 +74,29 @@ nlohmann::json Satisfaction(const Rows& rows, Rated rated = Rated::kDecision) {
           {"mean_likert", mean}};
 }
 
+// the paired gap between two configs on the same new-object decision points (same episode, seed,
+// lighting, session, step and object): the mean difference of satisfaction in points with its
+// 95 % interval (normal approximation), and whether the interval excludes zero
+nlohmann::json PairedGap(const Rows& from, const Rows& to) {
+  auto key = [](const DecisionRow* r) {
+    return r->episode + "|" + std::to_string(r->seed) + "|" + r->lighting + "|" + std::to_string(r->session) + "|" +
+           std::to_string(r->step) + "|" + r->object;
+  };
+  std::map<std::string, int> before;
+  for (const auto* r : from) before[key(r)] = r->likert;
+  std::vector<double> d;
+  for (const auto* r : to) {
+    if (auto it = before.find(key(r)); it != before.end()) d.push_back(100.0 * (r->likert - it->second) / 5);
+  }
+  if (d.empty()) return {{"n", 0}};
+  const double n = double(d.size());
+  double mean = 0, var = 0;
+  for (double x : d) mean += x / n;
+  for (double x : d) var += (x - mean) * (x - mean) / std::max(n - 1, 1.0);
+  const double half = 1.96 * std::sqrt(var / n);
+  return {{"n", d.size()}, {"gap_pct", mean}, {"ci95_pct", half}, {"beyond_ci", mean - half > 0 || mean + half < 0}};
+}
+
 nlohmann::json Latency(const Rows& rows) {
   std::vector<double> total, perception, memory, reasoning;
   for (const auto* r : rows) {
@@ -334,6 +357,21 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     for (const auto& [u, list] : by_user) c["by_user"][u] = Satisfaction(list);
     summary["configs"][name] = c;
   }
+  // the gaps between consecutive configs, paired by decision point, over all users and per split
+  for (size_t i = 1; i < options.configs.size(); ++i) {
+    const std::string a(reasoning::AblationConfigName(options.configs[i - 1])), b(reasoning::AblationConfigName(options.configs[i]));
+    auto fresh_of = [&](const std::string& config, const char* split) {
+      return Where(all_rows, [&](const DecisionRow& r) {
+        return r.config == config && r.policy == "policy" && r.is_new && (!split || r.user_split == split);
+      });
+    };
+    nlohmann::json g = {{"all", PairedGap(fresh_of(a, nullptr), fresh_of(b, nullptr))}};
+    for (const char* split : {"dev", "test"}) {
+      const nlohmann::json s = PairedGap(fresh_of(a, split), fresh_of(b, split));
+      if (s["n"].get<size_t>() > 0) g[split] = s;
+    }
+    summary["gaps"][b + "-" + a] = g;
+  }
   // the baselines of the first config's decision points (their strata are that config's)
   if (!options.configs.empty()) {
     summary["baselines"] = summary["configs"][std::string(reasoning::AblationConfigName(options.configs.front()))]["baselines"];
@@ -428,6 +466,20 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
            << " | " << sat(at(sc, {"baselines", "random", "new_objects"})) << " | " << sat(at(sc, {"baselines", "majority", "new_objects"}))
            << " | " << norm(sc["normalized_score"]) << " |\n";
       }
+    }
+  }
+  if (summary.contains("gaps")) {
+    md << "\nGaps between configs on the same new-object decision points (paired; points of satisfaction, 95 % CI):\n\n"
+          "| gap | all users | dev | test |\n|---|---|---|---|\n";
+    auto gap = [](const nlohmann::json& g) -> std::string {
+      if (!g.is_object() || g.value("n", 0) == 0) return "–";
+      return (g["gap_pct"].get<double>() >= 0 ? "+" : "") + Fixed(g["gap_pct"].get<double>(), 1) + " ± " +
+             Fixed(g["ci95_pct"].get<double>(), 1) + (g["beyond_ci"].get<bool>() ? " (beyond the CI)" : " (within the CI)") +
+             " (n=" + std::to_string(g["n"].get<int>()) + ")";
+    };
+    for (const auto& [name, g] : summary["gaps"].items()) {
+      md << "| " << name << " | " << gap(g["all"]) << " | " << gap(g.value("dev", nlohmann::json())) << " | "
+         << gap(g.value("test", nlohmann::json())) << " |\n";
     }
   }
   bool curve = false;
