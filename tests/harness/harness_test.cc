@@ -260,6 +260,14 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
     EXPECT_EQ(cfg["execution"]["new_objects"]["n"].get<int>(), 6) << c;
   }
   EXPECT_TRUE(summary["baselines"].contains("oracle"));
+  // the paired gap covers the same 6 decision points, so it is the difference of the two means
+  const auto& gap = summary["gaps"]["S3-S1"];
+  EXPECT_EQ(gap["all"]["n"].get<int>(), 6);
+  EXPECT_NEAR(gap["all"]["gap_pct"].get<double>(),
+              summary["configs"]["S3"]["new_objects"]["satisfaction_pct"].get<double>() -
+                  summary["configs"]["S1"]["new_objects"]["satisfaction_pct"].get<double>(), 1e-9);
+  EXPECT_GE(gap["all"]["ci95_pct"].get<double>(), 0.0);
+  EXPECT_EQ(gap["test"]["n"].get<int>(), 3);
   const auto run = ReadJsonFile(out / "run.json");
   EXPECT_EQ(run["backends"]["reasoner"], "embedded");
   EXPECT_EQ(run["config"]["protocol"], "paper");
