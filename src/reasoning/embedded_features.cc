@@ -136,9 +136,25 @@ std::string FeatureSpace::ModifierFamily(const std::string& word, std::string& v
   return cached->second;
 }
 
-const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<std::string, std::string>& tags) {
+const std::vector<int>& FeatureSpace::SenseDomains(const std::string& name) {
+  return DomainsOf(lexicon_->Lookup(WithoutInstanceNumber(name)));
+}
+
+const std::vector<int>& FeatureSpace::DomainsOf(const LexicalEntry& entry) {
+  auto it = domains_.find(&entry);
+  if (it == domains_.end()) {
+    std::vector<int> d;
+    for (const auto& s : entry.senses) d.push_back(s.domain);
+    it = domains_.emplace(&entry, std::move(d)).first;
+  }
+  return it->second;
+}
+
+const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<std::string, std::string>& tags, SenseMask senses) {
   std::string key = Normalized(name);
   for (const auto& [k, v] : tags) key += "\x1f" + Lower(k) + "=" + Normalized(v);
+  const std::string identity_key = key;
+  if (senses != kAllSenses) key += "\x1e" + std::to_string(senses);
   if (auto it = cache_.find(key); it != cache_.end()) return *it->second;
 
   std::map<Feature, double> features;  // feature -> weight (the largest it gets)
@@ -146,7 +162,7 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
     auto [it, inserted] = features.emplace(f, w);
     if (!inserted) it->second = std::max(it->second, w);
   };
-  add(Pack(identity(), Value(key)), 1.0);
+  add(Pack(identity(), Value(identity_key)), 1.0);
   std::set<std::string> tag_families;
   for (const auto& [k, v] : tags) {
     const std::string family = Lower(k), value = Normalized(v);
@@ -160,13 +176,24 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
   const uint32_t semantic = Family("semantic"), gloss = Family("gloss");
   // a shared synset says as much as it is specific (like Wu-Palmer): "writing implement" more
   // than "artifact", and far more than "abstraction" from some rare sense
+  // (only the senses kept: `senses` bit i for sense i, senses past 63 with the last bit)
+  std::set<uint32_t> synsets;
+  std::set<std::string> gloss_words, parent_gloss_words;
+  for (size_t i = 0; i < entry.senses.size(); ++i) {
+    if (!(senses >> std::min<size_t>(i, 63) & 1)) continue;
+    const LexicalSense& s = entry.senses[i];
+    synsets.insert(s.closure.begin(), s.closure.end());
+    gloss_words.insert(s.gloss_words.begin(), s.gloss_words.end());
+    parent_gloss_words.insert(s.parent_gloss_words.begin(), s.parent_gloss_words.end());
+  }
+  for (const auto& w : gloss_words) parent_gloss_words.erase(w);
   size_t deepest = 1;
-  for (uint32_t s : entry.synsets) deepest = std::max(deepest, lexicon_->Depth(s));
-  for (uint32_t s : entry.synsets) add(Pack(semantic, s | kSynsetBit), double(lexicon_->Depth(s)) / double(deepest));
-  for (const auto& w : entry.gloss_words) add(Pack(gloss, Value(w)), 1.0);
+  for (uint32_t s : synsets) deepest = std::max(deepest, lexicon_->Depth(s));
+  for (uint32_t s : synsets) add(Pack(semantic, s | kSynsetBit), double(lexicon_->Depth(s)) / double(deepest));
+  for (const auto& w : gloss_words) add(Pack(gloss, Value(w)), 1.0);
   // and the words defining what it is a kind of: a "pencil" is an "implement", an "implement" a
   // tool for work
-  for (const auto& w : entry.parent_gloss_words) add(Pack(gloss, Value(w)), 1.0);
+  for (const auto& w : parent_gloss_words) add(Pack(gloss, Value(w)), 1.0);
   if (entry.lemma.empty() && !entry.words.empty()) {
     // a head noun WordNet lacks still matches itself
     add(Pack(semantic, Value(entry.words.back())), 1.0);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <set>
 #include <unordered_map>
 
 #include "reasoning/internal/backends.h"
@@ -17,10 +18,50 @@ constexpr double kM = 0.5;              // m-estimate weight
 constexpr double kPriorWeight = 1.0;    // pseudo-count of the prior accuracy in a reliability
 constexpr double kFloor = 0.2;          // a family keeps this share of its prior, above chance, however it fares
 constexpr double kIdentityReliability = 1.0;
-constexpr double kSpecific = 0.5;             // a feature at least this heavy counts against a family even for a lone object
+constexpr double kSpecific = 0.5;       // a feature at least this heavy counts against a family even for a lone object
 constexpr double kTie = 1e-12;
+constexpr double kSenseFit = 0.5;       // a sense fits when its domain has this share of the best one's
 
 }  // namespace
+
+namespace {
+
+// the distinct domains of a head's senses (few: a linear scan beats a set)
+size_t DistinctDomains(const std::vector<int>& sense_domains) {
+  size_t k = 0;
+  for (size_t i = 0; i < sense_domains.size(); ++i) {
+    k += std::find(sense_domains.begin(), sense_domains.begin() + long(i), sense_domains[i]) == sense_domains.begin() + long(i);
+  }
+  return k;
+}
+
+size_t DomainSlot(int domain) { return size_t(std::clamp(domain, 0, int(kDomains) - 1)); }
+
+}  // namespace
+
+void CountDomains(const std::vector<int>& sense_domains, double sign, DomainCounts& counts) {
+  const size_t k = DistinctDomains(sense_domains);
+  for (size_t i = 0; i < sense_domains.size(); ++i) {
+    if (std::find(sense_domains.begin(), sense_domains.begin() + long(i), sense_domains[i]) != sense_domains.begin() + long(i)) continue;
+    counts[DomainSlot(sense_domains[i])] += sign / double(k);
+  }
+}
+
+SenseMask FittingSenses(const std::vector<int>& sense_domains, const DomainCounts& scene, bool scene_has_own_vote) {
+  const double own = scene_has_own_vote && !sense_domains.empty() ? 1.0 / double(DistinctDomains(sense_domains)) : 0;
+  double best = 0;
+  std::vector<double> share(sense_domains.size(), 0);
+  for (size_t i = 0; i < sense_domains.size(); ++i) {
+    share[i] = scene[DomainSlot(sense_domains[i])] - own;
+    best = std::max(best, share[i]);
+  }
+  if (best <= 1e-9) return kAllSenses;
+  SenseMask mask = 0;
+  for (size_t i = 0; i < share.size(); ++i) {
+    if (share[i] >= kSenseFit * best - 1e-9) mask |= SenseMask(1) << std::min<size_t>(i, 63);
+  }
+  return mask;
+}
 
 Evidence GatherEvidence(const PlacementQuery& visible, const std::vector<ObjectView>* history, FeatureSpace& space) {
   Evidence e;
@@ -55,7 +96,16 @@ Evidence GatherEvidence(const PlacementQuery& visible, const std::vector<ObjectV
   for (auto& d : SummarizeHistory(visible.current_objects, IsVisibleTag)) {
     if (!known.count(key_of(d.object))) add(std::move(d), false);
   }
-  for (auto& o : e.objects) o.features = &space.Of(o.name, o.tags);
+  // each object's senses are those that fit the other objects' domains
+  e.domains.fill(0);
+  std::vector<const std::vector<int>*> sense_domains;
+  for (const auto& o : e.objects) {
+    sense_domains.push_back(&space.SenseDomains(o.name));
+    CountDomains(*sense_domains.back(), +1, e.domains);
+  }
+  for (size_t i = 0; i < e.objects.size(); ++i) {
+    e.objects[i].features = &space.Of(e.objects[i].name, e.objects[i].tags, FittingSenses(*sense_domains[i], e.domains, true));
+  }
   e.evidence_locations = e.locations.size();
   for (const auto& c : visible.candidates) location_id(c);
   const size_t L = e.locations.size(), N = e.objects.size();
@@ -360,7 +410,8 @@ class EmbeddedReasoner : public Reasoner {
       return finish();
     }
     // (the new object's features first: they may bring a family the evidence lacks)
-    const ObjectFeatures& object = space_.Of(query.new_object.name, query.new_object.tags);
+    const ObjectFeatures& object = space_.Of(query.new_object.name, query.new_object.tags,
+                                             FittingSenses(space_.SenseDomains(query.new_object.name), evidence.domains));
     const FeatureCounts counts = CountFeatures(evidence);
     const FamilyReliability reliability = EstimateReliability(evidence, counts, space_);
     const LocationScores scores = ScoreLocations(object, evidence, counts, reliability, space_);

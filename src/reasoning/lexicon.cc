@@ -127,6 +127,7 @@ const std::vector<uint32_t>& Lexicon::Closure(uint32_t offset) {
     }
     glosses_[offset] = s->defn ? s->defn : "";
     parents_[offset] = parents;
+    domains_[offset] = s->fnum;
     free_synset(s);
   }
   for (uint32_t parent : parents) {
@@ -165,14 +166,24 @@ LexicalEntry Lexicon::Resolve(std::string_view name) {
   std::set<std::string> gloss, parent_gloss;
   for (int i = 0; i < found->off_cnt; ++i) {
     const auto offset = uint32_t(found->offset[i]);
-    const auto& up = Closure(offset);
-    synsets.insert(up.begin(), up.end());
-    AddGlossWords(glosses_[offset], gloss, base_forms_);
-    for (uint32_t parent : parents_[offset]) AddGlossWords(glosses_[parent], parent_gloss, base_forms_);
+    LexicalSense sense;
+    sense.synset = offset;
+    sense.closure = Closure(offset);
+    sense.domain = domains_[offset];
+    std::set<std::string> own, own_parent;
+    AddGlossWords(glosses_[offset], own, base_forms_);
+    for (uint32_t parent : parents_[offset]) AddGlossWords(glosses_[parent], own_parent, base_forms_);
+    // the name's own words say nothing beyond the lemma itself
+    for (const auto& w : entry.words) own.erase(w), own_parent.erase(w);
+    for (const auto& w : own) own_parent.erase(w);
+    synsets.insert(sense.closure.begin(), sense.closure.end());
+    gloss.insert(own.begin(), own.end());
+    parent_gloss.insert(own_parent.begin(), own_parent.end());
+    sense.gloss_words.assign(own.begin(), own.end());
+    sense.parent_gloss_words.assign(own_parent.begin(), own_parent.end());
+    entry.senses.push_back(std::move(sense));
   }
   free_index(found);
-  // the name's own words say nothing beyond the lemma itself
-  for (const auto& w : entry.words) gloss.erase(w), parent_gloss.erase(w);
   for (const auto& w : gloss) parent_gloss.erase(w);
   entry.parent_gloss_words.assign(parent_gloss.begin(), parent_gloss.end());
   entry.synsets.assign(synsets.begin(), synsets.end());

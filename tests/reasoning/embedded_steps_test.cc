@@ -75,6 +75,35 @@ TEST_F(EmbeddedSteps, EvidenceIsTheHistoryAtItsUsualPlaceThenTheDeskItDoesNotKno
   EXPECT_EQ(desk.locations[desk.objects[0].home], "E");
 }
 
+TEST_F(EmbeddedSteps, SensesAreThoseThatFitTheScene) {
+  // "mouse": WordNet's first sense is the animal, a later one the computer's device
+  const std::vector<int>& mouse = space_.SenseDomains("mouse");
+  const std::vector<int>& keyboard = space_.SenseDomains("keyboard");
+  const std::vector<int>& cat = space_.SenseDomains("cat");
+  ASSERT_GE(mouse.size(), 4u);
+  DomainCounts desk{}, pets{};
+  for (const char* o : {"keyboard", "monitor", "stapler"}) CountDomains(space_.SenseDomains(o), +1, desk);
+  for (const char* o : {"cat", "dog", "hamster"}) CountDomains(space_.SenseDomains(o), +1, pets);
+  const SenseMask at_desk = FittingSenses(mouse, desk), with_pets = FittingSenses(mouse, pets);
+  EXPECT_FALSE(at_desk & 1) << "on a desk a mouse is not the animal";
+  EXPECT_TRUE(with_pets & 1) << "among pets it is";
+  bool device = false;
+  for (size_t i = 0; i < mouse.size(); ++i) device = device || ((at_desk >> i & 1) && mouse[i] == keyboard[0]);
+  EXPECT_TRUE(device) << "the device sense fits the desk";
+  EXPECT_EQ(FittingSenses(mouse, DomainCounts{}), kAllSenses) << "an empty scene keeps every sense";
+  // an object's own vote, left out, leaves nothing to fit; added and removed, it leaves nothing
+  DomainCounts one{};
+  CountDomains(cat, +1, one);
+  EXPECT_EQ(FittingSenses(cat, one, true), kAllSenses);
+  EXPECT_NE(FittingSenses(mouse, one), kAllSenses) << "beside a cat, a mouse is the animal";
+  CountDomains(cat, -1, one);
+  for (double n : one) EXPECT_NEAR(n, 0, 1e-12);
+  // the features follow the senses kept: the animal's hypernyms only among pets
+  const ObjectFeatures& all = space_.Of("mouse", {}), &fitted = space_.Of("mouse", {}, at_desk);
+  EXPECT_LT(fitted.features.size(), all.features.size());
+  EXPECT_EQ(fitted.features.front(), all.features.front()) << "the identity feature is the same";
+}
+
 TEST_F(EmbeddedSteps, CountsAreObjectsPerFeatureAndLocation) {
   const PlacementQuery q = ByColor();
   const Evidence e = GatherEvidence(q, &q.history, space_);

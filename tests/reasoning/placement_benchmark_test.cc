@@ -43,7 +43,7 @@ struct Tally {
 };
 
 // accuracy floors per split when the reasoner was last changed; the test fails below them
-const std::map<std::string, double> kFloor = {{"dev", 256 / 283.0 - 1e-9}, {"test", 153 / 180.0 - 1e-9}};
+const std::map<std::string, double> kFloor = {{"dev", 257 / 283.0 - 1e-9}, {"test", 156 / 180.0 - 1e-9}};
 
 TEST(PlacementBenchmark, EmbeddedAccuracyPerSplitAndKindStaysAtItsFloor) {
   const auto cases = LoadBenchmark();

@@ -4,11 +4,12 @@
 // tests exercise each step.
 //
 // Every evidence object (unique by name and visible tags) sits at its usual location. An object
-// has features in families: identity (name and tags), semantic (WordNet hypernyms of its head
-// noun, each sense weighted by its frequency rank), modifier kind (the hypernyms of the nouns in
-// front of the head: "coffee" in "coffee grinder"), topic (the name's own words and the content
-// words of its WordNet definitions), and one family per attribute (color, shape, material, from
-// tags or from the words in front of the name; sizes and states have their own).
+// has features in families: identity (name and tags), semantic (WordNet hypernyms of the senses
+// of its head noun that fit the scene's domains, and at a lower weight those of the nouns in
+// front of the head: "keyboard" in "keyboard brush"), gloss, the topic bag (the name's own words
+// and the content words of the WordNet definitions of those senses and of their direct
+// hypernyms), and one family per attribute (color, shape, material, from tags or from the words
+// in front of the name; sizes and states have their own).
 //
 // For a family f and location l, the support S_f(l) comes from m-estimates over the new object's
 // features x in f: (n(x, l) + m * prior(l)) / (n(x) + m), with n counting evidence objects. The best
@@ -18,6 +19,7 @@
 // sum_f r_f * (S_f(l) - prior(l)).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -51,6 +53,11 @@ struct ObjectFeatures {
   std::vector<double> weights;  // 1; a synset: its depth relative to the object's deepest, times its sense's weight
 };
 
+/// Which noun senses of a name's head count: bit i for sense i (WordNet's order), the last bit
+/// for every sense past 63.
+using SenseMask = uint64_t;
+constexpr SenseMask kAllSenses = ~SenseMask(0);
+
 /// How a family's features speak for a location: the best single feature (taxonomies and
 /// attributes), or the mean of every shared feature (a bag of words).
 enum class Vote { kBest, kMean };
@@ -60,8 +67,12 @@ enum class Vote { kBest, kMean };
 class FeatureSpace {
  public:
   FeatureSpace(std::shared_ptr<Lexicon> lexicon, ModifierVocabulary vocabulary);
-  /// The features of an object (cached; the reference stays valid while the space lives).
-  const ObjectFeatures& Of(const std::string& name, const std::map<std::string, std::string>& tags);
+  /// The features of an object with the head's `senses` (cached; the reference stays valid while
+  /// the space lives). Identity does not depend on the senses.
+  const ObjectFeatures& Of(const std::string& name, const std::map<std::string, std::string>& tags, SenseMask senses = kAllSenses);
+  /// The domain (WordNet lexicographer file) of each noun sense of the name's head; empty when
+  /// WordNet lacks it.
+  const std::vector<int>& SenseDomains(const std::string& name);
   /// The family's id (interned on first use; a tag key is a family of its own).
   uint32_t Family(const std::string& name);
   size_t families() const { return family_names_.size(); }
@@ -83,6 +94,8 @@ class FeatureSpace {
   static Feature Pack(uint32_t family, uint32_t value) { return (uint64_t(family) << 32) | value; }
   std::string ModifierFamily(const std::string& word, std::string& value);
   std::string BaseForm(const std::string& word);  // a word's noun lemma ("pens" -> "pen"), else the word
+  const std::vector<int>& DomainsOf(const LexicalEntry& entry);
+  std::unordered_map<const LexicalEntry*, std::vector<int>> domains_;
   std::shared_ptr<Lexicon> lexicon_;
   ModifierVocabulary vocabulary_;
   std::unordered_map<std::string, uint32_t> family_ids_, value_ids_;
@@ -102,6 +115,19 @@ struct EvidenceObject {
   const ObjectFeatures* features = nullptr;
 };
 
+/// The domains of a scene: per WordNet lexicographer file (noun.artifact, noun.food, ...; WordNet
+/// 3.0 has 45), how many of its objects have a sense there (an object's distinct domains share
+/// one vote).
+constexpr size_t kDomains = 64;
+using DomainCounts = std::array<double, kDomains>;
+/// Adds (sign +1) or removes (-1) one object's vote.
+void CountDomains(const std::vector<int>& sense_domains, double sign, DomainCounts& counts);
+/// The senses of a head that fit the scene: those whose domain has at least half the share of the
+/// best-fitting sense's domain in `scene`; every sense when none fits at all. (A "box" on a desk
+/// is the container, not the shrub; a "mouse" beside a keyboard is the device.) With
+/// `scene_has_own_vote`, the object's own vote is left out of `scene` first.
+SenseMask FittingSenses(const std::vector<int>& sense_domains, const DomainCounts& scene, bool scene_has_own_vote = false);
+
 /// Step 1: what the config may see, as objects at locations.
 struct Evidence {
   std::vector<EvidenceObject> objects;
@@ -109,6 +135,7 @@ struct Evidence {
   size_t evidence_locations = 0;
   std::vector<double> prior;           // per location: (objects there + 1) / (objects + locations)
   std::vector<int> objects_at;         // per location
+  DomainCounts domains;                // of the evidence objects (each object's senses are those that fit the others)
 };
 /// The evidence of a visible query: the history's objects (when `history` is given: S3) at their
 /// most frequent location, then the desk's objects that the history does not know, where they are.

@@ -12,6 +12,15 @@
 
 namespace hitf::reasoning::internal {
 
+/// One noun sense of a name's head, in WordNet's order (most frequent first).
+struct LexicalSense {
+  uint32_t synset = 0;
+  int domain = 0;                          // its lexicographer file (noun.artifact, noun.food, noun.plant, ...)
+  std::vector<uint32_t> closure;           // the sense and every hypernym above it (sorted)
+  std::vector<std::string> gloss_words;    // content words of its gloss, base forms (sorted, unique)
+  std::vector<std::string> parent_gloss_words;  // those of its direct hypernyms' glosses
+};
+
 /// What WordNet says about an object name.
 struct LexicalEntry {
   std::vector<std::string> words;      // the name, lowercased, split on spaces, '_' and '-'
@@ -20,6 +29,7 @@ struct LexicalEntry {
   std::vector<uint32_t> synsets;       // hypernym closure of every noun sense, senses included (sorted)
   std::vector<std::string> gloss_words;  // content words of the senses' glosses, base forms (sorted, unique)
   std::vector<std::string> parent_gloss_words;  // those of the senses' direct hypernyms, less those above
+  std::vector<LexicalSense> senses;    // the same per sense (the name's own words left out of the glosses)
 };
 
 /// The WordNet noun database, opened once per process. Lookups are cached per instance and are
@@ -51,6 +61,7 @@ class Lexicon {
   std::unordered_map<uint32_t, std::vector<uint32_t>> closures_;
   std::unordered_map<uint32_t, std::string> glosses_;
   std::unordered_map<uint32_t, std::vector<uint32_t>> parents_;  // direct hypernyms
+  std::unordered_map<uint32_t, int> domains_;                    // lexicographer file numbers
   std::unordered_map<std::string, std::string> base_forms_;  // gloss word -> base form
   std::unordered_map<uint32_t, std::string> synset_names_;
 };
