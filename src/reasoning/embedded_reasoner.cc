@@ -119,7 +119,12 @@ Evidence GatherEvidence(const PlacementQuery& visible, const std::vector<ObjectV
 FeatureCounts CountFeatures(const Evidence& evidence) {
   FeatureCounts c;
   c.locations = evidence.locations.size();
-  c.slot_of.reserve(evidence.objects.size() * 32);
+  size_t features = 0;
+  for (const auto& o : evidence.objects) features += o.features->features.size();
+  c.slot_of.reserve(features);
+  c.total.reserve(features);
+  c.at.reserve(features * c.locations);
+  c.slots.reserve(evidence.objects.size());
   for (const auto& o : evidence.objects) {
     auto& slots = c.slots.emplace_back();
     slots.reserve(o.features->features.size());

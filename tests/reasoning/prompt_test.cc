@@ -79,3 +79,45 @@ TEST(Prompt, ValuesAreNotExpandedAndTemplatesAreChecked) {
 
 }  // namespace
 }  // namespace hitf::reasoning
+
+namespace hitf::reasoning {
+namespace {
+
+// the one history summary: per object (by name and the tags kept), its usual place and counts;
+// the prompt's text is made from it, so a query and its JSON form (what `hitf place` reads) give
+// the same prompt
+TEST(HistorySummary, OneSummaryPerObjectMakesThePromptText) {
+  PlacementQuery q;
+  q.history = {{"mug", {{"color", "red"}}, "A"}, {"mug", {{"color", "red"}}, "C"}, {"mug", {{"color", "red"}}, "A"},
+               {"mug", {{"color", "blue"}}, "E"}, {"pen", {{"color", "red"}, {"category", "writing"}}, "B"},
+               {"mug", {{"color", "red"}}, "C"}};
+  const auto all = SummarizeHistory(q.history);
+  ASSERT_EQ(all.size(), 3u);  // the red mug, the blue mug, the pen
+  EXPECT_EQ(all[0].object.name, "mug");
+  EXPECT_EQ(all[0].sightings, 4);
+  EXPECT_EQ(all[0].modal_count, 2);
+  EXPECT_EQ(all[0].object.location, "C") << "a tie goes to the location seen latest";
+  EXPECT_EQ(all[0].last_index, 5u);
+  EXPECT_EQ(all[1].object.location, "E");
+  EXPECT_EQ(all[2].object.tags.count("category"), 1u);
+  // with a tag filter, the filtered keys neither split objects nor appear
+  const auto visible = SummarizeHistory(q.history, IsVisibleTag);
+  ASSERT_EQ(visible.size(), 3u);
+  EXPECT_EQ(visible[2].object.tags.count("category"), 0u);
+
+  const std::string text = HistorySummaryText(q.history);
+  EXPECT_EQ(text.find("- mug (color=red): usually at C (2 of 4 times)"), 0u) << text;  // latest first
+  EXPECT_NE(text.find("- mug (color=blue): usually at E (1 of 1 times)"), std::string::npos) << text;
+  EXPECT_EQ(HistorySummaryText(q.history, {1, 2000}).find("(2 more objects omitted)"), text.find('\n') + 1);
+
+  q.current_objects = {{"mug", {{"color", "red"}}, "C"}};
+  q.new_object = {"cup", {{"color", "red"}}, ""};
+  const PromptTemplate t = PromptTemplate::LoadDefault();
+  const PlacementQuery visible_query = VisibleQuery(q, AblationConfig::kS3);
+  const PlacementQuery from_json = VisibleQuery(PlacementQueryFromJson(PlacementQueryToJson(q), "q.json"), AblationConfig::kS3);
+  EXPECT_EQ(BuildPrompt(t, visible_query, AblationConfig::kS3), BuildPrompt(t, from_json, AblationConfig::kS3));
+  EXPECT_NE(BuildPrompt(t, visible_query, AblationConfig::kS3).find("usually at C (2 of 4 times)"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hitf::reasoning
