@@ -52,7 +52,7 @@ int PlaceCommand(int argc, char** argv, int first) {
       {"llm-cache", "FILE", "response cache file (openai backend)", ""},
       {"llm-cache-mode", "MODE", "off | read | readwrite", ""},
       {"replay", "FILE", "recorded answers (replay backend)", ""},
-      {"prompt-template", "FILE", "prompt template instead of assets/prompts/placement.txt", ""},
+      {"prompt-template", "FILE", "prompt template instead of the paper's assets/prompts/placement.txt (assets/prompts/placement_strict.txt is a stricter one)", ""},
       {"no-fallback", "", "report a failed LLM or replay answer instead of letting the embedded reasoner decide", ""},
       {"record", "FILE", "append each decision's prompt and answer as a replay line", ""},
   };
