@@ -33,7 +33,7 @@ hitf_test(hitf_memory_tests memory/exchange_cache_test.cc memory/store_test.cc m
 target_link_libraries(hitf_memory_tests PRIVATE hitf_memory SQLite::SQLite3 Threads::Threads)
 
 hitf_test(hitf_reasoning_tests reasoning/answer_parser_test.cc reasoning/prompt_test.cc reasoning/openai_client_test.cc
-  reasoning/placement_benchmark_test.cc reasoning/reasoner_test.cc reasoning/visibility_test.cc
+  reasoning/reasoner_test.cc reasoning/visibility_test.cc
   reasoning/embedded_steps_test.cc)
 find_library(CPP_HTTPLIB_LIBRARY cpp-httplib REQUIRED)  # Debian builds cpp-httplib as a library
 target_link_libraries(hitf_reasoning_tests PRIVATE hitf_reasoning ${CPP_HTTPLIB_LIBRARY} Threads::Threads)
@@ -46,7 +46,7 @@ add_dependencies(hitf_app_tests hitf)
 hitf_test(hitf_pipeline_tests pipeline/pipeline_test.cc)
 target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory)
 
-hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc)
+hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/text_benchmark_test.cc)
 target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim)
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_harness_tests hitf)

@@ -1,5 +1,6 @@
 # hitf_app: the command line (library, so tests can call RunCli) and the `hitf` binary.
-add_library(hitf_app cli.cc args.cc world_commands.cc db_command.cc place_command.cc ablation_command.cc)
+add_library(hitf_app cli.cc args.cc world_commands.cc db_command.cc place_command.cc ablation_command.cc
+  textbench_command.cc reasoner_args.cc)
 target_include_directories(hitf_app PUBLIC ${HITF_SOURCE_ROOT}/src)
 target_link_libraries(hitf_app PUBLIC hitf_common PRIVATE hitf_sim hitf_memory hitf_reasoning hitf_harness)
 

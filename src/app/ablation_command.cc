@@ -4,13 +4,14 @@
 #include <iostream>
 
 #include "app/internal/args.h"
+#include "app/internal/reasoner_args.h"
 #include "app/internal/commands.h"
 #include "harness/harness.h"
 
 namespace hitf::app {
 
 int AblationCommand(int argc, char** argv, int first) {
-  const std::vector<OptionSpec> specs = {
+  std::vector<OptionSpec> specs = {
       {"protocol", "NAME", "paper (the paper's Table 3: the user's own desk, new objects one at a time), tidy (the scripted "
                            "multi-user episodes of --episodes) or sessions (ten sessions per user with corrections: a learning curve)", "paper"},
       {"sessions", "N", "sessions protocol: sessions per user", "10"},
@@ -22,12 +23,6 @@ int AblationCommand(int argc, char** argv, int first) {
       {"episodes", "DIR|FILE", "tidy protocol: episode scripts (default: the shipped scenes/episodes)", ""},
       {"seeds", "N", "seeds per episode (0..N-1)", "1"},
       {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
-      {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()) + " (default: embedded, or the reasoner config's)", ""},
-      {"reasoner-config", "FILE", "reasoner options as JSON (llm, llm_cache, cache_mode, replay_file, ...)", ""},
-      {"llm-url", "URL", "OpenAI-compatible base URL (openai backend)", ""},
-      {"llm-model", "NAME", "model name (openai backend)", ""},
-      {"llm-cache", "FILE", "response cache file (openai backend)", ""},
-      {"replay", "FILE", "recorded answers (replay backend)", ""},
       {"perception", "NAME", "perception backend", "oracle"},
       {"identity", "NAME", "identity backend", "oracle"},
       {"executor", "NAME", "executor backend", "kinematic"},
@@ -35,6 +30,7 @@ int AblationCommand(int argc, char** argv, int first) {
       {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; sessions: 2 sessions; tidy: the first 3 episodes", ""},
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
   };
+  for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
   Args args(specs, argc, argv, first);
   if (args.help()) {
     std::cout << HelpText("hitf ablation [--protocol paper|tidy|sessions] [--configs S1,S2,S3] [--users DIR|FILE] [--seeds N] [OPTIONS]",
@@ -66,12 +62,7 @@ int AblationCommand(int argc, char** argv, int first) {
   o.seeds = int(args.Integer("seeds"));
   if (o.seeds < 1 || o.seeds > 1000) throw UsageError("--seeds must lie in 1..1000");
   if (auto v = args.Get("lighting")) o.lighting = SplitCommas(*v);
-  if (auto file = args.Get("reasoner-config")) o.reasoner = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file), *file);
-  if (auto v = args.Get("backend")) o.reasoner.backend = *v;
-  if (auto v = args.Get("llm-url")) o.reasoner.llm.base_url = *v;
-  if (auto v = args.Get("llm-model")) o.reasoner.llm.model = *v;
-  if (auto v = args.Get("llm-cache")) o.reasoner.llm_cache = *v;
-  if (auto v = args.Get("replay")) o.reasoner.replay_file = *v;
+  o.reasoner = ReasonerOptionsFromArgs(args);
   o.perception = args.Require("perception");
   o.identity = args.Require("identity");
   o.executor = args.Require("executor");

@@ -24,6 +24,7 @@ constexpr Subcommand kSubcommands[] = {
     {"db", "inspect and manage the per-user store (users, history, freq, forget, export)", DbCommand},
     {"place", "decide where a new object goes (JSON queries in, JSON answers out)", PlaceCommand},
     {"ablation", "run the S1/S2/S3 ablation over the scripted episodes (the main job)", AblationCommand},
+    {"textbench", "score a reasoner on the text benchmark (per split and kind, beside majority and random)", TextBenchCommand},
 };
 
 void PrintHelp() {

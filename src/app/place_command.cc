@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "app/internal/args.h"
+#include "app/internal/reasoner_args.h"
 #include "app/internal/commands.h"
 #include "reasoning/reasoning.h"
 
@@ -41,21 +42,13 @@ nlohmann::json Answer(PlaceSession& s, const nlohmann::json& json, const std::st
 }  // namespace
 
 int PlaceCommand(int argc, char** argv, int first) {
-  const std::vector<OptionSpec> specs = {
+  std::vector<OptionSpec> specs = {
       {"in", "FILE", "read queries from FILE instead of standard input", ""},
       {"jsonl", "", "one query per line; a bad line gives an error object and the rest go on", ""},
-      {"backend", "NAME", "reasoner backend: " + JoinNames(reasoning::ReasonerBackendNames()), ""},
       {"config", "S1|S2|S3", "what the reasoner may see: S1 names and locations, S2 + tags, S3 + history", "S3"},
-      {"reasoner-config", "FILE", "reasoner options as JSON (backend, llm, llm_cache, cache_mode, replay_file, ...)", ""},
-      {"llm-url", "URL", "OpenAI-compatible base URL (openai backend)", ""},
-      {"llm-model", "NAME", "model name (openai backend)", ""},
-      {"llm-cache", "FILE", "response cache file (openai backend)", ""},
-      {"llm-cache-mode", "MODE", "off | read | readwrite", ""},
-      {"replay", "FILE", "recorded answers (replay backend)", ""},
-      {"prompt-template", "FILE", "prompt template instead of the paper's assets/prompts/placement.txt (assets/prompts/placement_strict.txt is a stricter one)", ""},
-      {"no-fallback", "", "report a failed LLM or replay answer instead of letting the embedded reasoner decide", ""},
       {"record", "FILE", "append each decision's prompt and answer as a replay line", ""},
   };
+  for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
   Args args(specs, argc, argv, first);
   if (args.help()) {
     std::cout << HelpText("hitf place [--in FILE] [--jsonl] [--backend NAME] [--config S1|S2|S3] [OPTIONS]",
@@ -72,16 +65,7 @@ int PlaceCommand(int argc, char** argv, int first) {
   }
   if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
 
-  reasoning::ReasonerOptions options;
-  if (auto file = args.Get("reasoner-config")) options = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file), *file);
-  if (auto v = args.Get("backend")) options.backend = *v;
-  if (auto v = args.Get("llm-url")) options.llm.base_url = *v;
-  if (auto v = args.Get("llm-model")) options.llm.model = *v;
-  if (auto v = args.Get("llm-cache")) options.llm_cache = *v;
-  if (auto v = args.Get("llm-cache-mode")) options.cache_mode = memory::ParseCacheMode(*v);
-  if (auto v = args.Get("replay")) options.replay_file = *v;
-  if (auto v = args.Get("prompt-template")) options.prompt_template = *v;
-  if (args.Flag("no-fallback")) options.fallback_to_embedded = false;
+  const reasoning::ReasonerOptions options = ReasonerOptionsFromArgs(args);
 
   PlaceSession session;
   session.config = reasoning::ParseAblationConfig(args.Require("config"));

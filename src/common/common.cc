@@ -31,6 +31,24 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
   }
 }
 
+void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
+                     const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open " + std::string(what));
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = path.string() + ":" + std::to_string(number);
+    nlohmann::json value;
+    try {
+      value = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw InputError(where, "", std::string("malformed JSON: ") + e.what());
+    }
+    on_line(value, where);
+  }
+}
+
 JsonReader::JsonReader(const nlohmann::json& value, std::string file, std::string where)
     : value_(value), file_(std::move(file)), where_(std::move(where)) {}
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
@@ -30,6 +31,12 @@ class InputError : public std::runtime_error {
 /// Reads and parses a JSON file. Throws InputError naming the file (and the line for syntax
 /// errors) when it is missing, unreadable or malformed.
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+
+/// Reads a JSONL file, calling `on_line(value, where)` for each non-blank line in order, with
+/// `where` = "path:line". Throws InputError naming the file when it cannot be opened (as `what`)
+/// and the file and line when a line is malformed JSON; `on_line`'s own InputErrors pass through.
+void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
+                     const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line);
 
 /// A JSON object being read strictly: every accessor names `file` and the dotted field path in
 /// its InputError, and `RejectUnknownKeys` refuses keys the reader does not know.

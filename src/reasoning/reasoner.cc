@@ -224,24 +224,13 @@ nlohmann::json ReasonerOptions::ToJson() const {
 }
 
 std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "", "cannot open replay file");
   std::vector<RecordedAnswer> answers;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::string where = path.string() + ":" + std::to_string(number);
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(where, "", std::string("malformed JSON: ") + e.what());
-    }
+  ForEachJsonLine(path, "replay file", [&](const nlohmann::json& j, const std::string& where) {
     JsonReader r(j, where);
     if (!j.is_object()) r.Fail("", "each line must be an object {\"prompt\": ..., \"answer\": ...}");
     r.RejectUnknownKeys({"prompt", "answer"});
     answers.push_back({r.String("prompt"), r.String("answer")});
-  }
+  });
   return answers;
 }
 

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "harness/harness.h"
+#include "tests/harness/run_command.h"
 
 namespace hitf::harness {
 namespace {
@@ -208,14 +209,6 @@ TEST(Episode, TheSameSeedGivesTheSameDecisionsAndRatings) {
   auto reasoner = reasoning::MakeReasoner({});
   const auto c = RunEpisode(episode, users, o, *reasoner, library);
   EXPECT_NE(c.events, a.events);
-}
-
-int RunCommand(const std::string& cmd, std::string& output) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) output.append(buf.data(), n);
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 // a users folder with one dev and one test user (copies of shipped ones)

@@ -9,5 +9,6 @@ int ScenesCommand(int argc, char** argv, int first);
 int DbCommand(int argc, char** argv, int first);
 int PlaceCommand(int argc, char** argv, int first);
 int AblationCommand(int argc, char** argv, int first);
+int TextBenchCommand(int argc, char** argv, int first);
 
 }  // namespace hitf::app
