@@ -33,10 +33,15 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
 
 void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
                      const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path.string(), "", "cannot read " + std::string(what) + ": not a regular file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), "", "cannot open " + std::string(what));
   std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
+  int number = 1;
+  for (; std::getline(in, line); ++number) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::string where = path.string() + ":" + std::to_string(number);
     nlohmann::json value;
@@ -47,6 +52,7 @@ void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
     }
     on_line(value, where);
   }
+  if (in.bad()) throw InputError(path.string() + ":" + std::to_string(number), "", "read error in " + std::string(what));
 }
 
 JsonReader::JsonReader(const nlohmann::json& value, std::string file, std::string where)

@@ -82,17 +82,28 @@ nlohmann::json PairedGap(const Rows& from, const Rows& to) {
     return r->episode + "|" + std::to_string(r->seed) + "|" + r->lighting + "|" + std::to_string(r->session) + "|" +
            std::to_string(r->step) + "|" + r->object;
   };
-  std::map<std::string, int> before;
-  for (const auto* r : from) before[key(r)] = r->likert;
-  std::vector<double> d;
+  // a key seen twice on either side cannot be paired and is left out
+  std::map<std::string, std::pair<int, int>> before, after;  // key -> (likert, times seen)
+  for (const auto* r : from) {
+    auto& b = before[key(r)];
+    b = {r->likert, b.second + 1};
+  }
   for (const auto* r : to) {
-    if (auto it = before.find(key(r)); it != before.end()) d.push_back(100.0 * (r->likert - it->second) / 5);
+    auto& a = after[key(r)];
+    a = {r->likert, a.second + 1};
+  }
+  std::vector<double> d;
+  for (const auto& [k, a] : after) {
+    if (auto it = before.find(k); it != before.end() && it->second.second == 1 && a.second == 1) {
+      d.push_back(100.0 * (a.first - it->second.first) / 5);
+    }
   }
   if (d.empty()) return {{"n", 0}};
   const double n = double(d.size());
   double mean = 0, var = 0;
   for (double x : d) mean += x / n;
-  for (double x : d) var += (x - mean) * (x - mean) / std::max(n - 1, 1.0);
+  if (d.size() < 2) return {{"n", d.size()}, {"gap_pct", mean}, {"ci95_pct", nullptr}, {"beyond_ci", false}};
+  for (double x : d) var += (x - mean) * (x - mean) / (n - 1);
   const double half = 1.96 * std::sqrt(var / n);
   return {{"n", d.size()}, {"gap_pct", mean}, {"ci95_pct", half}, {"beyond_ci", mean - half > 0 || mean + half < 0}};
 }
@@ -473,8 +484,9 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
           "| gap | all users | dev | test |\n|---|---|---|---|\n";
     auto gap = [](const nlohmann::json& g) -> std::string {
       if (!g.is_object() || g.value("n", 0) == 0) return "–";
-      return (g["gap_pct"].get<double>() >= 0 ? "+" : "") + Fixed(g["gap_pct"].get<double>(), 1) + " ± " +
-             Fixed(g["ci95_pct"].get<double>(), 1) + (g["beyond_ci"].get<bool>() ? " (beyond the CI)" : " (within the CI)") +
+      const std::string ci = g["ci95_pct"].is_number() ? " ± " + Fixed(g["ci95_pct"].get<double>(), 1) : " (no CI: one point)";
+      return (g["gap_pct"].get<double>() >= 0 ? "+" : "") + Fixed(g["gap_pct"].get<double>(), 1) + ci +
+             (g["beyond_ci"].get<bool>() ? " (beyond the CI)" : g["ci95_pct"].is_number() ? " (within the CI)" : "") +
              " (n=" + std::to_string(g["n"].get<int>()) + ")";
     };
     for (const auto& [name, g] : summary["gaps"].items()) {

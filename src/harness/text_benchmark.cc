@@ -1,4 +1,5 @@
 // The text benchmark: read the queries, ask a reasoner, score it beside majority and random.
+#include <algorithm>
 #include <iomanip>
 #include <set>
 #include <sstream>
@@ -9,23 +10,38 @@ namespace hitf::harness {
 
 std::vector<TextBenchmarkCase> ReadTextBenchmark(const std::filesystem::path& path) {
   std::vector<TextBenchmarkCase> cases;
+  std::set<std::string> ids;
   ForEachJsonLine(path, "the text benchmark", [&](const nlohmann::json& j, const std::string& where) {
     JsonReader r(j, where);
     if (!j.is_object()) r.Fail("", "each line must be an object {id, split, grouping, name_kind, expected, query}");
     r.RejectUnknownKeys({"id", "split", "grouping", "room", "rule", "name_kind", "expected", "query"});
     TextBenchmarkCase c;
     c.id = r.String("id");
+    const size_t dot = c.id.find('.');
+    if (dot == 0 || dot == std::string::npos || dot + 1 == c.id.size()) r.Fail("id", "must be <scenario>.<n>, e.g. \"a001.2\"");
+    if (!ids.insert(c.id).second) r.Fail("id", "'" + c.id + "' appears twice");
     c.split = r.String("split");
     if (c.split != "dev" && c.split != "test") r.Fail("split", "must be dev or test");
     c.grouping = r.String("grouping");
+    if (c.grouping.empty()) r.Fail("grouping", "must not be empty");
     c.name_kind = r.String("name_kind", "common");
+    if (c.name_kind != "common" && c.name_kind != "multiword" && c.name_kind != "unfamiliar") {
+      r.Fail("name_kind", "must be common, multiword or unfamiliar");
+    }
+    r.String("room", "");
+    r.String("rule", "");
     c.expected = r.String("expected");
-    c.query = reasoning::PlacementQueryFromJson(r.Child("query").value(), where);
+    if (!r.Has("query")) r.Fail("query", "missing (the hitf place query)");
+    c.query = reasoning::PlacementQueryFromJson(r.Child("query").value(), where, "query");
     bool seen = false;
     for (const auto* list : {&c.query.history, &c.query.current_objects}) {
       for (const auto& o : *list) seen = seen || o.location == c.expected;
     }
-    if (!seen) r.Fail("expected", "'" + c.expected + "' is not where any object of the query is");
+    if (c.expected.empty() || !seen) r.Fail("expected", "'" + c.expected + "' is not where any object of the query is");
+    if (!c.query.candidates.empty() &&
+        std::find(c.query.candidates.begin(), c.query.candidates.end(), c.expected) == c.query.candidates.end()) {
+      r.Fail("expected", "'" + c.expected + "' is not one of the query's candidates");
+    }
     cases.push_back(std::move(c));
   });
   if (cases.empty()) throw InputError(path.string(), "", "the text benchmark holds no query");
@@ -41,12 +57,19 @@ TextBenchmarkScore ScoreTextBenchmark(const std::vector<TextBenchmarkCase>& case
     scenarios[c.split].insert(c.id.substr(0, c.id.find('.')));
     const auto d = reasoner.Decide(c.query, config);
     const bool right = d.ok() && d.location == c.expected;
-    std::set<std::string> locations;
-    for (const auto* list : {&c.query.history, &c.query.current_objects}) {
-      for (const auto& o : *list) locations.insert(o.location);
+    // random: uniform over where the config lets it choose (the candidates, else the located
+    // objects it may see: the desk, and in S3 the history)
+    std::set<std::string> locations(c.query.candidates.begin(), c.query.candidates.end());
+    if (locations.empty()) {
+      for (const auto& o : c.query.current_objects) {
+        if (!o.location.empty()) locations.insert(o.location);
+      }
+      if (config == reasoning::AblationConfig::kS3) {
+        for (const auto& o : c.query.history) locations.insert(o.location);
+      }
     }
     const double by_majority = majority->Decide(c.query, config).location == c.expected;
-    const double by_random = 1.0 / double(locations.size());
+    const double by_random = locations.count(c.expected) ? 1.0 / double(locations.size()) : 0.0;
     for (const std::string& row : {std::string("all"), c.grouping, "name: " + c.name_kind}) {
       auto& t = s.rows[c.split][row];
       ++t.n;

@@ -137,7 +137,7 @@ std::string FeatureSpace::ModifierFamily(const std::string& word, std::string& v
 }
 
 const std::vector<int>& FeatureSpace::SenseDomains(const std::string& name) {
-  return DomainsOf(lexicon_->Lookup(WithoutInstanceNumber(name)));
+  return DomainsOf(lexicon_->Lookup(WithoutInstanceNumber(Normalized(name))));
 }
 
 const std::vector<int>& FeatureSpace::DomainsOf(const LexicalEntry& entry) {
@@ -171,7 +171,8 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
     tag_families.insert(family);
   }
   // semantic and gloss evidence from the head noun
-  const std::string lexical_name = WithoutInstanceNumber(name);
+  // (read from the normalized name, the cache key's: "cup_2" and "cup 2" are one cup)
+  const std::string lexical_name = WithoutInstanceNumber(Normalized(name));
   const LexicalEntry& entry = lexicon_->Lookup(lexical_name);
   const uint32_t semantic = Family("semantic"), gloss = Family("gloss");
   // a shared synset says as much as it is specific (like Wu-Palmer): "writing implement" more

@@ -16,7 +16,7 @@ namespace {
 // not drop; see README, "Embedded reasoner")
 constexpr double kM = 0.5;              // m-estimate weight
 constexpr double kPriorWeight = 1.0;    // pseudo-count of the prior accuracy in a reliability
-constexpr double kFloor = 0.2;          // a family keeps this share of its prior, above chance, however it fares
+constexpr double kFloor = 0.2;          // a family keeps this share of its prior however it fares (with two or more locations)
 constexpr double kIdentityReliability = 1.0;
 constexpr double kSpecific = 0.5;       // a feature at least this heavy counts against a family even for a lone object
 constexpr double kTie = 1e-12;
@@ -282,11 +282,17 @@ Choice ChooseLocation(const LocationScores& scores, const Evidence& evidence, co
   if (candidates.empty()) {
     for (size_t l = 0; l < evidence.locations.size(); ++l) allowed.push_back(l);
   } else {
+    // (GatherEvidence adds every candidate to the locations; one it lacks cannot be chosen)
     for (const auto& name : candidates) {
-      allowed.push_back(size_t(std::find(evidence.locations.begin(), evidence.locations.end(), name) - evidence.locations.begin()));
+      const size_t l = size_t(std::find(evidence.locations.begin(), evidence.locations.end(), name) - evidence.locations.begin());
+      if (l < evidence.locations.size()) allowed.push_back(l);
     }
   }
   bool any_evidence = false;
+  if (allowed.empty()) {
+    c.error = "none of the candidate locations is known to the evidence";
+    return c;
+  }
   for (size_t l : allowed) any_evidence = any_evidence || evidence.objects_at[l] > 0;
   if (!any_evidence) {
     c.error = "no evidence places anything at any of the candidate locations";
@@ -317,8 +323,9 @@ std::string ChooseNeighbour(const ObjectFeatures& query, size_t location, Featur
   auto similarity = [&](const ObjectFeatures& a) {
     double s = 0;
     for (Feature f : query.features) {
-      if (std::binary_search(a.features.begin(), a.features.end(), f)) {
-        s += reliability.reliability[space.FamilyOf(f)] * (1.0 + (f == carrier));
+      const uint32_t family = space.FamilyOf(f);
+      if (family < reliability.reliability.size() && std::binary_search(a.features.begin(), a.features.end(), f)) {
+        s += reliability.reliability[family] * (1.0 + (f == carrier));
       }
     }
     return s;
@@ -432,9 +439,9 @@ class EmbeddedReasoner : public Reasoner {
     if (!query.current_objects.empty()) {
       anchors = query.current_objects;
     } else if (see_history) {
-      PlacementQuery history_only;
-      history_only.history = raw_query.history;
-      anchors = Anchors(history_only);
+      // the history's objects at their usual place, with only the tags S3 may see (as Anchors()
+      // gives them for a visible query, without copying the history first)
+      for (auto& h : SummarizeHistory(raw_query.history, IsVisibleTag)) anchors.push_back(std::move(h.object));
     }
     const uint32_t deciding = DecidingFamily(scores, reliability, chosen);
     d.next_to = ChooseNeighbour(object, chosen, scores.carrier[deciding][chosen], anchors, evidence, reliability, space_);

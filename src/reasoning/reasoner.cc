@@ -46,8 +46,8 @@ std::vector<ObjectView> ObjectList(const JsonReader& r, const char* key, const c
 
 }  // namespace
 
-PlacementQuery PlacementQueryFromJson(const nlohmann::json& json, const std::string& file) {
-  JsonReader r(json, file);
+PlacementQuery PlacementQueryFromJson(const nlohmann::json& json, const std::string& file, const std::string& where) {
+  JsonReader r(json, file, where);
   if (!json.is_object()) r.Fail("", "a query must be a JSON object");
   r.RejectUnknownKeys({"id", "user_id", "history", "history_summary", "current_objects", "candidates", "query"});
   PlacementQuery q;

@@ -43,9 +43,9 @@ class PromptTemplate {
   static PromptTemplate Load(const std::filesystem::path& path);
   /// The shipped template, assets/prompts/placement.txt: the paper's Appendix-B prompt word for word.
   static PromptTemplate LoadDefault();
-  /// The shipped alternative, assets/prompts/placement_strict.txt: the paper's prompt with one more
-  /// line requiring <OBJECT_NAME> to be a desk item spelled as listed (fewer unparseable answers
-  /// from small models).
+  /// The shipped alternative, assets/prompts/placement_strict.txt: the paper's prompt with an
+  /// instruction that <OBJECT_NAME> be a desk item spelled as listed and tighter wording of the
+  /// Analysis and Rationale lines (fewer unparseable answers from small models).
   static PromptTemplate LoadStrict();
   /// The prompt for a new object. The history summary is used only in S3 and tags only from S2
   /// on; what a config may not see is left out, not merely hidden.
@@ -200,8 +200,9 @@ bool IsVisibleTag(std::string_view key);
 PlacementQuery VisibleQuery(const PlacementQuery& query, AblationConfig config);
 
 /// Reads a query from JSON (the `hitf place` format; see README). Unknown keys, missing or
-/// mistyped fields are InputErrors naming `file` (e.g. "queries.jsonl:3") and the field.
-PlacementQuery PlacementQueryFromJson(const nlohmann::json& json, const std::string& file);
+/// mistyped fields are InputErrors naming `file` (e.g. "queries.jsonl:3") and the field (under
+/// `where`, the query's own path in a larger document, e.g. "query").
+PlacementQuery PlacementQueryFromJson(const nlohmann::json& json, const std::string& file, const std::string& where = "");
 nlohmann::json PlacementQueryToJson(const PlacementQuery& query);
 
 /// The objects a recommendation may name ("place next to X"): the desk's objects, or when the

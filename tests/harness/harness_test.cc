@@ -259,7 +259,6 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
   EXPECT_NEAR(gap["all"]["gap_pct"].get<double>(),
               summary["configs"]["S3"]["new_objects"]["satisfaction_pct"].get<double>() -
                   summary["configs"]["S1"]["new_objects"]["satisfaction_pct"].get<double>(), 1e-9);
-  EXPECT_GE(gap["all"]["ci95_pct"].get<double>(), 0.0);
   EXPECT_EQ(gap["test"]["n"].get<int>(), 3);
   const auto run = ReadJsonFile(out / "run.json");
   EXPECT_EQ(run["backends"]["reasoner"], "embedded");

@@ -51,13 +51,18 @@ TEST(TextBenchmark, BadFilesNameTheLineAndField) {
   struct Bad {
     std::string line, expect;
   };
-  nlohmann::json wrong_split = nlohmann::json::parse(good), nowhere = wrong_split, extra = wrong_split;
+  nlohmann::json wrong_split = nlohmann::json::parse(good), nowhere = wrong_split, extra = wrong_split, kind = wrong_split,
+                 no_name = wrong_split;
   wrong_split["split"] = "train";
   nowhere["expected"] = "the moon";
   extra["answer"] = "A";
+  kind["name_kind"] = "odd";
+  no_name["query"]["query"].erase("name");
+  for (auto* j : {&wrong_split, &nowhere, &extra, &kind, &no_name}) (*j)["id"] = "other.1";
   for (const Bad& b : {Bad{"{not json", "bench.jsonl:2: malformed JSON"}, Bad{wrong_split.dump(), "bench.jsonl:2: split: must be dev or test"},
                        Bad{nowhere.dump(), "bench.jsonl:2: expected: 'the moon' is not where any object of the query is"},
-                       Bad{extra.dump(), "answer"}}) {
+                       Bad{extra.dump(), "bench.jsonl:2: answer"}, Bad{kind.dump(), "bench.jsonl:2: name_kind: must be common"},
+                       Bad{no_name.dump(), "bench.jsonl:2: query.query.name"}, Bad{good, "bench.jsonl:2: id: '"}}) {
     std::ofstream(dir / "bench.jsonl") << good << "\n" << b.line << "\n";
     try {
       ReadTextBenchmark(dir / "bench.jsonl");
@@ -65,10 +70,12 @@ TEST(TextBenchmark, BadFilesNameTheLineAndField) {
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find(b.expect), std::string::npos) << e.what();
     }
+    std::string output;
+    EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " textbench --in " + (dir / "bench.jsonl").string(), output), 2) << output;
+    EXPECT_NE(output.find(b.expect), std::string::npos) << output;
   }
   EXPECT_THROW(ReadTextBenchmark(dir / "missing.jsonl"), InputError);
-  std::string output;
-  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " textbench --in " + (dir / "bench.jsonl").string(), output), 2) << output;
+  EXPECT_THROW(ReadTextBenchmark(dir), InputError) << "a folder is not a benchmark";
   std::filesystem::remove_all(dir);
 }
 

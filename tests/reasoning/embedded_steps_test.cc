@@ -95,7 +95,9 @@ TEST_F(EmbeddedSteps, SensesAreThoseThatFitTheScene) {
   DomainCounts one{};
   CountDomains(cat, +1, one);
   EXPECT_EQ(FittingSenses(cat, one, true), kAllSenses);
-  EXPECT_NE(FittingSenses(mouse, one), kAllSenses) << "beside a cat, a mouse is the animal";
+  const SenseMask beside_cat = FittingSenses(mouse, one);
+  EXPECT_TRUE(beside_cat & 1) << "beside a cat, a mouse is the animal";
+  EXPECT_NE(beside_cat, kAllSenses) << "and not every sense fits";
   CountDomains(cat, -1, one);
   for (double n : one) EXPECT_NEAR(n, 0, 1e-12);
   // the features follow the senses kept: the animal's hypernyms only among pets
@@ -131,10 +133,7 @@ TEST_F(EmbeddedSteps, LeavingOneOutFindsTheFamilyTheUserArrangesBy) {
   EXPECT_GT(by_color.reliability.reliability[color], by_color.reliability.reliability[semantic]);
   EXPECT_GT(by_kind.reliability.reliability[semantic], by_kind.reliability.reliability[color]);
   EXPECT_DOUBLE_EQ(by_color.reliability.credit[color], by_color.reliability.evaluated[color]) << "colour predicts every object";
-  for (double r : by_kind.reliability.reliability) {
-    EXPECT_GE(r, 0);
-    EXPECT_LE(r, 1);
-  }
+  EXPECT_LT(by_kind.reliability.credit[color], by_kind.reliability.evaluated[color]) << "colour mispredicts some kinds";
 }
 
 TEST_F(EmbeddedSteps, HeldOutSupportDoesNotCountTheObjectItself) {

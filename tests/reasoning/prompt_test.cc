@@ -37,7 +37,7 @@ TEST(Prompt, EachConfigSeesOnlyItsEvidence) {
   EXPECT_NE(s3.find("(tags: color=green"), std::string::npos);
 }
 
-TEST(Prompt, TheDefaultIsThePapersAppendixBAndTheStrictOneAddsOneLine) {
+TEST(Prompt, TheDefaultIsThePapersAppendixBAndTheStrictOneAddsAnInstruction) {
   const std::string paper = PromptTemplate::LoadDefault().text();
   EXPECT_NE(paper.find("- name: {new_object['name']}\n- tags: {new_object['tags']}"), std::string::npos);
   EXPECT_NE(paper.find("1. Analysis: <summarize the user's organization logic>"), std::string::npos);

@@ -50,7 +50,7 @@ using Feature = uint64_t;
 /// An object's features, sorted (so grouped by family), each with a weight in (0, 1].
 struct ObjectFeatures {
   std::vector<Feature> features;
-  std::vector<double> weights;  // 1; a synset: its depth relative to the object's deepest, times its sense's weight
+  std::vector<double> weights;  // 1; a synset: its depth relative to the object's deepest (x 0.3 from a modifier noun)
 };
 
 /// Which noun senses of a name's head count: bit i for sense i (WordNet's order), the last bit
@@ -67,8 +67,9 @@ enum class Vote { kBest, kMean };
 class FeatureSpace {
  public:
   FeatureSpace(std::shared_ptr<Lexicon> lexicon, ModifierVocabulary vocabulary);
-  /// The features of an object with the head's `senses` (cached; the reference stays valid while
-  /// the space lives). Identity does not depend on the senses.
+  /// The features of an object with the head's `senses`, cached per (normalized name, tags,
+  /// senses) for the space's lifetime (the reference stays valid while it lives). Identity does
+  /// not depend on the senses.
   const ObjectFeatures& Of(const std::string& name, const std::map<std::string, std::string>& tags, SenseMask senses = kAllSenses);
   /// The domain (WordNet lexicographer file) of each noun sense of the name's head; empty when
   /// WordNet lacks it.
@@ -178,7 +179,8 @@ LocationScores ScoreLocations(const ObjectFeatures& query, const Evidence& evide
                               const FamilyReliability& reliability, FeatureSpace& space);
 
 /// Step 4: the best-scoring location among the candidates (all when none are given); ties go to
-/// the larger prior, then to the earlier location. An error when no candidate holds evidence.
+/// the larger prior, then to the one first among the candidates (else in Evidence::locations).
+/// An error when no candidate holds evidence.
 struct Choice {
   std::optional<size_t> location;
   std::string error;
