@@ -116,17 +116,22 @@ Evidence GatherEvidence(const PlacementQuery& visible, const std::vector<ObjectV
   return e;
 }
 
-FeatureCounts CountFeatures(const Evidence& evidence) {
-  FeatureCounts c;
+void CountFeatures(const Evidence& evidence, FeatureCounts& c) {
+  // (refilled in place: a reasoner keeps one table across decisions, so its memory is reused)
   c.locations = evidence.locations.size();
   size_t features = 0;
   for (const auto& o : evidence.objects) features += o.features->features.size();
+  c.slot_of.clear();
   c.slot_of.reserve(features);
+  c.total.clear();
   c.total.reserve(features);
+  c.at.clear();
   c.at.reserve(features * c.locations);
-  c.slots.reserve(evidence.objects.size());
-  for (const auto& o : evidence.objects) {
-    auto& slots = c.slots.emplace_back();
+  c.slots.resize(evidence.objects.size());
+  for (size_t i = 0; i < evidence.objects.size(); ++i) {
+    const auto& o = evidence.objects[i];
+    auto& slots = c.slots[i];
+    slots.clear();
     slots.reserve(o.features->features.size());
     for (Feature f : o.features->features) {
       auto [it, inserted] = c.slot_of.emplace(f, uint32_t(c.total.size()));
@@ -139,6 +144,11 @@ FeatureCounts CountFeatures(const Evidence& evidence) {
       c.at[size_t(it->second) * c.locations + o.home] += 1;
     }
   }
+}
+
+FeatureCounts CountFeatures(const Evidence& evidence) {
+  FeatureCounts c;
+  CountFeatures(evidence, c);
   return c;
 }
 
@@ -149,7 +159,7 @@ bool FamilySupport(const ObjectFeatures& object, size_t begin, size_t end, const
   const bool semantic = space.FamilyOf(object.features[begin]) == space.Family("semantic");
   support = prior;
   carrier.assign(L, 0);
-  std::vector<double> sum(L, 0);
+  std::vector<double> sum(vote == Vote::kMean ? L : 0, 0);
   double weight_sum = 0;
   bool any = false;
   for (size_t j = begin; j < end; ++j) {
@@ -424,7 +434,8 @@ class EmbeddedReasoner : public Reasoner {
     // (the new object's features first: they may bring a family the evidence lacks)
     const ObjectFeatures& object = space_.Of(query.new_object.name, query.new_object.tags,
                                              FittingSenses(space_.SenseDomains(query.new_object.name), evidence.domains));
-    const FeatureCounts counts = CountFeatures(evidence);
+    FeatureCounts& counts = counts_;
+    CountFeatures(evidence, counts);
     const FamilyReliability reliability = EstimateReliability(evidence, counts, space_);
     const LocationScores scores = ScoreLocations(object, evidence, counts, reliability, space_);
     const Choice choice = ChooseLocation(scores, evidence, query.candidates);
@@ -439,9 +450,11 @@ class EmbeddedReasoner : public Reasoner {
     if (!query.current_objects.empty()) {
       anchors = query.current_objects;
     } else if (see_history) {
-      // the history's objects at their usual place, with only the tags S3 may see (as Anchors()
-      // gives them for a visible query, without copying the history first)
-      for (auto& h : SummarizeHistory(raw_query.history, IsVisibleTag)) anchors.push_back(std::move(h.object));
+      // the history's objects at their usual place, with only the tags S3 may see (what Anchors()
+      // gives for a visible query): the evidence already holds them
+      for (const auto& e : evidence.objects) {
+        if (e.from_history) anchors.push_back({e.name, e.tags, evidence.locations[e.home]});
+      }
     }
     const uint32_t deciding = DecidingFamily(scores, reliability, chosen);
     d.next_to = ChooseNeighbour(object, chosen, scores.carrier[deciding][chosen], anchors, evidence, reliability, space_);
@@ -455,6 +468,7 @@ class EmbeddedReasoner : public Reasoner {
 
  private:
   FeatureSpace space_;
+  FeatureCounts counts_;  // the count table, reused across decisions
 };
 
 }  // namespace

@@ -153,6 +153,8 @@ struct FeatureCounts {
   std::vector<std::vector<uint32_t>> slots;  // per evidence object: the slot of each of its features
 };
 FeatureCounts CountFeatures(const Evidence& evidence);
+/// The same into `counts`, whose memory is reused (a reasoner keeps one across decisions).
+void CountFeatures(const Evidence& evidence, FeatureCounts& counts);
 
 /// The support of every location from one family's features of an object, written to `support`;
 /// returns the feature that carries each location (0 where none is shared there). `held_out`
