@@ -34,8 +34,8 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
 void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
                      const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line) {
   std::error_code ec;
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
-    throw InputError(path.string(), "", "cannot read " + std::string(what) + ": not a regular file");
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(path.string(), "", "cannot read " + std::string(what) + ": it is a folder");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), "", "cannot open " + std::string(what));

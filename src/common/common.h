@@ -33,7 +33,7 @@ class InputError : public std::runtime_error {
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
 
 /// Reads a JSONL file, calling `on_line(value, where)` for each non-blank line in order, with
-/// `where` = "path:line". Throws InputError naming the file when it cannot be opened (as `what`)
+/// `where` = "path:line". Throws InputError naming the file when it is a folder or cannot be opened (as `what`)
 /// and the file and line when a line is malformed JSON; `on_line`'s own InputErrors pass through.
 void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
                      const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line);
