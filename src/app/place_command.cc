@@ -11,13 +11,6 @@
 namespace hitf::app {
 namespace {
 
-// the 1-based line of a byte offset, for JSON syntax errors
-int LineOf(const std::string& text, size_t byte) {
-  int line = 1;
-  for (size_t i = 0; i < text.size() && i < byte; ++i) line += text[i] == '\n';
-  return line;
-}
-
 struct PlaceSession {
   std::unique_ptr<reasoning::Reasoner> reasoner;
   reasoning::AblationConfig config;
@@ -92,11 +85,12 @@ int PlaceCommand(int argc, char** argv, int first) {
     const std::string text = buffer.str();
     nlohmann::json json;
     try {
-      json = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(source + ":" + std::to_string(LineOf(text, e.byte)), "", std::string("malformed JSON: ") + e.what());
+      json = ParseJsonText(text);
+    } catch (const JsonParseFailure& e) {
+      throw InputError(source + ":" + std::to_string(LineOfByte(text, e.byte())), "", std::string("malformed JSON: ") + e.what());
     }
-    std::cout << Answer(session, json, source).dump() << "\n";
+    // (raw bytes of bad UTF-8 in an answer are replaced, never a reason to fail)
+    std::cout << Answer(session, json, source).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     return 0;
   }
 
@@ -107,8 +101,8 @@ int PlaceCommand(int argc, char** argv, int first) {
     const std::string where = source + ":" + std::to_string(number);
     nlohmann::json answer;
     try {
-      answer = Answer(session, nlohmann::json::parse(line), where);
-    } catch (const nlohmann::json::parse_error& e) {
+      answer = Answer(session, ParseJsonText(line), where);
+    } catch (const JsonParseFailure& e) {
       answer = {{"error", where + ": malformed JSON: " + e.what()}};
       any_bad = true;
     } catch (const InputError& e) {
@@ -116,7 +110,7 @@ int PlaceCommand(int argc, char** argv, int first) {
       any_bad = true;
     }
     answer["line"] = number;
-    std::cout << answer.dump() << "\n" << std::flush;
+    std::cout << answer.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n" << std::flush;
   }
   if (any_bad) std::cerr << "hitf place: some queries were malformed (see the error objects)\n";
   return any_bad ? 2 : 0;

@@ -15,19 +15,46 @@ InputError::InputError(std::string file, std::string field, std::string reason)
       field_(std::move(field)),
       reason_(std::move(reason)) {}
 
+nlohmann::json ParseJsonText(std::string_view text, int max_depth) {
+  // the depth is checked as the parser goes (before a deep value exists to be copied or freed)
+  const nlohmann::json::parser_callback_t limit = [max_depth](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
+    if ((event == nlohmann::json::parse_event_t::object_start || event == nlohmann::json::parse_event_t::array_start) &&
+        depth >= max_depth) {
+      throw JsonParseFailure("nested deeper than " + std::to_string(max_depth) + " levels", 0);
+    }
+    return true;
+  };
+  try {
+    return nlohmann::json::parse(text.begin(), text.end(), limit);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw JsonParseFailure(e.what(), e.byte);
+  } catch (const nlohmann::json::out_of_range& e) {
+    throw JsonParseFailure("a number is out of range (" + std::string(e.what()) + ")", 0);
+  } catch (const nlohmann::json::exception& e) {
+    throw JsonParseFailure(e.what(), 0);
+  }
+}
+
+int LineOfByte(std::string_view text, size_t byte) {
+  const size_t offset = std::min<size_t>(byte, text.size());
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + long(offset), '\n'));
+}
+
 nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "", "cannot read: it is a folder");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), "", "cannot open file");
   std::stringstream buffer;
   buffer << in.rdbuf();
   const std::string text = buffer.str();
   try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // turn the byte offset into a line number a person can jump to
-    const size_t offset = std::min<size_t>(e.byte, text.size());
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + offset, '\n'));
-    throw InputError(path.string(), "", "malformed JSON at line " + std::to_string(line));
+    return ParseJsonText(text);
+  } catch (const JsonParseFailure& e) {
+    // the line a person can jump to (where the parser knows it)
+    const std::string reason = e.byte() ? "malformed JSON at line " + std::to_string(LineOfByte(text, e.byte()))
+                                        : "malformed JSON: " + std::string(e.what());
+    throw InputError(path.string(), "", reason);
   }
 }
 
@@ -46,8 +73,8 @@ void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
     const std::string where = path.string() + ":" + std::to_string(number);
     nlohmann::json value;
     try {
-      value = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& e) {
+      value = ParseJsonText(line);
+    } catch (const JsonParseFailure& e) {
       throw InputError(where, "", std::string("malformed JSON: ") + e.what());
     }
     on_line(value, where);

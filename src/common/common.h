@@ -28,8 +28,27 @@ class InputError : public std::runtime_error {
   std::string file_, field_, reason_;
 };
 
+/// How deep JSON input may nest (objects and arrays); deeper input is refused, not parsed.
+constexpr int kMaxJsonDepth = 64;
+
+/// Why a JSON text could not be parsed: the reason and the byte offset where it was found.
+class JsonParseFailure : public std::runtime_error {
+ public:
+  JsonParseFailure(const std::string& reason, size_t byte) : std::runtime_error(reason), byte_(byte) {}
+  size_t byte() const { return byte_; }
+
+ private:
+  size_t byte_;
+};
+/// Parses JSON input strictly: malformed text, a number out of the double range ("1e400") and
+/// nesting deeper than `max_depth` all throw JsonParseFailure (never a library exception, never a
+/// crash on hostile depth). Every reader of user input parses through this.
+nlohmann::json ParseJsonText(std::string_view text, int max_depth = kMaxJsonDepth);
+/// The 1-based line of byte offset `byte` in `text`.
+int LineOfByte(std::string_view text, size_t byte);
+
 /// Reads and parses a JSON file. Throws InputError naming the file (and the line for syntax
-/// errors) when it is missing, unreadable or malformed.
+/// errors) when it is missing, a folder, unreadable or malformed (ParseJsonText's rules).
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
 
 /// Reads a JSONL file, calling `on_line(value, where)` for each non-blank line in order, with

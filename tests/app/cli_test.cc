@@ -301,6 +301,32 @@ TEST(Cli, PlaceJsonlAnswersEveryLineAndReportsBadOnesByLine) {
   EXPECT_EQ(answers[3]["line"], 4);
 }
 
+TEST(Cli, PlaceJsonlSurvivesHostileLines) {
+  // a 60,000-deep "id", a number beyond double, a raw 0xff byte: each is answered by line, and
+  // the good line after them too
+  const auto dir = TempDir();
+  std::string deep = "{\"id\": " + std::string(60000, '[') + std::string(60000, ']') + ", \"query\": {\"name\": \"x\"}}";
+  std::ofstream(dir / "q.jsonl", std::ios::binary) << deep << "\n"
+                                                   << R"({"query": {"name": "x"}, "user_id": 1e400})" << "\n"
+                                                   << "{\"query\": {\"name\": \"x\xff\"}}\n"
+                                                   << kPlaceQuery << "\n";
+  const RunResult r = RunHitf("place --jsonl --in " + (dir / "q.jsonl").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output.substr(0, 2000);
+  const auto answers = JsonLines(r.output);
+  ASSERT_EQ(answers.size(), 4u) << r.output.substr(0, 2000);
+  EXPECT_NE(answers[0]["error"].get<std::string>().find("q.jsonl:1: malformed JSON: nested deeper than 64 levels"), std::string::npos)
+      << answers[0];
+  EXPECT_NE(answers[1]["error"].get<std::string>().find("q.jsonl:2: malformed JSON: a number is out of range"), std::string::npos)
+      << answers[1];
+  EXPECT_NE(answers[2]["error"].get<std::string>().find("q.jsonl:3: malformed JSON"), std::string::npos) << answers[2];
+  EXPECT_EQ(answers[3]["location"], "coffee table");
+  // one document: exit 2 with one line
+  std::ofstream(dir / "deep.json") << deep;
+  const RunResult one = RunHitf("place --in " + (dir / "deep.json").string());
+  EXPECT_EQ(one.exit_code, 2);
+  EXPECT_NE(one.output.find("deep.json:1: malformed JSON: nested deeper than 64 levels"), std::string::npos) << one.output.substr(0, 500);
+}
+
 TEST(Cli, PlaceBadInputExitsTwoNamingTheProblem) {
   const auto dir = TempDir();
   std::ofstream(dir / "bad.json") << "{\n  \"query\": {\"name\": \"x\"},\n  \"history\": [\n}";

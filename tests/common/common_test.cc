@@ -7,6 +7,36 @@
 namespace hitf {
 namespace {
 
+TEST(ParseJsonText, RefusesHostileInputWithAReason) {
+  EXPECT_EQ(ParseJsonText(R"({"a": [1, 2.5, "x"]})")["a"][1], 2.5);
+  auto reason = [](const std::string& text) {
+    try {
+      ParseJsonText(text);
+    } catch (const JsonParseFailure& e) {
+      return std::string(e.what());
+    }
+    return std::string("parsed");
+  };
+  EXPECT_NE(reason(std::string(100000, '[')).find("nested deeper than 64 levels"), std::string::npos);
+  EXPECT_EQ(reason(std::string(64, '[') + std::string(64, ']')), "parsed") << "64 levels are allowed";
+  EXPECT_NE(reason(std::string(65, '[') + std::string(65, ']')).find("nested deeper"), std::string::npos);
+  EXPECT_NE(reason(R"({"n": 1e400})").find("out of range"), std::string::npos);
+  EXPECT_NE(reason("{\"s\": \"\xff\"}"), "parsed");
+  EXPECT_NE(reason("{\"a\":\n  [1,\n  }"), "parsed");
+  // a file: the file and the reason, one line
+  const auto path = std::filesystem::temp_directory_path() / "hitf_parse_overflow.json";
+  std::ofstream(path) << R"({"seed": 1e400})";
+  try {
+    ReadJsonFile(path);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path.string());
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+  EXPECT_THROW(ReadJsonFile(std::filesystem::temp_directory_path()), InputError) << "a folder is not a JSON file";
+}
+
 TEST(JsonReader, NamesFileAndDottedFieldInErrors) {
   const auto j = nlohmann::json::parse(R"({"a": {"b": [1, {"c": "x"}]}, "n": "str"})");
   JsonReader r(j, "f.json");
