@@ -137,17 +137,7 @@ std::string FeatureSpace::ModifierFamily(const std::string& word, std::string& v
 }
 
 const std::vector<int>& FeatureSpace::SenseDomains(const std::string& name) {
-  return DomainsOf(lexicon_->Lookup(WithoutInstanceNumber(Normalized(name))));
-}
-
-const std::vector<int>& FeatureSpace::DomainsOf(const LexicalEntry& entry) {
-  auto it = domains_.find(&entry);
-  if (it == domains_.end()) {
-    std::vector<int> d;
-    for (const auto& s : entry.senses) d.push_back(s.domain);
-    it = domains_.emplace(&entry, std::move(d)).first;
-  }
-  return it->second;
+  return lexicon_->Lookup(WithoutInstanceNumber(Normalized(name))).sense_domains;
 }
 
 const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<std::string, std::string>& tags, SenseMask senses) {

@@ -163,7 +163,6 @@ LexicalEntry Lexicon::Resolve(std::string_view name) {
   entry.lemma = found->wd;
   entry.modifiers.assign(entry.words.begin(), entry.words.begin() + long(start));
   std::set<uint32_t> synsets;
-  std::set<std::string> gloss, parent_gloss;
   for (int i = 0; i < found->off_cnt; ++i) {
     const auto offset = uint32_t(found->offset[i]);
     LexicalSense sense;
@@ -177,17 +176,13 @@ LexicalEntry Lexicon::Resolve(std::string_view name) {
     for (const auto& w : entry.words) own.erase(w), own_parent.erase(w);
     for (const auto& w : own) own_parent.erase(w);
     synsets.insert(sense.closure.begin(), sense.closure.end());
-    gloss.insert(own.begin(), own.end());
-    parent_gloss.insert(own_parent.begin(), own_parent.end());
+    entry.sense_domains.push_back(sense.domain);
     sense.gloss_words.assign(own.begin(), own.end());
     sense.parent_gloss_words.assign(own_parent.begin(), own_parent.end());
     entry.senses.push_back(std::move(sense));
   }
   free_index(found);
-  for (const auto& w : gloss) parent_gloss.erase(w);
-  entry.parent_gloss_words.assign(parent_gloss.begin(), parent_gloss.end());
   entry.synsets.assign(synsets.begin(), synsets.end());
-  entry.gloss_words.assign(gloss.begin(), gloss.end());
   return entry;
 }
 

@@ -95,8 +95,6 @@ class FeatureSpace {
   static Feature Pack(uint32_t family, uint32_t value) { return (uint64_t(family) << 32) | value; }
   std::string ModifierFamily(const std::string& word, std::string& value);
   std::string BaseForm(const std::string& word);  // a word's noun lemma ("pens" -> "pen"), else the word
-  const std::vector<int>& DomainsOf(const LexicalEntry& entry);
-  std::unordered_map<const LexicalEntry*, std::vector<int>> domains_;
   std::shared_ptr<Lexicon> lexicon_;
   ModifierVocabulary vocabulary_;
   std::unordered_map<std::string, uint32_t> family_ids_, value_ids_;

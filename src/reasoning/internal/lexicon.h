@@ -27,9 +27,8 @@ struct LexicalEntry {
   std::string lemma;                   // the longest ending found in WordNet ("tennis_ball"); "" if none
   std::vector<std::string> modifiers;  // the words before the lemma (all but the last if no lemma)
   std::vector<uint32_t> synsets;       // hypernym closure of every noun sense, senses included (sorted)
-  std::vector<std::string> gloss_words;  // content words of the senses' glosses, base forms (sorted, unique)
-  std::vector<std::string> parent_gloss_words;  // those of the senses' direct hypernyms, less those above
-  std::vector<LexicalSense> senses;    // the same per sense (the name's own words left out of the glosses)
+  std::vector<LexicalSense> senses;    // each noun sense (the name's own words left out of its glosses)
+  std::vector<int> sense_domains;      // senses[i].domain, for each i
 };
 
 /// The WordNet noun database, opened once per process. Lookups are cached per instance and are
