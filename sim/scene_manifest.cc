@@ -112,6 +112,7 @@ SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
   light.RejectUnknownKeys({"default", "presets"});
   JsonReader presets = light.Child("presets");
   for (const auto& [name, unused] : presets.value().items()) {
+    if (!IsSafeFileName(name)) presets.Fail(name, std::string("a preset name ") + std::string(kSafeFileNameRule));
     JsonReader p = presets.Child(name);
     p.RejectUnknownKeys({"light_scale", "headlight_ambient", "headlight_diffuse", "tint"});
     LightingPreset lp;

@@ -38,7 +38,7 @@ hitf_test(hitf_reasoning_tests reasoning/answer_parser_test.cc reasoning/prompt_
 find_library(CPP_HTTPLIB_LIBRARY cpp-httplib REQUIRED)  # Debian builds cpp-httplib as a library
 target_link_libraries(hitf_reasoning_tests PRIVATE hitf_reasoning ${CPP_HTTPLIB_LIBRARY} Threads::Threads)
 
-hitf_test(hitf_app_tests app/cli_test.cc)
+hitf_test(hitf_app_tests app/cli_test.cc app/hardening_test.cc)
 target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory SQLite::SQLite3)
 target_compile_definitions(hitf_app_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_app_tests hitf)

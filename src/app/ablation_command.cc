@@ -31,6 +31,7 @@ int AblationCommand(int argc, char** argv, int first) {
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
   };
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
+  specs.push_back(MaxInputOption());
   Args args(specs, argc, argv, first);
   if (args.help()) {
     std::cout << HelpText("hitf ablation [--protocol paper|tidy|sessions] [--configs S1,S2,S3] [--users DIR|FILE] [--seeds N] [OPTIONS]",
@@ -43,26 +44,22 @@ int AblationCommand(int argc, char** argv, int first) {
                           specs);
     return 0;
   }
-  if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
   harness::AblationOptions o;
   o.protocol = harness::ParseProtocol(args.Require("protocol"));
   o.commit_policy = pipeline::ParseCommitPolicy(args.Require("commit-policy"));
-  o.sessions.sessions = int(args.Integer("sessions"));
-  if (o.sessions.sessions < 1 || o.sessions.sessions > 100) throw UsageError("--sessions must lie in 1..100");
-  o.paper.trials_per_user = int(args.Integer("trials"));
-  if (o.paper.trials_per_user < 1 || o.paper.trials_per_user > 100) throw UsageError("--trials must lie in 1..100");
+  o.sessions.sessions = int(args.Integer("sessions", 1, 100));
+  o.paper.trials_per_user = int(args.Integer("trials", 1, 100));
   if (o.protocol != harness::Protocol::kTidy && args.Get("episodes")) {
     throw UsageError("--episodes is for --protocol tidy (the paper protocol builds its trials from the users)");
   }
   o.configs.clear();
-  for (const auto& c : SplitCommas(args.Require("configs"))) o.configs.push_back(reasoning::ParseAblationConfig(c));
-  if (o.configs.empty()) throw UsageError("--configs needs at least one of S1, S2, S3");
+  for (const auto& c : args.List("configs")) o.configs.push_back(reasoning::ParseAblationConfig(c));
   if (auto v = args.Get("users")) o.users = *v;
   if (auto v = args.Get("episodes")) o.episodes = *v;
-  o.seeds = int(args.Integer("seeds"));
-  if (o.seeds < 1 || o.seeds > 1000) throw UsageError("--seeds must lie in 1..1000");
-  if (auto v = args.Get("lighting")) o.lighting = SplitCommas(*v);
+  o.seeds = int(args.Integer("seeds", 1, 1000));
+  if (args.Get("lighting")) o.lighting = args.List("lighting");
   o.reasoner = ReasonerOptionsFromArgs(args);
+  o.json_limits = JsonLimitsFromArgs(args);
   o.perception = args.Require("perception");
   o.identity = args.Require("identity");
   o.executor = args.Require("executor");
@@ -70,10 +67,20 @@ int AblationCommand(int argc, char** argv, int first) {
   o.quick = args.Flag("quick");
   o.pictures = args.Flag("pictures");
   const bool tty = isatty(STDERR_FILENO);
-  const auto summary = harness::RunAblation(o, [&](int done, int total, const std::string& what) {
-    if (tty) std::cerr << "\r[" << done << "/" << total << "] " << what << "\x1b[K" << std::flush;
-    else if (done == total || done % 10 == 0) std::cerr << "[" << done << "/" << total << "] " << what << "\n";
-  });
+  nlohmann::json summary;
+  const std::string kept = " (" + o.out.string() + " was left as it was)";
+  try {
+    summary = harness::RunAblation(o, [&](int done, int total, const std::string& what) {
+      if (tty) std::cerr << "\r[" << done << "/" << total << "] " << what << "\x1b[K" << std::flush;
+      else if (done == total || done % 10 == 0) std::cerr << "[" << done << "/" << total << "] " << what << "\n";
+    });
+  } catch (const InputError& e) {
+    if (tty) std::cerr << "\n";
+    throw InputError(e.file(), e.field(), e.reason() + kept);
+  } catch (const std::exception& e) {
+    if (tty) std::cerr << "\n";
+    throw std::runtime_error(e.what() + kept);
+  }
   if (tty) std::cerr << "\n";
   std::cout << harness::SummaryMarkdown(summary) << "results: " << o.out.string() << "\n";
   return 0;

@@ -1,10 +1,11 @@
 #include "app/internal/args.h"
 
+#include <charconv>
 #include <sstream>
 
 namespace hitf::app {
 
-Args::Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first) : specs_(specs) {
+Args::Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional) : specs_(specs) {
   for (int i = first; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -35,6 +36,7 @@ Args::Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int firs
     }
     values_[name] = value;
   }
+  if (positional_.size() > max_positional) throw UsageError("unexpected argument '" + positional_[max_positional] + "'");
 }
 
 const OptionSpec* Args::Find(const std::string& name) const {
@@ -58,26 +60,42 @@ std::string Args::Require(const std::string& name) const {
   return *v;
 }
 
-long long Args::Integer(const std::string& name) const {
+long long Args::Integer(const std::string& name, long long lo, long long hi) const {
   const std::string v = Require(name);
-  size_t used = 0;
   long long out = 0;
-  try {
-    out = std::stoll(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
+  const char* end = v.data() + v.size();
+  const auto [ptr, ec] = std::from_chars(v.data(), end, out);  // no spaces, no '+', no overflow
+  const std::string range = std::to_string(lo) + ".." + std::to_string(hi);
+  if (v.empty() || ec != std::errc() || ptr != end) {
+    throw UsageError("option --" + name + " expects an integer in " + range + ", got '" + v + "'");
   }
-  if (used != v.size() || v.empty()) throw UsageError("option --" + name + " expects an integer, got '" + v + "'");
+  if (out < lo || out > hi) throw UsageError("option --" + name + " must lie in " + range + ", got " + v);
   return out;
 }
 
-std::vector<std::string> SplitCommas(const std::string& s) {
+std::vector<std::string> Args::List(const std::string& name) const {
+  const std::string v = Require(name);
   std::vector<std::string> out;
-  std::stringstream in(s);
-  for (std::string item; std::getline(in, item, ',');) {
-    if (!item.empty()) out.push_back(item);
+  size_t start = 0;
+  while (true) {
+    const size_t comma = v.find(',', start);
+    out.push_back(v.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (out.back().empty()) throw UsageError("option --" + name + " has an empty item in '" + v + "' (expected A,B,...)");
+    if (comma == std::string::npos) break;
+    start = comma + 1;
   }
   return out;
+}
+
+OptionSpec MaxInputOption() {
+  return {"max-input-mb", "N", "cap in MiB on one JSON input file and on one JSONL line (default 64 and 16; nesting is capped at 64 levels)", ""};
+}
+
+JsonLimits JsonLimitsFromArgs(const Args& args) {
+  if (!args.Get("max-input-mb")) return {};
+  JsonLimits limits;
+  limits.max_file_bytes = limits.max_line_bytes = size_t(args.Integer("max-input-mb", 1, 65536)) << 20;
+  return limits;
 }
 
 std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs) {

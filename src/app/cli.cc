@@ -55,13 +55,13 @@ int RunCli(int argc, char** argv) {
     try {
       return s.run(argc, argv, 2);
     } catch (const UsageError& e) {
-      std::cerr << "hitf " << name << ": " << e.what() << "\n";
+      std::cerr << "hitf " << name << ": " << OneLine(e.what()) << "\n";
       return 2;
     } catch (const InputError& e) {
-      std::cerr << "hitf " << name << ": " << e.what() << "\n";
+      std::cerr << "hitf " << name << ": " << OneLine(e.what()) << "\n";
       return 2;
     } catch (const std::exception& e) {
-      std::cerr << "hitf " << name << ": error: " << e.what() << "\n";
+      std::cerr << "hitf " << name << ": error: " << OneLine(e.what()) << "\n";
       return 1;
     }
   }

@@ -31,7 +31,7 @@ int DbCommand(int argc, char** argv, int first) {
       {"db", "PATH", "the database file", "hitf.db"},
       {"json", "", "machine-readable output", ""},
   };
-  Args args(specs, argc, argv, first);
+  Args args(specs, argc, argv, first, 2);
   const std::string usage = "hitf db [--db PATH] init | users | history USER | freq USER | forget USER | export USER | stats [--json]";
   if (args.help()) {
     std::cout << HelpText(usage,
@@ -81,7 +81,7 @@ int DbCommand(int argc, char** argv, int first) {
         out.push_back({{"user_id", u.user_id}, {"display_name", u.display_name}, {"created_unix_s", u.created_unix_s},
                        {"consent_history", u.consent_history}, {"consent_biometric", u.consent_biometric}});
       }
-      std::cout << out.dump(2) << "\n";
+      std::cout << JsonText(out, 2) << "\n";
     } else {
       for (const auto& u : users) {
         std::cout << std::left << std::setw(16) << u.user_id << std::setw(20) << u.display_name
@@ -95,7 +95,7 @@ int DbCommand(int argc, char** argv, int first) {
     if (json) {
       nlohmann::json out = nlohmann::json::array();
       for (const auto& r : records) out.push_back(memory::RecordJson(r));
-      std::cout << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+      std::cout << JsonText(out, 2) << "\n";
     } else {
       for (const auto& r : records) {
         std::cout << "record " << r.record_id << " episode '" << r.episode << "', " << r.items.size() << " items:\n";
@@ -109,7 +109,7 @@ int DbCommand(int argc, char** argv, int first) {
   } else if (action == "freq") {
     const auto freq = store.Frequency(pos[1]);
     if (json) {
-      std::cout << FrequencyJson(freq).dump(2) << "\n";
+      std::cout << JsonText(FrequencyJson(freq), 2) << "\n";
     } else {
       for (const auto& [name, regions] : freq) {
         std::cout << std::left << std::setw(28) << name;
@@ -121,7 +121,7 @@ int DbCommand(int argc, char** argv, int first) {
     store.Forget(pos[1]);
     std::cout << "forgot user '" << pos[1] << "' with all their records, items and templates\n";
   } else if (action == "export") {
-    std::cout << store.ExportUser(pos[1]).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    std::cout << JsonText(store.ExportUser(pos[1]), 2) << "\n";
   } else {  // stats
     const auto st = store.Stats();
     if (json) {

@@ -1,7 +1,6 @@
 // hitf place: the placement policy on JSON queries (one, or one per line with --jsonl).
 #include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "app/internal/args.h"
 #include "app/internal/reasoner_args.h"
@@ -15,6 +14,7 @@ struct PlaceSession {
   std::unique_ptr<reasoning::Reasoner> reasoner;
   reasoning::AblationConfig config;
   std::optional<reasoning::PromptTemplate> prompt_template;  // for --record
+  std::string record_path;  // --record: opened at the first decision worth recording
   std::ofstream record;
 };
 
@@ -24,7 +24,11 @@ nlohmann::json Answer(PlaceSession& s, const nlohmann::json& json, const std::st
   nlohmann::json answer = reasoning::PlacementDecisionToJson(decision);
   if (json.contains("id")) answer["id"] = json["id"];
   // a fallback's answer is the embedded reasoner's, not the model's: it is not recorded as one
-  if (s.record.is_open() && decision.ok() && !decision.fallback) {
+  if (!s.record_path.empty() && decision.ok() && !decision.fallback) {
+    if (!s.record.is_open()) {
+      s.record.open(s.record_path, std::ios::app);
+      if (!s.record) throw std::runtime_error(s.record_path + ": cannot open the record file for appending");
+    }
     const std::string prompt = !decision.prompt.empty() ? decision.prompt
                                                         : reasoning::BuildPrompt(*s.prompt_template, reasoning::VisibleQuery(query, s.config), s.config);
     s.record << reasoning::ReplayLine(prompt, decision.answer_text) << "\n" << std::flush;
@@ -42,6 +46,7 @@ int PlaceCommand(int argc, char** argv, int first) {
       {"record", "FILE", "append each decision's prompt and answer as a replay line", ""},
   };
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
+  specs.push_back(MaxInputOption());
   Args args(specs, argc, argv, first);
   if (args.help()) {
     std::cout << HelpText("hitf place [--in FILE] [--jsonl] [--backend NAME] [--config S1|S2|S3] [OPTIONS]",
@@ -56,7 +61,6 @@ int PlaceCommand(int argc, char** argv, int first) {
                           specs);
     return 0;
   }
-  if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
 
   const reasoning::ReasonerOptions options = ReasonerOptionsFromArgs(args);
 
@@ -66,9 +70,11 @@ int PlaceCommand(int argc, char** argv, int first) {
   if (auto file = args.Get("record")) {
     session.prompt_template = options.prompt_template.empty() ? reasoning::PromptTemplate::LoadDefault()
                                                               : reasoning::PromptTemplate::Load(options.prompt_template);
-    session.record.open(*file, std::ios::app);
-    if (!session.record) throw InputError(*file, "", "cannot open the record file for appending");
+    session.record_path = *file;
+    std::error_code ec;
+    if (std::filesystem::is_directory(*file, ec)) throw InputError(*file, "", "is a folder, not a record file");
   }
+  const JsonLimits limits = JsonLimitsFromArgs(args);
 
   const auto in_file = args.Get("in");
   const std::string source = in_file ? *in_file : "stdin";
@@ -80,37 +86,41 @@ int PlaceCommand(int argc, char** argv, int first) {
   std::istream& in = in_file ? static_cast<std::istream&>(file_stream) : std::cin;
 
   if (!args.Flag("jsonl")) {
-    std::stringstream buffer;
-    buffer << in.rdbuf();
-    const std::string text = buffer.str();
+    std::string text;
+    char chunk[1 << 16];
+    while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+      text.append(chunk, size_t(in.gcount()));
+      if (text.size() > limits.max_file_bytes) {
+        throw InputError(source, "", "larger than the input cap of " + std::to_string(limits.max_file_bytes >> 20) + " MiB (--max-input-mb raises it)");
+      }
+    }
     nlohmann::json json;
     try {
-      json = ParseJsonText(text);
+      json = ParseJsonText(text, limits.max_depth);
     } catch (const JsonParseFailure& e) {
       throw InputError(source + ":" + std::to_string(LineOfByte(text, e.byte())), "", std::string("malformed JSON: ") + e.what());
     }
     // (raw bytes of bad UTF-8 in an answer are replaced, never a reason to fail)
-    std::cout << Answer(session, json, source).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    std::cout << JsonText(Answer(session, json, source)) << "\n";
     return 0;
   }
 
   bool any_bad = false;
   std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+  bool too_long = false;
+  for (int number = 1; ReadLineBounded(in, line, limits.max_line_bytes, too_long); ++number) {
+    if (!too_long && line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::string where = source + ":" + std::to_string(number);
     nlohmann::json answer;
     try {
-      answer = Answer(session, ParseJsonText(line), where);
-    } catch (const JsonParseFailure& e) {
-      answer = {{"error", where + ": malformed JSON: " + e.what()}};
-      any_bad = true;
+      if (too_long) throw LineTooLongError(where, limits);  // read and dropped, never held
+      answer = Answer(session, ParseJsonLine(line, where, limits), where);
     } catch (const InputError& e) {
       answer = {{"error", e.what()}};
       any_bad = true;
     }
     answer["line"] = number;
-    std::cout << answer.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n" << std::flush;
+    std::cout << JsonText(answer) << "\n" << std::flush;
   }
   if (any_bad) std::cerr << "hitf place: some queries were malformed (see the error objects)\n";
   return any_bad ? 2 : 0;

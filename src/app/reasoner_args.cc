@@ -20,7 +20,9 @@ std::vector<OptionSpec> ReasonerOptionSpecs() {
 
 reasoning::ReasonerOptions ReasonerOptionsFromArgs(const Args& args) {
   reasoning::ReasonerOptions options;
-  if (auto file = args.Get("reasoner-config")) options = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file), *file);
+  const JsonLimits limits = JsonLimitsFromArgs(args);
+  if (auto file = args.Get("reasoner-config")) options = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file, limits), *file);
+  options.json_limits = limits;
   if (auto v = args.Get("backend")) options.backend = *v;
   if (auto v = args.Get("llm-url")) options.llm.base_url = *v;
   if (auto v = args.Get("llm-model")) options.llm.model = *v;

@@ -18,6 +18,7 @@ int TextBenchCommand(int argc, char** argv, int first) {
       {"json", "", "print the scores as JSON (with every miss) instead of markdown tables", ""},
   };
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
+  specs.push_back(MaxInputOption());
   Args args(specs, argc, argv, first);
   if (args.help()) {
     std::cout << HelpText("hitf textbench [--in FILE] [--split dev|test|all] [--backend NAME] [OPTIONS]",
@@ -27,12 +28,11 @@ int TextBenchCommand(int argc, char** argv, int first) {
                           specs);
     return 0;
   }
-  if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional().front() + "'");
   const std::string split = args.Require("split");
   if (split != "dev" && split != "test" && split != "all") throw UsageError("--split must be dev, test or all");
   const auto path = args.Get("in") ? std::filesystem::path(*args.Get("in")) : DataRoot() / "tests" / "data" / "placement_benchmark.jsonl";
   std::vector<harness::TextBenchmarkCase> cases;
-  for (auto& c : harness::ReadTextBenchmark(path)) {
+  for (auto& c : harness::ReadTextBenchmark(path, JsonLimitsFromArgs(args))) {
     if (split == "all" || c.split == split) cases.push_back(std::move(c));
   }
   if (cases.empty()) throw InputError(path.string(), "split", "no query in the " + split + " split");
@@ -44,7 +44,7 @@ int TextBenchCommand(int argc, char** argv, int first) {
     j["benchmark"] = path.string();
     j["backend"] = std::string(reasoner->name());
     j["config"] = std::string(reasoning::AblationConfigName(config));
-    std::cout << j.dump(2) << "\n";
+    std::cout << JsonText(j, 2) << "\n";
   } else {
     std::cout << "backend " << reasoner->name() << ", " << reasoning::AblationConfigName(config) << ", " << path.string() << "\n\n"
               << score.Markdown();

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "app/internal/args.h"
@@ -12,11 +13,7 @@
 namespace hitf::app {
 namespace {
 
-uint64_t ParseSeed(const Args& args) {
-  const long long seed = args.Integer("seed");
-  if (seed < 0) throw UsageError("option --seed expects a non-negative integer");
-  return uint64_t(seed);
-}
+uint64_t ParseSeed(const Args& args) { return uint64_t(args.Integer("seed", 0, std::numeric_limits<long long>::max())); }
 
 }  // namespace
 
@@ -29,7 +26,7 @@ int RenderCommand(int argc, char** argv, int first) {
       {"objects", "A,B,...", "objects to place instead of the scene's default set", ""},
       {"no-user", "", "render with the seat empty", ""},
       {"gl", "BACKEND", "auto | egl | osmesa (or $HITF_GL)", ""},
-      {"out", "DIR", "output folder (created)", ""},
+      {"out", "DIR", "output folder (created, or replaced whole if it holds an earlier render.json)", ""},
   };
   Args args(specs, argc, argv, first);
   if (args.help()) {
@@ -40,8 +37,9 @@ int RenderCommand(int argc, char** argv, int first) {
                           specs);
     return 0;
   }
-  if (!args.positional().empty()) throw UsageError("unexpected argument '" + args.positional()[0] + "'");
   const std::string out = args.Require("out");
+  // every file lands in a staging folder first: a failure anywhere leaves --out as it was
+  StagedFolder staged(out, "render.json");
   const sim::GlBackend gl =
       args.Get("gl") ? sim::ParseGlBackend(*args.Get("gl")) : sim::GlBackendFromEnvironment(sim::GlBackend::kAuto);
   if (gl == sim::GlBackend::kNone) throw UsageError("--gl none renders no images; choose auto, egl or osmesa");
@@ -51,8 +49,8 @@ int RenderCommand(int argc, char** argv, int first) {
   sim::WorldOptions options;
   options.seed = ParseSeed(args);
   if (auto l = args.Get("lighting")) options.lighting = *l;
-  if (auto objs = args.Get("objects")) {
-    for (const auto& n : SplitCommas(*objs)) options.objects.push_back({n, std::nullopt, std::nullopt});
+  if (args.Get("objects")) {
+    for (const auto& n : args.List("objects")) options.objects.push_back({n, std::nullopt, std::nullopt});
   }
   options.user_present = !args.Flag("no-user");
   const std::string camera = args.Require("camera");
@@ -67,7 +65,7 @@ int RenderCommand(int argc, char** argv, int first) {
   const auto t0 = std::chrono::steady_clock::now();
   sim::Frame frame = renderer->Render(world, camera, {true, true, true});
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  sim::WriteFrameFiles(frame, world.SegmentationLabels(), out);
+  sim::WriteFrameFiles(frame, world.SegmentationLabels(), staged.path());
 
   nlohmann::json info;
   info["tool_version"] = ToolVersion();
@@ -90,7 +88,8 @@ int RenderCommand(int argc, char** argv, int first) {
                                {"on_desk", s.on_desk},
                                {"upright", s.upright}});
   }
-  sim::WriteTextFile(std::filesystem::path(out) / "render.json", info.dump(2) + "\n");
+  sim::WriteTextFile(staged.path() / "render.json", JsonText(info, 2) + "\n");
+  staged.Commit();
   std::cout << "wrote " << out << "/{rgb.png,depth.png,depth.npy,seg.png,seg.json,camera.json,render.json}"
             << " (" << camera << ", " << frame.camera.intrinsics.width << "x" << frame.camera.intrinsics.height << ", "
             << world.lighting().name << ", seed " << options.seed << ")\n";
@@ -119,7 +118,7 @@ int ObjectsCommand(int argc, char** argv, int first) {
                      {"mass_kg", o.mass_kg},
                      {"parts", o.parts.size()}});
     }
-    std::cout << out.dump(2) << "\n";
+    std::cout << JsonText(out, 2) << "\n";
     return 0;
   }
   std::cout << std::left << std::setw(28) << "name" << std::setw(14) << "category" << std::setw(8) << "color"
@@ -155,7 +154,7 @@ int ScenesCommand(int argc, char** argv, int first) {
                 << "; default objects: " << m.objects.size() << "\n";
     }
   }
-  if (args.Flag("json")) std::cout << out.dump(2) << "\n";
+  if (args.Flag("json")) std::cout << JsonText(out, 2) << "\n";
   return 0;
 }
 

@@ -1,8 +1,15 @@
 #include "common/common.h"
 
+#include <stdio.h>  // renameat2
+#include <fcntl.h>  // AT_FDCWD
+#include <unistd.h>
+
 #include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <sstream>
+#include <cerrno>
+#include <cstring>
 
 namespace hitf {
 namespace internal {
@@ -10,7 +17,7 @@ extern const char kGitRevision[];  // generated at build time (internal/git_revi
 }  // namespace internal
 
 InputError::InputError(std::string file, std::string field, std::string reason)
-    : std::runtime_error(file + ": " + (field.empty() ? "" : field + ": ") + reason),
+    : std::runtime_error(OneLine(file + ": " + (field.empty() ? "" : field + ": ") + reason)),
       file_(std::move(file)),
       field_(std::move(field)),
       reason_(std::move(reason)) {}
@@ -40,26 +47,72 @@ int LineOfByte(std::string_view text, size_t byte) {
   return 1 + static_cast<int>(std::count(text.begin(), text.begin() + long(offset), '\n'));
 }
 
-nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
+namespace {
+
+std::string Mebibytes(size_t bytes) {
+  std::ostringstream out;
+  out << double(bytes) / double(1 << 20) << " MiB";
+  return out.str();
+}
+
+}  // namespace
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& path, const JsonLimits& limits) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "", "cannot read: it is a folder");
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "", "cannot read: it is a folder, not a JSON file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), "", "cannot open file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  // read at most one byte past the cap (a pipe or /dev/zero has no size to ask for)
+  std::string text;
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, size_t(in.gcount()));
+    if (text.size() > limits.max_file_bytes) {
+      throw InputError(path.string(), "", "larger than the input cap of " + Mebibytes(limits.max_file_bytes) + " (--max-input-mb raises it)");
+    }
+  }
+  if (in.bad()) throw InputError(path.string(), "", "read error");
   try {
-    return ParseJsonText(text);
+    return ParseJsonText(text, limits.max_depth);
   } catch (const JsonParseFailure& e) {
     // the line a person can jump to (where the parser knows it)
-    const std::string reason = e.byte() ? "malformed JSON at line " + std::to_string(LineOfByte(text, e.byte()))
+    const std::string reason = e.byte() ? "malformed JSON at line " + std::to_string(LineOfByte(text, e.byte())) + ": " + e.what()
                                         : "malformed JSON: " + std::string(e.what());
     throw InputError(path.string(), "", reason);
   }
 }
 
+bool ReadLineBounded(std::istream& in, std::string& line, size_t max_bytes, bool& too_long) {
+  line.clear();
+  too_long = false;
+  std::streambuf* buf = in.rdbuf();
+  bool any = false;
+  for (int c = buf->sbumpc(); c != std::char_traits<char>::eof(); c = buf->sbumpc()) {
+    any = true;
+    if (c == '\n') return true;
+    if (line.size() < max_bytes) line.push_back(char(c));
+    else too_long = true;  // the rest of the line is read and dropped, never held
+  }
+  in.setstate(std::ios::eofbit);
+  return any;
+}
+
+InputError LineTooLongError(const std::string& where, const JsonLimits& limits) {
+  return InputError(where, "", "line longer than the input cap of " + Mebibytes(limits.max_line_bytes) + " (--max-input-mb raises it)");
+}
+
+nlohmann::json ParseJsonLine(std::string_view line, const std::string& where, const JsonLimits& limits) {
+  if (line.size() > limits.max_line_bytes) throw LineTooLongError(where, limits);
+  try {
+    return ParseJsonText(line, limits.max_depth);
+  } catch (const JsonParseFailure& e) {
+    throw InputError(where, "", std::string("malformed JSON: ") + e.what());
+  }
+}
+
 void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
-                     const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line) {
+                     const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line,
+                     const JsonLimits& limits) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
     throw InputError(path.string(), "", "cannot read " + std::string(what) + ": it is a folder");
@@ -67,19 +120,116 @@ void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), "", "cannot open " + std::string(what));
   std::string line;
+  bool too_long = false;
   int number = 1;
-  for (; std::getline(in, line); ++number) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+  for (; ReadLineBounded(in, line, limits.max_line_bytes, too_long); ++number) {
     const std::string where = path.string() + ":" + std::to_string(number);
-    nlohmann::json value;
-    try {
-      value = ParseJsonText(line);
-    } catch (const JsonParseFailure& e) {
-      throw InputError(where, "", std::string("malformed JSON: ") + e.what());
-    }
-    on_line(value, where);
+    if (too_long) throw LineTooLongError(where, limits);
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    on_line(ParseJsonLine(line, where, limits), where);
   }
   if (in.bad()) throw InputError(path.string() + ":" + std::to_string(number), "", "read error in " + std::string(what));
+}
+
+std::string JsonText(const nlohmann::json& value, int indent) {
+  return value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+bool IsValidUtf8(std::string_view text) {
+  size_t i = 0;
+  const size_t n = text.size();
+  while (i < n) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    size_t extra = 0;
+    uint32_t code = 0, min = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      extra = 1, code = c & 0x1F, min = 0x80;
+    } else if ((c & 0xF0) == 0xE0) {
+      extra = 2, code = c & 0x0F, min = 0x800;
+    } else if ((c & 0xF8) == 0xF0) {
+      extra = 3, code = c & 0x07, min = 0x10000;
+    } else {
+      return false;
+    }
+    if (i + extra >= n) return false;  // truncated sequence
+    for (size_t k = 1; k <= extra; ++k) {
+      const auto d = static_cast<unsigned char>(text[i + k]);
+      if ((d & 0xC0) != 0x80) return false;
+      code = (code << 6) | (d & 0x3F);
+    }
+    if (code < min || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
+    i += extra + 1;
+  }
+  return true;
+}
+
+std::string OneLine(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '\n' || c == '\r' || c == '\t') {
+      if (!out.empty() && out.back() != ' ') out.push_back(' ');
+    } else if (c < 0x20 || c == 0x7F) {
+      out.push_back('?');
+    } else {
+      out.push_back(ch);
+    }
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+bool IsSafeFileName(std::string_view name) {
+  if (name.empty() || name.size() > 100 || name[0] == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+  });
+}
+
+std::filesystem::path SafeChildPath(const std::filesystem::path& folder, std::string_view name, std::string_view what) {
+  if (!IsSafeFileName(name)) {
+    throw InputError(std::string(what), "", "'" + OneLine(name.substr(0, 120)) + "' cannot name a file: " + std::string(kSafeFileNameRule));
+  }
+  return folder / std::string(name);
+}
+
+StagedFolder::StagedFolder(std::filesystem::path final_path, std::string marker_file) {
+  final_ = std::filesystem::absolute(final_path).lexically_normal();
+  if (!final_.has_filename()) final_ = final_.parent_path();  // "out/" names "out"
+  const std::string shown = final_path.string();
+  std::error_code ec;
+  if (std::filesystem::exists(final_, ec)) {
+    if (!std::filesystem::is_directory(final_, ec)) throw InputError(shown, "", "exists and is not a folder");
+    if (!std::filesystem::is_empty(final_, ec) && !std::filesystem::exists(final_ / marker_file, ec)) {
+      throw InputError(shown, "", "is a folder with other files in it (no " + marker_file + "), so it is not replaced; choose a new or empty folder");
+    }
+  }
+  std::filesystem::create_directories(final_.parent_path(), ec);
+  if (ec) throw InputError(shown, "", "cannot create its parent folder: " + ec.message());
+  staging_ = final_.parent_path() / ("." + final_.filename().string() + ".partial-" + std::to_string(getpid()));
+  std::filesystem::remove_all(staging_, ec);
+  std::filesystem::create_directory(staging_, ec);
+  if (ec) throw InputError(shown, "", "cannot create a folder beside it to write into: " + ec.message());
+}
+
+StagedFolder::~StagedFolder() {
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);  // after Commit() it holds the previous folder
+}
+
+void StagedFolder::Commit() {
+  if (committed_) return;
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(final_, ec);
+  // one rename either way: exchanged with the previous folder, or moved into a free name
+  const int rc = exists ? renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE)
+                        : renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_NOREPLACE);
+  if (rc != 0) throw std::runtime_error("cannot move the finished results into " + final_.string() + ": " + std::strerror(errno));
+  committed_ = true;
 }
 
 JsonReader::JsonReader(const nlohmann::json& value, std::string file, std::string where)

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <initializer_list>
+#include <istream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -31,6 +32,17 @@ class InputError : public std::runtime_error {
 /// How deep JSON input may nest (objects and arrays); deeper input is refused, not parsed.
 constexpr int kMaxJsonDepth = 64;
 
+/// Caps on JSON input, checked before anything is parsed: a JSON file (profile, script, config,
+/// manifest, a single query) may hold at most `max_file_bytes`, one line of a JSONL stream (queries,
+/// replay files, the text benchmark) at most `max_line_bytes`, and either may nest `max_depth`
+/// levels. The defaults (64 MiB, 16 MiB, 64) are far above any input this project ships; the
+/// subcommands that read user JSON take `--max-input-mb` to raise both byte caps.
+struct JsonLimits {
+  size_t max_file_bytes = size_t(64) << 20;
+  size_t max_line_bytes = size_t(16) << 20;
+  int max_depth = kMaxJsonDepth;
+};
+
 /// Why a JSON text could not be parsed: the reason and the byte offset where it was found.
 class JsonParseFailure : public std::runtime_error {
  public:
@@ -48,14 +60,69 @@ nlohmann::json ParseJsonText(std::string_view text, int max_depth = kMaxJsonDept
 int LineOfByte(std::string_view text, size_t byte);
 
 /// Reads and parses a JSON file. Throws InputError naming the file (and the line for syntax
-/// errors) when it is missing, a folder, unreadable or malformed (ParseJsonText's rules).
-nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+/// errors) when it is missing, a folder, unreadable, larger than `limits.max_file_bytes` or
+/// malformed (ParseJsonText's rules).
+nlohmann::json ReadJsonFile(const std::filesystem::path& path, const JsonLimits& limits = {});
+/// Parses one JSONL line (`where` = "source:line") under `limits.max_line_bytes` and the depth cap;
+/// throws InputError naming `where`.
+nlohmann::json ParseJsonLine(std::string_view line, const std::string& where, const JsonLimits& limits = {});
+
+/// The error for a JSONL line longer than `limits.max_line_bytes`, naming `where`.
+InputError LineTooLongError(const std::string& where, const JsonLimits& limits);
+/// Reads one line of `in` (without its '\n') into `line`, holding at most `max_bytes` of it:
+/// `too_long` says the rest was read and dropped. Returns false at the end of input.
+bool ReadLineBounded(std::istream& in, std::string& line, size_t max_bytes, bool& too_long);
 
 /// Reads a JSONL file, calling `on_line(value, where)` for each non-blank line in order, with
 /// `where` = "path:line". Throws InputError naming the file when it is a folder or cannot be opened (as `what`)
-/// and the file and line when a line is malformed JSON; `on_line`'s own InputErrors pass through.
+/// and the file and line when a line is malformed JSON or too long; `on_line`'s own InputErrors pass through.
 void ForEachJsonLine(const std::filesystem::path& path, std::string_view what,
-                     const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line);
+                     const std::function<void(const nlohmann::json& value, const std::string& where)>& on_line,
+                     const JsonLimits& limits = {});
+
+/// JSON as text for output: bytes that are not valid UTF-8 (an id in a foreign database, a
+/// model's reply) become U+FFFD instead of failing the dump. `indent` as nlohmann's dump.
+std::string JsonText(const nlohmann::json& value, int indent = -1);
+/// Whether `text` is well-formed UTF-8 (no overlong forms, surrogates or bytes past U+10FFFF).
+bool IsValidUtf8(std::string_view text);
+/// `text` on one line: CR, LF and tabs become spaces (runs of them one space) and other control
+/// bytes become '?', so an error message from a library (SQLite, MuJoCo) prints as one line.
+std::string OneLine(std::string_view text);
+
+/// The one rule for names that become file names (users, episodes, scenes, lighting presets,
+/// anything read from input): 1-100 ASCII letters, digits, '_', '-' or '.', not starting with '.',
+/// so no separator, no "..", no hidden file and nothing absolute.
+bool IsSafeFileName(std::string_view name);
+/// The reason IsSafeFileName gives, for error messages.
+constexpr std::string_view kSafeFileNameRule =
+    "must be 1-100 letters, digits, '_', '-' or '.' (it names files), not starting with '.'";
+/// `folder / name` after checking `name` by IsSafeFileName; every writer builds its paths from input
+/// names through this. Throws InputError(`what`, "", reason) for an unsafe name.
+std::filesystem::path SafeChildPath(const std::filesystem::path& folder, std::string_view name, std::string_view what);
+
+/// An output folder written atomically: files go into a hidden temporary sibling
+/// (".NAME.partial-PID"), and Commit() swaps it into place in one rename (the previous folder,
+/// if any, is then removed). Destroyed without Commit(), it removes the temporary sibling, so a
+/// failed run leaves the previous folder exactly as it was. A `final_path` that exists and is
+/// neither empty nor holds `marker_file` (a file every such folder has, e.g. "run.json") is
+/// refused with an InputError: it is not this tool's output, so it is never replaced.
+class StagedFolder {
+ public:
+  StagedFolder(std::filesystem::path final_path, std::string marker_file);
+  StagedFolder(const StagedFolder&) = delete;
+  StagedFolder& operator=(const StagedFolder&) = delete;
+  ~StagedFolder();
+  /// Where to write now (the temporary sibling).
+  const std::filesystem::path& path() const { return staging_; }
+  const std::filesystem::path& final_path() const { return final_; }
+  /// Puts the staged folder in place of `final_path`; throws std::runtime_error if the rename fails
+  /// (the previous folder is then untouched).
+  void Commit();
+
+ private:
+  std::filesystem::path final_, staging_;
+  bool committed_ = false;
+};
 
 /// A JSON object being read strictly: every accessor names `file` and the dotted field path in
 /// its InputError, and `RejectUnknownKeys` refuses keys the reader does not know.

@@ -13,6 +13,9 @@
 #include <sstream>
 
 #include "harness/harness.h"
+#include "identity/identity.h"
+#include "perception/perception.h"
+#include "planning/planning.h"
 #include "sim/sim.h"
 
 namespace hitf::harness {
@@ -187,7 +190,7 @@ void WriteDecisions(const std::filesystem::path& out, const std::vector<Decision
          "decided_region,target_region,target_x_m,target_y_m,status,rest_region,rest_x_m,rest_y_m,preferred_region,likert,distance,"
          "execution_likert,execution_distance,lighting,latency_ms,perception_ms,memory_ms,reasoning_ms,failure\n";
   for (const auto& r : rows) {
-    jsonl << r.ToJson().dump() << "\n";
+    jsonl << JsonText(r.ToJson()) << "\n";
     csv << Csv(r.episode) << "," << r.seed << "," << r.step << "," << r.config << "," << r.policy << "," << Csv(r.user) << ","
         << r.user_split << "," << Csv(r.believed_user) << "," << Csv(r.object) << "," << (r.is_new ? 1 : 0) << "," << r.stratum << ","
         << r.source << "," << r.backend << "," << (r.fallback ? 1 : 0) << ","
@@ -229,14 +232,14 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   if (options.seeds < 1) throw InputError("--seeds", "", "must be at least 1");
   if (options.out.empty()) throw InputError("--out", "", "a results folder is needed");
   const auto library = sim::ObjectLibrary::LoadDefault();
-  const auto users = LoadUsers(options.users);
+  const auto users = LoadUsers(options.users, options.json_limits);
   std::vector<EpisodeScript> episodes;
   if (options.protocol == Protocol::kPaper) {
     if (options.quick) options.paper.trials_per_user = 1;
   } else if (options.protocol == Protocol::kSessions) {
     if (options.quick) options.sessions.sessions = 2;
   } else {
-    episodes = LoadEpisodes(options.episodes, users, library);
+    episodes = LoadEpisodes(options.episodes, users, library, options.json_limits);
     if (options.quick && episodes.size() > 3) episodes.resize(3);
   }
   // the generated protocols' episodes depend on the seed: built per seed below
@@ -259,7 +262,13 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   }
   // a reasoner per run: its caches never carry one config's evidence into another's
   auto reasoner = reasoning::MakeReasoner(options.reasoner);  // fails early on a bad backend
-  std::filesystem::create_directories(options.out);
+  perception::MakePerception(options.perception);             // ... and so do the others
+  identity::MakeIdentifier(options.identity);
+  planning::MakeExecutor(options.executor);
+  // everything is written into a staging sibling and swapped in at the end: a run that fails
+  // leaves the previous results folder as it was
+  StagedFolder staged(options.out, "run.json");
+  const std::filesystem::path& out = staged.path();
   const std::string started = NowIso();
   const auto wall_start = std::chrono::steady_clock::now();
 
@@ -288,8 +297,8 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
             ro.human_move_s = 0.25;
             ro.after_tidy_s = 1.0;
           }
-          ro.store_dir = options.out / "stores" / std::string(reasoning::AblationConfigName(config));
-          if (options.pictures) ro.pictures_dir = options.out / "pictures" / std::string(reasoning::AblationConfigName(config));
+          ro.store_dir = out / "stores" / std::string(reasoning::AblationConfigName(config));
+          if (options.pictures) ro.pictures_dir = out / "pictures" / std::string(reasoning::AblationConfigName(config));
           reasoner = reasoning::MakeReasoner(options.reasoner);
           auto result = RunEpisode(e, users, ro, *reasoner, library);
           runs.push_back({{"episode", e.name}, {"config", reasoning::AblationConfigName(config)}, {"seed", seed},
@@ -415,10 +424,11 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                                             {"gl", renderer}}},
                               {"config", options.ToJson()}, {"started", started}, {"finished", NowIso()}, {"wall_s", wall_s},
                               {"runs", runs}};
-  sim::WriteTextFile(options.out / "run.json", run.dump(2) + "\n");
-  WriteDecisions(options.out, rows);
-  sim::WriteTextFile(options.out / "summary.json", summary.dump(2) + "\n");
-  sim::WriteTextFile(options.out / "summary.md", SummaryMarkdown(summary));
+  sim::WriteTextFile(out / "run.json", JsonText(run, 2) + "\n");
+  WriteDecisions(out, rows);
+  sim::WriteTextFile(out / "summary.json", JsonText(summary, 2) + "\n");
+  sim::WriteTextFile(out / "summary.md", SummaryMarkdown(summary));
+  staged.Commit();
   return summary;
 }
 

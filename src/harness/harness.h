@@ -40,7 +40,7 @@ struct UserProfile {
 
   /// Reads and validates a profile; InputError naming the file and field (unknown keys or
   /// attributes, a region outside A-I, no catch-all last rule).
-  static UserProfile FromJsonFile(const std::filesystem::path& path);
+  static UserProfile FromJsonFile(const std::filesystem::path& path, const JsonLimits& limits = {});
   /// The region this user wants the object in.
   char PreferredRegion(const sim::ObjectInfo& object) const;
   /// The index of the first rule that matches the object (the rule that places it).
@@ -49,7 +49,7 @@ struct UserProfile {
 
 /// Loads one profile file, or every *.json in a folder and in its subfolders dev/ and test/
 /// (sorted); a profile in dev/ or test/ gets that split. InputError on duplicates.
-std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir);
+std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir, const JsonLimits& limits = {});
 
 // ---------------------------------------------------------------------------------------------
 // Episode scripts
@@ -78,14 +78,14 @@ struct EpisodeScript {
   /// file, the step index and the valid choices (unknown step kind, user or object; tidy with
   /// nobody seated; adding an object already on the desk; ...).
   static EpisodeScript FromJsonFile(const std::filesystem::path& path, const std::map<std::string, UserProfile>& users,
-                                    const sim::ObjectLibrary& library);
+                                    const sim::ObjectLibrary& library, const JsonLimits& limits = {});
   /// Every object the episode ever puts on the desk (the start set, then added or arranged ones).
   std::vector<std::string> AllObjects() const;
 };
 
 /// Loads one script or every *.json in a folder (sorted by file name).
 std::vector<EpisodeScript> LoadEpisodes(const std::filesystem::path& file_or_dir, const std::map<std::string, UserProfile>& users,
-                                        const sim::ObjectLibrary& library);
+                                        const sim::ObjectLibrary& library, const JsonLimits& limits = {});
 
 // ---------------------------------------------------------------------------------------------
 // The rater
@@ -226,6 +226,7 @@ struct AblationOptions {
   std::filesystem::path out;               // the results folder
   bool quick = false;                      // the first 3 episodes (paper: 1 trial per user), 1 seed
   bool pictures = false;                   // overview PNGs before and after each tidy, in out/pictures/
+  JsonLimits json_limits;                  // caps on the users' and episodes' files
   nlohmann::json ToJson() const;
 };
 
@@ -253,7 +254,7 @@ struct TextBenchmarkCase {
 };
 /// Reads a text benchmark (JSONL); InputError naming the file, the line and the field for a
 /// malformed line, a missing field, or an expected location no evidence object is at.
-std::vector<TextBenchmarkCase> ReadTextBenchmark(const std::filesystem::path& path);
+std::vector<TextBenchmarkCase> ReadTextBenchmark(const std::filesystem::path& path, const JsonLimits& limits = {});
 
 /// A reasoner's accuracy on a text benchmark, per split and per row ("all", each grouping, and
 /// "name: <kind>"), with the majority and random baselines (random: uniform over the seen

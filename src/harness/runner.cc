@@ -63,8 +63,9 @@ class EpisodeRun {
     executor_ = planning::MakeExecutor(options_.executor);
     if (HasStore()) {
       std::filesystem::create_directories(options_.store_dir);
-      const auto path = options_.store_dir / (script_.name + "_seed" + std::to_string(options_.seed) +
-                                              (options_.lighting ? "_" + *options_.lighting : "") + ".db");
+      const auto path = SafeChildPath(options_.store_dir, script_.name + "_seed" + std::to_string(options_.seed) +
+                                                              (options_.lighting ? "_" + *options_.lighting : "") + ".db",
+                                      "episode '" + script_.name + "' store");
       for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
       store_.emplace(memory::Store::Open(path));
     }
@@ -264,7 +265,9 @@ class EpisodeRun {
     if (f.rgb.empty()) return;
     cv::Mat bgr;
     cv::cvtColor(f.rgb, bgr, cv::COLOR_RGB2BGR);
-    const auto path = options_.pictures_dir / (script_.name + "_seed" + std::to_string(options_.seed) + "_step" + std::to_string(index) + "_" + when + ".png");
+    const auto path = SafeChildPath(options_.pictures_dir,
+                                    script_.name + "_seed" + std::to_string(options_.seed) + "_step" + std::to_string(index) + "_" + when + ".png",
+                                    "episode '" + script_.name + "' picture");
     if (!cv::imwrite(path.string(), bgr)) throw std::runtime_error("cannot write " + path.string());
   }
 

@@ -13,12 +13,6 @@ namespace {
 const std::vector<std::string> kRuleAttributes = {"category", "color", "shape", "material", "function", "name"};
 const std::vector<std::string> kStepKinds = {"arrive", "leave", "arrange", "clear", "scatter", "add", "remove", "lighting", "wait", "tidy", "correct"};
 
-// names that become file names: letters, digits, '_', '-' and '.', not starting with '.'
-bool SafeFileStem(const std::string& name) {
-  if (name.empty() || name.size() > 100 || name[0] == '.') return false;
-  return std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; });
-}
-
 std::string AttributeOf(const sim::ObjectInfo& o, const std::string& key) {
   if (key == "name") return o.name;
   if (key == "category") return o.category;
@@ -53,8 +47,8 @@ std::vector<std::filesystem::path> JsonFilesIn(const std::filesystem::path& file
 
 }  // namespace
 
-UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path) {
-  const auto json = ReadJsonFile(path);
+UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path, const JsonLimits& limits) {
+  const auto json = ReadJsonFile(path, limits);
   const std::string file = path.string();
   JsonReader r(json, file);
   if (!json.is_object()) r.Fail("", "a user profile must be a JSON object");
@@ -62,7 +56,7 @@ UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path) {
   UserProfile u;
   u.source = file;
   u.user_id = r.String("user_id");
-  if (!SafeFileStem(u.user_id)) r.Fail("user_id", "must be 1-100 letters, digits, '_', '-' or '.' (it names files), not starting with '.'");
+  if (!IsSafeFileName(u.user_id)) r.Fail("user_id", kSafeFileNameRule);
   u.display_name = r.String("display_name", u.user_id);
   if (r.Has("face")) {
     const auto f = r.Child("face");
@@ -113,7 +107,7 @@ size_t UserProfile::RuleIndex(const sim::ObjectInfo& object) const {
 
 char UserProfile::PreferredRegion(const sim::ObjectInfo& object) const { return rules[RuleIndex(object)].region; }
 
-std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir) {
+std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_or_dir, const JsonLimits& limits) {
   std::map<std::string, UserProfile> users;
   std::vector<std::filesystem::path> files;
   std::error_code ec;
@@ -134,7 +128,7 @@ std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_o
     files = JsonFilesIn(file_or_dir, "user profile");
   }
   for (const auto& f : files) {
-    UserProfile u = UserProfile::FromJsonFile(f);
+    UserProfile u = UserProfile::FromJsonFile(f, limits);
     const auto parent = f.parent_path().filename().string();
     if (parent == "dev" || parent == "test") u.split = parent;
     if (users.count(u.user_id)) throw InputError(f.string(), "user_id", "'" + u.user_id + "' is also defined in " + users.at(u.user_id).source);
@@ -144,8 +138,8 @@ std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_o
 }
 
 EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, const std::map<std::string, UserProfile>& users,
-                                          const sim::ObjectLibrary& library) {
-  const auto json = ReadJsonFile(path);
+                                          const sim::ObjectLibrary& library, const JsonLimits& limits) {
+  const auto json = ReadJsonFile(path, limits);
   const std::string file = path.string();
   JsonReader r(json, file);
   if (!json.is_object()) r.Fail("", "an episode script must be a JSON object");
@@ -153,10 +147,12 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
   EpisodeScript e;
   e.source = file;
   e.name = r.String("name");
-  if (!SafeFileStem(e.name)) r.Fail("name", "must be 1-100 letters, digits, '_', '-' or '.' (it names result files), not starting with '.'");
+  if (!IsSafeFileName(e.name)) r.Fail("name", kSafeFileNameRule);
   e.scene = r.String("scene", e.scene);
   e.lighting = r.String("lighting", e.lighting);
-  e.seed = uint64_t(r.Integer("seed", 0));
+  const int64_t seed = r.Integer("seed", 0);
+  if (seed < 0) r.Fail("seed", "must be a non-negative integer");
+  e.seed = uint64_t(seed);
   sim::SceneManifest manifest;
   try {
     manifest = sim::SceneManifest::Resolve(e.scene);
@@ -278,11 +274,11 @@ std::vector<std::string> EpisodeScript::AllObjects() const {
 }
 
 std::vector<EpisodeScript> LoadEpisodes(const std::filesystem::path& file_or_dir, const std::map<std::string, UserProfile>& users,
-                                        const sim::ObjectLibrary& library) {
+                                        const sim::ObjectLibrary& library, const JsonLimits& limits) {
   std::vector<EpisodeScript> out;
   std::set<std::string> names;
   for (const auto& f : JsonFilesIn(file_or_dir, "episode script")) {
-    out.push_back(EpisodeScript::FromJsonFile(f, users, library));
+    out.push_back(EpisodeScript::FromJsonFile(f, users, library, limits));
     if (!names.insert(out.back().name).second) throw InputError(f.string(), "name", "episode name '" + out.back().name + "' is used twice");
   }
   return out;

@@ -8,7 +8,7 @@
 
 namespace hitf::harness {
 
-std::vector<TextBenchmarkCase> ReadTextBenchmark(const std::filesystem::path& path) {
+std::vector<TextBenchmarkCase> ReadTextBenchmark(const std::filesystem::path& path, const JsonLimits& limits) {
   std::vector<TextBenchmarkCase> cases;
   std::set<std::string> ids;
   ForEachJsonLine(path, "the text benchmark", [&](const nlohmann::json& j, const std::string& where) {
@@ -43,7 +43,7 @@ std::vector<TextBenchmarkCase> ReadTextBenchmark(const std::filesystem::path& pa
       r.Fail("expected", "'" + c.expected + "' is not one of the query's candidates");
     }
     cases.push_back(std::move(c));
-  });
+  }, limits);
   if (cases.empty()) throw InputError(path.string(), "", "the text benchmark holds no query");
   return cases;
 }

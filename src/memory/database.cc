@@ -1,8 +1,34 @@
 #include "memory/internal/database.h"
 
+#include <unistd.h>
+
 #include "common/common.h"
 
 namespace hitf::memory::internal {
+namespace {
+
+// "file:" URI of a path, escaping what SQLite's URI parser would read as syntax
+std::string SqliteUri(const std::filesystem::path& path, const std::string& query) {
+  std::string uri = "file:";
+  for (char c : path.string()) {
+    if (c == '%' || c == '?' || c == '#') {
+      static const char* hex = "0123456789ABCDEF";
+      uri += '%';
+      uri += hex[(static_cast<unsigned char>(c) >> 4) & 0xF];
+      uri += hex[static_cast<unsigned char>(c) & 0xF];
+    } else {
+      uri += c;
+    }
+  }
+  return uri + "?" + query;
+}
+
+bool FolderWritable(const std::filesystem::path& file) {
+  const std::filesystem::path folder = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+  return access(folder.c_str(), W_OK) == 0;
+}
+
+}  // namespace
 
 Transaction::Transaction(Statement& begin, Statement& commit, Statement& rollback) : commit_(commit), rollback_(rollback) {
   begin.Reset().Run();
@@ -42,8 +68,26 @@ void Database::Open(const OpenSpec& spec) {
   if (exists && std::filesystem::is_directory(spec.path, ec)) fail("", "is a directory, not a database");
   if (!exists && (spec.read_only || !spec.create)) fail("", "no such database (" + spec.init_hint + ")");
   const int schema_version = int(spec.migrations.size());
+  std::string target = where;
+  int flags = spec.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (spec.create ? SQLITE_OPEN_CREATE : 0));
+  if (spec.read_only && !FolderWritable(spec.path)) {
+    // read-only media (or a folder this user cannot write): a WAL database needs its -shm file,
+    // which cannot be made here, so the file is opened immutable; unless a writer left changes in
+    // the -wal file, which only a -shm beside it lets SQLite read
+    std::filesystem::path wal = spec.path, shm = spec.path;
+    wal += "-wal";
+    shm += "-shm";
+    const bool pending = std::filesystem::exists(wal, ec) && std::filesystem::file_size(wal, ec) > 0;
+    if (!pending) {
+      target = SqliteUri(spec.path, "immutable=1");
+      flags |= SQLITE_OPEN_URI;
+    } else if (!std::filesystem::exists(shm, ec)) {
+      fail("", "the folder is read-only and the database's -wal file holds changes not yet merged into it; "
+               "copy the database with its -wal file to a writable folder to read it");
+    }
+  }
   try {
-    db_.Open(where, spec.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (spec.create ? SQLITE_OPEN_CREATE : 0)));
+    db_.Open(target, flags);
     sqlite3_busy_timeout(db_.get(), 5000);
     // the header checks read one snapshot: another process creating the same file meanwhile
     // cannot make it look half made (version 0 read before its commit, its tables after)

@@ -45,11 +45,11 @@ void EmitYaml(const nlohmann::json& v, int indent, std::ostringstream& out) {
     if (v.empty()) out << " {}\n";
     else out << "\n";
     for (const auto& [k, child] : v.items()) {
-      out << pad << nlohmann::json(k).dump() << ":";
+      out << pad << JsonText(nlohmann::json(k)) << ":";
       if (child.is_object() || (child.is_array() && !child.empty())) {
         EmitYaml(child, indent + 2, out);
       } else {
-        out << " " << child.dump() << "\n";  // JSON scalars are valid YAML flow scalars
+        out << " " << JsonText(child) << "\n";  // JSON scalars are valid YAML flow scalars
       }
     }
   } else if (v.is_array()) {
@@ -57,10 +57,10 @@ void EmitYaml(const nlohmann::json& v, int indent, std::ostringstream& out) {
     for (const auto& child : v) {
       out << pad << "-";
       if (child.is_object() || (child.is_array() && !child.empty())) EmitYaml(child, indent + 2, out);
-      else out << " " << child.dump() << "\n";
+      else out << " " << JsonText(child) << "\n";
     }
   } else {
-    out << " " << v.dump() << "\n";
+    out << " " << JsonText(v) << "\n";
   }
 }
 

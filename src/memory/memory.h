@@ -306,7 +306,8 @@ struct CacheKey {
 class ResponseCache {
  public:
   static constexpr int kSchemaVersion = 1;
-  /// Opens (creating when the mode writes) the cache file; kOff opens nothing.
+  /// Opens the cache file (InputError for a bad one); kOff opens nothing, and kReadWrite creates
+  /// a missing file only when the first reply is stored.
   static ResponseCache Open(const std::filesystem::path& path, CacheMode mode);
   ResponseCache(ResponseCache&&) noexcept;
   ResponseCache& operator=(ResponseCache&&) noexcept;

@@ -44,8 +44,16 @@ CacheMode ParseCacheMode(std::string_view name) {
 
 struct ResponseCache::Impl {
   CacheMode mode = CacheMode::kOff;
+  std::filesystem::path path;
   std::optional<internal::Database> db;
   int64_t hits = 0, misses = 0;
+
+  void OpenDatabase() {
+    db.emplace();
+    const bool writes = mode == CacheMode::kReadWrite;
+    db->Open({path, !writes, writes, true, std::vector<const char*>(std::begin(kCacheMigrations), std::end(kCacheMigrations)),
+              "HITF response cache", "a readwrite run creates it", 0x48495443 /* "HITC" */});
+  }
 };
 
 ResponseCache::ResponseCache(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -56,20 +64,21 @@ ResponseCache::~ResponseCache() = default;
 ResponseCache ResponseCache::Open(const std::filesystem::path& path, CacheMode mode) {
   auto impl = std::make_unique<Impl>();
   impl->mode = mode;
-  if (mode != CacheMode::kOff) {
-    impl->db.emplace();
-    const bool writes = mode == CacheMode::kReadWrite;
-    impl->db->Open({path, !writes, writes, true,
-                    std::vector<const char*>(std::begin(kCacheMigrations), std::end(kCacheMigrations)),
-                    "HITF response cache", "a readwrite run creates it", 0x48495443 /* "HITC" */});
-  }
+  impl->path = path;
+  // an existing file is checked now; a new one is created by the first reply stored, so a run
+  // that stores nothing leaves no file behind
+  std::error_code ec;
+  if (mode == CacheMode::kRead || (mode == CacheMode::kReadWrite && std::filesystem::exists(path, ec))) impl->OpenDatabase();
   return ResponseCache(std::move(impl));
 }
 
 CacheMode ResponseCache::mode() const { return impl_->mode; }
 
 std::optional<std::string> ResponseCache::Find(const CacheKey& key) {
-  if (!impl_->db) return std::nullopt;
+  if (!impl_->db) {
+    if (impl_->mode != CacheMode::kOff) ++impl_->misses;  // readwrite, nothing stored yet
+    return std::nullopt;
+  }
   auto q = impl_->db->Sql(
       "SELECT reply FROM responses WHERE key_hash = ? AND endpoint = ? AND model = ? AND parameters_json = ? AND prompt = ?");
   q->Bind(1, KeyHash(key)).Bind(2, key.endpoint).Bind(3, key.model).Bind(4, key.parameters_json).Bind(5, key.prompt);
@@ -83,6 +92,7 @@ std::optional<std::string> ResponseCache::Find(const CacheKey& key) {
 
 void ResponseCache::Put(const CacheKey& key, const std::string& reply) {
   if (impl_->mode != CacheMode::kReadWrite) return;
+  if (!impl_->db) impl_->OpenDatabase();
   impl_->db
       ->Sql("INSERT OR REPLACE INTO responses (key_hash, endpoint, model, parameters_json, prompt, reply, created_unix_s)"
             " VALUES (?, ?, ?, ?, ?, ?, ?)")

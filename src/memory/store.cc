@@ -114,7 +114,7 @@ std::array<double, 4> BboxFromJson(const std::string& text, const std::filesyste
 // tags as stored JSON; names and values must be valid UTF-8 (they are read back verbatim)
 std::string TagsToJson(const std::map<std::string, std::string>& tags, const std::filesystem::path& db) {
   try {
-    return nlohmann::json(tags).dump();
+    return JsonText(nlohmann::json(tags));
   } catch (const nlohmann::json::exception&) {
     throw InputError(db.string(), "items.tags", "tag names and values must be valid UTF-8");
   }
@@ -230,6 +230,9 @@ Store Store::Open(const std::filesystem::path& path, const StoreOptions& options
 void Store::AddUser(User user) {
   impl_->RequireWritable();
   if (user.user_id.empty()) impl_->Fail("user_id", "must not be empty");
+  // ids and names are text: they are printed and exported as JSON
+  if (!IsValidUtf8(user.user_id)) impl_->Fail("user_id", "is not valid UTF-8");
+  if (!IsValidUtf8(user.display_name)) impl_->Fail("display_name", "is not valid UTF-8");
   if (FindUser(user.user_id)) impl_->Fail("user", "user '" + user.user_id + "' already exists");
   if (user.created_unix_s == 0) user.created_unix_s = NowUnix();
   impl_->Sql("INSERT INTO users (user_id, display_name, created_unix_s, consent_history, consent_biometric) VALUES (?, ?, ?, ?, ?)")

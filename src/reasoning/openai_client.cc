@@ -77,8 +77,30 @@ std::optional<std::string> ApiKeyFromEnvironment() {
   return std::nullopt;
 }
 
+void CheckLlmBaseUrl(const std::string& url) {
+  const auto fail = [](const std::string& reason) { throw InputError("llm.base_url", "", reason); };
+  std::unique_ptr<CURLU, void (*)(CURLU*)> u(curl_url(), curl_url_cleanup);
+  if (!u) throw std::runtime_error("curl_url failed");
+  if (curl_url_set(u.get(), CURLUPART_URL, url.c_str(), 0) != CURLUE_OK) fail("not a URL: '" + OneLine(url) + "'");
+  const auto part = [&](CURLUPart which) -> std::optional<std::string> {
+    char* value = nullptr;
+    if (curl_url_get(u.get(), which, &value, 0) != CURLUE_OK || !value) return std::nullopt;
+    std::string text(value);
+    curl_free(value);
+    return text;
+  };
+  const std::string scheme = part(CURLUPART_SCHEME).value_or("");
+  if (scheme != "http" && scheme != "https") fail("scheme '" + OneLine(scheme) + "' is not allowed (only http and https)");
+  // the URL itself is never echoed here: it may hold a password
+  if (part(CURLUPART_USER) || part(CURLUPART_PASSWORD)) {
+    fail("credentials in the URL are refused (they would reach the response cache and logs); put the key in $HITF_LLM_API_KEY");
+  }
+}
+
 OpenAiClient::OpenAiClient(LlmConfig config, std::optional<std::string> api_key)
-    : config_(std::move(config)), api_key_(std::move(api_key)), rng_state_(SubSeed(config_.jitter_seed, "llm.jitter")) {}
+    : config_(std::move(config)), api_key_(std::move(api_key)), rng_state_(SubSeed(config_.jitter_seed, "llm.jitter")) {
+  CheckLlmBaseUrl(config_.base_url);
+}
 
 OpenAiClient::~OpenAiClient() = default;
 
@@ -89,7 +111,7 @@ LlmResult OpenAiClient::Complete(const std::string& prompt) {
                                   {"temperature", config_.temperature},
                                   {"max_tokens", config_.max_tokens},
                                   {"messages", {{{"role", "user"}, {"content", prompt}}}}};
-  const std::string payload = request.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  const std::string payload = JsonText(request);
   const std::string url = config_.base_url + "/chat/completions";
   std::mt19937_64 rng(rng_state_);
 
@@ -119,6 +141,8 @@ LlmResult OpenAiClient::Complete(const std::string& prompt) {
       t.limit = config_.max_response_bytes;
       const long attempt_ms = long(1000 * std::min(config_.request_timeout_s, remaining));
       curl_easy_setopt(curl.get(), CURLOPT_URL, url.c_str());
+      curl_easy_setopt(curl.get(), CURLOPT_PROTOCOLS_STR, "http,https");  // never file://, ftp://, ...
+      curl_easy_setopt(curl.get(), CURLOPT_REDIR_PROTOCOLS_STR, "http,https");
       curl_easy_setopt(curl.get(), CURLOPT_HTTPHEADER, headers.get());
       curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDS, payload.c_str());
       curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDSIZE, long(payload.size()));
@@ -149,7 +173,11 @@ LlmResult OpenAiClient::Complete(const std::string& prompt) {
       } else if (status != 200) {
         a.error = {LlmErrorKind::kHttpStatus, "HTTP " + std::to_string(status), int(status)};
       } else {
-        const nlohmann::json reply = nlohmann::json::parse(t.body, nullptr, /*allow_exceptions=*/false);
+        nlohmann::json reply;  // discarded (not an object) when malformed or nested past the cap
+        try {
+          reply = ParseJsonText(t.body);
+        } catch (const JsonParseFailure&) {
+        }
         const nlohmann::json* content = nullptr;
         if (reply.is_object() && reply.contains("choices") && reply["choices"].is_array() && !reply["choices"].empty()) {
           const auto& first = reply["choices"][0];

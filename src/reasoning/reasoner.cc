@@ -223,19 +223,19 @@ nlohmann::json ReasonerOptions::ToJson() const {
           {"fallback_to_embedded", fallback_to_embedded}};
 }
 
-std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path) {
+std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path, const JsonLimits& limits) {
   std::vector<RecordedAnswer> answers;
   ForEachJsonLine(path, "replay file", [&](const nlohmann::json& j, const std::string& where) {
     JsonReader r(j, where);
     if (!j.is_object()) r.Fail("", "each line must be an object {\"prompt\": ..., \"answer\": ...}");
     r.RejectUnknownKeys({"prompt", "answer"});
     answers.push_back({r.String("prompt"), r.String("answer")});
-  });
+  }, limits);
   return answers;
 }
 
 std::string ReplayLine(const std::string& prompt, const std::string& answer) {
-  return nlohmann::json{{"prompt", prompt}, {"answer", answer}}.dump();
+  return JsonText(nlohmann::json{{"prompt", prompt}, {"answer", answer}});
 }
 
 }  // namespace hitf::reasoning

@@ -61,7 +61,7 @@ std::unique_ptr<Reasoner> MakeOpenAi(const ReasonerOptions& o) {
 std::unique_ptr<Reasoner> MakeReplay(const ReasonerOptions& o) {
   if (o.replay_file.empty()) throw InputError("replay_file", "", "the replay backend needs a recorded answers file (--replay FILE)");
   auto answers = std::make_shared<std::unordered_map<std::string, std::string>>();
-  for (auto& a : ReadReplayFile(o.replay_file)) (*answers)[a.prompt] = a.answer;
+  for (auto& a : ReadReplayFile(o.replay_file, o.json_limits)) (*answers)[a.prompt] = a.answer;
   internal::AnswerSource source = [answers, file = o.replay_file.string()](const std::string& prompt) {
     internal::SourcedAnswer a;
     if (auto it = answers->find(prompt); it != answers->end()) a.text = it->second;

@@ -137,12 +137,19 @@ struct LlmResult {
 /// Keys come only from there and are never logged or stored.
 std::optional<std::string> ApiKeyFromEnvironment();
 
-/// A chat-completions client over libcurl with TLS verification on. Retries 429, 5xx, timeouts
-/// and transport errors with exponential backoff and jitter, honouring Retry-After, all within
-/// the total budget; other failures return at once. Outcomes are values (LlmResult), never
-/// exceptions. One thread at a time per client.
+/// Checks an LLM base URL: http or https only, and no user name or password in it (a key belongs
+/// in $HITF_LLM_API_KEY, never in a URL that reaches caches and logs). InputError naming
+/// llm.base_url otherwise.
+void CheckLlmBaseUrl(const std::string& url);
+
+/// A chat-completions client over libcurl with TLS verification on, speaking only http and
+/// https. Retries 429, 5xx, timeouts and transport errors with exponential backoff and jitter,
+/// honouring Retry-After, all within the total budget; other failures return at once. Replies
+/// are parsed under the JSON depth cap. Outcomes are values (LlmResult), never exceptions. One
+/// thread at a time per client.
 class OpenAiClient {
  public:
+  /// Throws InputError when the config's base URL fails CheckLlmBaseUrl.
   OpenAiClient(LlmConfig config, std::optional<std::string> api_key);
   ~OpenAiClient();
   OpenAiClient(const OpenAiClient&) = delete;
@@ -248,6 +255,7 @@ struct ReasonerOptions {
   std::filesystem::path replay_file;              // replay: JSONL of {"prompt", "answer"}
   std::filesystem::path prompt_template;          // "" = assets/prompts/placement.txt
   bool fallback_to_embedded = true;               // openai/replay failures: embedded decides
+  JsonLimits json_limits;                         // caps on the replay file's lines
   static ReasonerOptions FromJson(const nlohmann::json& json, const std::string& file);
   nlohmann::json ToJson() const;
 };
@@ -282,7 +290,7 @@ struct RecordedAnswer {
 };
 /// Reads a replay file (JSONL, one {"prompt": ..., "answer": ...} per line); InputError naming
 /// the file and line.
-std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path);
+std::vector<RecordedAnswer> ReadReplayFile(const std::filesystem::path& path, const JsonLimits& limits = {});
 /// The JSONL line that records a prompt and its answer (what `hitf place --record` writes).
 std::string ReplayLine(const std::string& prompt, const std::string& answer);
 

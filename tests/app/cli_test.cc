@@ -11,36 +11,12 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include "tests/app/cli_helpers.h"
 #include "common/common.h"
 #include "memory/memory.h"
 
 namespace hitf {
 namespace {
-
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-RunResult RunHitf(const std::string& args) {
-  RunResult r;
-  const std::string cmd = std::string(HITF_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::filesystem::path TempDir() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = std::filesystem::temp_directory_path() / ("hitf_cli_" + std::string(info->name()) + "_" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 TEST(Cli, HelpWorksForTheToolAndEverySubcommand) {
   const RunResult top = RunHitf("--help");
@@ -236,23 +212,6 @@ TEST(Cli, DbRefusesBadFilesWithoutChangingThem) {
   EXPECT_FALSE(std::filesystem::exists(dir / "absent.db"));
 }
 
-// one line per answer, parsed
-std::vector<nlohmann::json> JsonLines(const std::string& text) {
-  std::vector<nlohmann::json> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line[0] == '{') out.push_back(nlohmann::json::parse(line));
-  }
-  return out;
-}
-
-constexpr char kPlaceQuery[] =
-    R"({"id": "q1", "history": [{"object": "banana", "tags": {"color": "yellow"}, "location": "coffee table"},)"
-    R"( {"object": "apple", "location": "coffee table"}, {"object": "pen", "location": "storage box"},)"
-    R"( {"object": "pencil", "location": "storage box"}], "candidates": ["coffee table", "storage box"],)"
-    R"( "query": {"name": "orange", "tags": {"color": "orange"}}})";
-
 TEST(Cli, PlaceAnswersAQueryAndRecordsItForReplay) {
   const auto dir = TempDir();
   std::ofstream(dir / "q.json") << kPlaceQuery;
@@ -365,8 +324,8 @@ TEST(Cli, PlaceWithAnUnreachableLlmFallsBackAndSaysWhy) {
   EXPECT_EQ(answers[0]["backend"], "embedded");
   EXPECT_NE(answers[0]["fallback_reason"].get<std::string>().find("openai: llm"), std::string::npos) << answers[0];
   EXPECT_EQ(answers[0]["location"], "coffee table");
-  // the embedded answer of a fallback is not recorded as the model's
-  EXPECT_EQ(std::filesystem::file_size(record), 0u);
+  // the embedded answer of a fallback is not recorded as the model's (nor is an empty file left)
+  EXPECT_FALSE(std::filesystem::exists(record));
 }
 
 }  // namespace

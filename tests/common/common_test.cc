@@ -1,4 +1,7 @@
+#include <unistd.h>
+
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -66,6 +69,112 @@ TEST(ReadJsonFile, ReportsMissingFilesAndSyntaxErrorLines) {
     EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+}
+
+TEST(JsonLimits, CapFilesAndLinesBeforeParsing) {
+  const auto dir = std::filesystem::temp_directory_path() / ("hitf_limits_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  JsonLimits small;
+  small.max_file_bytes = 100;
+  small.max_line_bytes = 50;
+  std::ofstream(dir / "big.json") << "[" << std::string(200, ' ') << "]";
+  EXPECT_NO_THROW(ReadJsonFile(dir / "big.json"));
+  try {
+    ReadJsonFile(dir / "big.json", small);
+    FAIL() << "a file past the cap was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("larger than the input cap"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--max-input-mb"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "lines.jsonl") << "{\"a\": 1}\n{\"b\": \"" << std::string(100, 'x') << "\"}\n{\"c\": 3}\n";
+  std::vector<std::string> seen;
+  try {
+    ForEachJsonLine(dir / "lines.jsonl", "lines", [&](const nlohmann::json&, const std::string& where) { seen.push_back(where); }, small);
+    FAIL() << "a line past the cap was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lines.jsonl:2: line longer than the input cap"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(seen.size(), 1u);
+  // a bounded read drops the rest of a long line and goes on with the next
+  std::istringstream in("short\n" + std::string(1000, 'y') + "\nlast");
+  std::string line;
+  bool too_long = false;
+  ASSERT_TRUE(ReadLineBounded(in, line, 10, too_long));
+  EXPECT_EQ(line, "short");
+  EXPECT_FALSE(too_long);
+  ASSERT_TRUE(ReadLineBounded(in, line, 10, too_long));
+  EXPECT_TRUE(too_long);
+  EXPECT_EQ(line.size(), 10u);
+  ASSERT_TRUE(ReadLineBounded(in, line, 10, too_long));
+  EXPECT_EQ(line, "last");
+  EXPECT_FALSE(ReadLineBounded(in, line, 10, too_long));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SafeFileName, RefusesEverythingThatIsNotAPlainName) {
+  for (const char* ok : {"u1", "episode_03-a.b", "S3", "A"}) EXPECT_TRUE(IsSafeFileName(ok)) << ok;
+  for (const char* bad : {"", ".", "..", ".hidden", "../../victims/v1", "/abs/path", "a/b", "a\\b", "a b", "x\n", "caf\xc3\xa9"}) {
+    EXPECT_FALSE(IsSafeFileName(bad)) << bad;
+  }
+  EXPECT_FALSE(IsSafeFileName(std::string(101, 'a')));
+  EXPECT_EQ(SafeChildPath("/out/stores", "u1_seed0.db", "store"), std::filesystem::path("/out/stores/u1_seed0.db"));
+  try {
+    SafeChildPath("/out/stores", "../../../../victims/v1_seed0.db", "episode store");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "episode store");
+    EXPECT_NE(std::string(e.what()).find("cannot name a file"), std::string::npos) << e.what();
+  }
+}
+
+TEST(StagedFolder, ReplacesOnCommitAndLeavesThePreviousFolderOnFailure) {
+  const auto root = std::filesystem::temp_directory_path() / ("hitf_staged_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(root);
+  const auto out = root / "results";
+  {
+    StagedFolder first(out, "run.json");
+    std::ofstream(first.path() / "run.json") << "first";
+    EXPECT_FALSE(std::filesystem::exists(out)) << "nothing appears before the commit";
+    first.Commit();
+  }
+  ASSERT_TRUE(std::filesystem::exists(out / "run.json"));
+  {
+    StagedFolder failed(out, "run.json");
+    std::ofstream(failed.path() / "run.json") << "second";
+    std::ofstream(failed.path() / "half_written.csv") << "x";
+    // destroyed without Commit(): a failed run
+  }
+  std::ifstream kept(out / "run.json");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(kept), {}), "first");
+  EXPECT_FALSE(std::filesystem::exists(out / "half_written.csv"));
+  {
+    StagedFolder second(out / "", "run.json");  // a trailing separator names the same folder
+    std::ofstream(second.path() / "run.json") << "second";
+    second.Commit();
+  }
+  std::ifstream replaced(out / "run.json");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(replaced), {}), "second");
+  size_t entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(root)) entries += e.path().filename() != "results";
+  EXPECT_EQ(entries, 0u) << "no staging folder is left beside the results";
+  // a folder that is not this tool's output is never replaced
+  std::filesystem::create_directories(root / "mine");
+  std::ofstream(root / "mine" / "thesis.tex") << "precious";
+  EXPECT_THROW(StagedFolder(root / "mine", "run.json"), InputError);
+  EXPECT_TRUE(std::filesystem::exists(root / "mine" / "thesis.tex"));
+  std::filesystem::remove_all(root);
+}
+
+TEST(TextOutput, OneLineUtf8CheckAndReplacingDumps) {
+  EXPECT_EQ(OneLine("database is corrupt:\n*** in database main ***\r\nPage 3:\tbad"), "database is corrupt: *** in database main *** Page 3: bad");
+  EXPECT_EQ(OneLine("bell\x07"), "bell?");
+  EXPECT_EQ(std::string(InputError("f.db", "", "line one\nline two").what()), "f.db: line one line two");
+  EXPECT_TRUE(IsValidUtf8("plain"));
+  EXPECT_TRUE(IsValidUtf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80"));
+  for (const char* bad : {"\xff", "\xc3", "\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "a\xe2\x82"}) {
+    EXPECT_FALSE(IsValidUtf8(bad)) << bad;
+  }
+  EXPECT_EQ(JsonText(nlohmann::json{{"id", "u\xff"}}), "{\"id\":\"u\xef\xbf\xbd\"}");
 }
 
 TEST(SubSeed, IsStableAndSeparatesStreams) {

@@ -318,5 +318,57 @@ TEST(Ablation, BadOptionsAndInputsExit2NamingThem) {
   EXPECT_FALSE(std::filesystem::exists(out / "summary.json"));  // nothing was run
 }
 
+TEST(Ablation, AFailedRunLeavesThePreviousResultsAsTheyWere) {
+  const auto dir = TempDir();
+  const auto out = dir / "results";
+  std::filesystem::create_directories(dir / "one");
+  std::filesystem::create_directories(dir / "two");
+  // the same episode twice; in the second run a later episode's scene does not compile
+  auto episode = ReadJsonFile(DataRoot() / "scenes" / "episodes" / "alice_new_objects.json");
+  episode["name"] = "a_good";
+  std::ofstream(dir / "one" / "a_good.json") << episode.dump();
+  std::ofstream(dir / "two" / "a_good.json") << episode.dump();
+  std::ofstream(dir / "broken.xml") << "<mujoco>\n<worldbody>\n<geom type=\"nosuch\"/>\n</worldbody>\n</mujoco>\n";
+  episode["name"] = "b_broken";
+  episode["scene"] = (dir / "broken.xml").string();
+  std::ofstream(dir / "two" / "b_broken.json") << episode.dump();
+  const std::string ablation = std::string(HITF_BINARY) + " ablation --protocol tidy --configs S1 --out " + out.string();
+  std::string output;
+  ASSERT_EQ(RunCommand(ablation + " --episodes " + (dir / "one").string(), output), 0) << output;
+  auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string run_before = read(out / "run.json"), decisions_before = read(out / "decisions.csv");
+  std::vector<std::string> stores_before;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(out)) stores_before.push_back(e.path().string());
+
+  output.clear();
+  EXPECT_EQ(RunCommand(ablation + " --episodes " + (dir / "two").string(), output), 2) << output;
+  EXPECT_NE(output.find("broken.xml: MJCF error"), std::string::npos) << output;
+  EXPECT_NE(output.find("was left as it was"), std::string::npos) << output;
+  EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << "one line: " << output;
+  EXPECT_EQ(read(out / "run.json"), run_before);
+  EXPECT_EQ(read(out / "decisions.csv"), decisions_before);
+  std::vector<std::string> stores_after;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(out)) stores_after.push_back(e.path().string());
+  EXPECT_EQ(stores_after, stores_before) << "the stores of the failed run did not mix in";
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".results.partial"), std::string::npos) << "left behind: " << e.path();
+  }
+  // a bad backend name is refused before anything is written
+  const auto fresh = dir / "fresh";
+  output.clear();
+  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --perception nope --out " + fresh.string(), output), 2) << output;
+  EXPECT_NE(output.find("unknown perception backend 'nope'"), std::string::npos) << output;
+  EXPECT_FALSE(std::filesystem::exists(fresh));
+  // a folder that is not a results folder is not replaced
+  std::filesystem::create_directories(dir / "mine");
+  std::ofstream(dir / "mine" / "notes.txt") << "mine";
+  output.clear();
+  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --configs S1 --out " + (dir / "mine").string(), output), 2) << output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "mine" / "notes.txt"));
+}
+
 }  // namespace
 }  // namespace hitf::harness

@@ -1,4 +1,6 @@
 #include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <random>
@@ -377,6 +379,75 @@ TEST(Store, UnknownUsersAndDuplicatesAreInputErrors) {
   EXPECT_THROW(ParseActionType("dance"), InputError);
   const auto exported = s.ExportUser("alice");
   EXPECT_EQ(exported["user"]["display_name"], "Alice");
+}
+
+TEST(Store, IdsAndNamesMustBeUtf8) {
+  Store s = Store::Open(TempDir() / "h.db");
+  EXPECT_THROW(s.AddUser({"u\xff", "Bad id"}), InputError);
+  EXPECT_THROW(s.AddUser({"ok", "Bad \xc3 name"}), InputError);
+  EXPECT_THROW(s.EnsureUser("x\xfe", "x"), InputError);
+  s.AddUser({"caf\xc3\xa9", "Caf\xc3\xa9"});
+  EXPECT_EQ(s.Users().size(), 1u);
+}
+
+// Opens `path` read-only as a user who cannot write its folder (nobody, when run as root) in a
+// child process, lists the users there and returns what it found, or "error: ..." .
+std::string ReadUsersWithoutWriteAccess(const std::filesystem::path& path) {
+  int pipe_fds[2];
+  if (pipe(pipe_fds) != 0) return "error: pipe";
+  const pid_t child = fork();
+  if (child == 0) {
+    close(pipe_fds[0]);
+    std::string answer;
+    if (getuid() == 0 && (setgid(65534) != 0 || setuid(65534) != 0)) {
+      answer = "error: cannot drop to nobody";
+    } else {
+      try {
+        Store store = Store::Open(path, {.read_only = true});
+        for (const auto& u : store.Users()) answer += u.user_id + ";";
+        answer += "history=" + std::to_string(store.History("alice").size());
+      } catch (const std::exception& e) {
+        answer = std::string("error: ") + e.what();
+      }
+    }
+    (void)!write(pipe_fds[1], answer.data(), answer.size());
+    _exit(0);
+  }
+  close(pipe_fds[1]);
+  std::string answer;
+  char buf[4096];
+  for (ssize_t n; (n = read(pipe_fds[0], buf, sizeof buf)) > 0;) answer.append(buf, size_t(n));
+  close(pipe_fds[0]);
+  int status = 0;
+  waitpid(child, &status, 0);
+  return answer;
+}
+
+TEST(Store, ReadsOnReadOnlyMediaAsAUserWithoutWriteAccess) {
+  const auto dir = TempDir() / "readonly";
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "h.db";
+  {
+    Store s = Store::Open(path);
+    s.AddUser({"alice", "Alice"});
+    s.AddRecord(Snapshot("alice", 3));
+  }  // the last connection merges the WAL and removes it
+  ASSERT_FALSE(std::filesystem::exists(dir / "h.db-wal"));
+  using std::filesystem::perms;
+  std::filesystem::permissions(path, perms::owner_read | perms::group_read | perms::others_read);
+  std::filesystem::permissions(dir, perms::owner_read | perms::owner_exec | perms::group_read | perms::group_exec |
+                                        perms::others_read | perms::others_exec);
+  EXPECT_EQ(ReadUsersWithoutWriteAccess(path), "alice;history=1");
+  EXPECT_FALSE(std::filesystem::exists(dir / "h.db-shm")) << "nothing was created beside the store";
+  EXPECT_FALSE(std::filesystem::exists(dir / "h.db-wal"));
+  // a store whose -wal still holds changes (a writer was killed) cannot be read there: said plainly
+  std::filesystem::permissions(dir, perms::owner_all);
+  std::ofstream(dir / "h.db-wal") << "pending";
+  std::filesystem::permissions(dir, perms::owner_read | perms::owner_exec | perms::group_read | perms::group_exec |
+                                        perms::others_read | perms::others_exec);
+  const std::string pending = ReadUsersWithoutWriteAccess(path);
+  EXPECT_NE(pending.find("-wal file holds changes not yet merged"), std::string::npos) << pending;
+  std::filesystem::permissions(dir, perms::owner_all);
 }
 
 }  // namespace

@@ -141,6 +141,34 @@ TEST(OpenAiClient, MalformedAndHugeRepliesAreTypedErrors) {
   EXPECT_FALSE(ParseAnswer(v.reply->text, {"mug_green_ceramic"}).ok());
 }
 
+TEST(OpenAiClient, ADeeplyNestedReplyIsMalformedNotACrash) {
+  // 100,000 nested arrays: parsed under the depth cap, refused as it is read
+  FakeLlmServer deep([](int, const httplib::Request&, httplib::Response& res) {
+    res.set_content("{\"choices\": " + std::string(100000, '[') + std::string(100000, ']') + "}", "application/json");
+  });
+  OpenAiClient client(FastConfig(deep.url()), std::string(kKey));
+  const LlmResult r = client.Complete("p");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error.kind, LlmErrorKind::kMalformedResponse);
+}
+
+TEST(OpenAiClient, OnlyHttpAndHttpsWithoutCredentialsInTheUrl) {
+  EXPECT_NO_THROW(CheckLlmBaseUrl("http://127.0.0.1:8080/v1"));
+  EXPECT_NO_THROW(CheckLlmBaseUrl("https://api.openai.com/v1"));
+  for (const char* bad : {"file:///etc/passwd", "ftp://example.com/v1", "gopher://127.0.0.1/", "not a url", ""}) {
+    EXPECT_THROW(CheckLlmBaseUrl(bad), InputError) << bad;
+  }
+  try {
+    CheckLlmBaseUrl("http://user:PW-secret@127.0.0.1:9/v1");
+    ADD_FAILURE() << "credentials in the URL were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("HITF_LLM_API_KEY"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("PW-secret"), std::string::npos) << "the password was echoed: " << e.what();
+  }
+  EXPECT_THROW(OpenAiClient(FastConfig("file:///etc/passwd"), std::nullopt), InputError);
+  EXPECT_THROW(OpenAiClient(FastConfig("http://u@127.0.0.1:9/v1"), std::nullopt), InputError);
+}
+
 TEST(OpenAiClient, NoServerIsATransportErrorWithinTheBudget) {
   LlmConfig c = FastConfig("http://127.0.0.1:9/v1");  // the discard port: nothing listens
   c.total_budget_s = 0.8;

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "common/common.h"
+
 namespace hitf::app {
 
 /// A usage error: printed as one line, exit code 2.
@@ -27,15 +29,20 @@ struct OptionSpec {
 /// Parsed options of one subcommand.
 class Args {
  public:
-  /// Parses argv[first..] against `specs`; throws UsageError. "--help"/"-h" sets help().
-  Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first);
+  /// Parses argv[first..] against `specs`; throws UsageError, also for more than
+  /// `max_positional` arguments that are not options. "--help"/"-h" sets help().
+  Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional = 0);
   bool help() const { return help_; }
   bool Flag(const std::string& name) const;
   std::optional<std::string> Get(const std::string& name) const;
   /// The value, or the spec's default; throws UsageError when neither exists.
   std::string Require(const std::string& name) const;
-  /// Integer value (or default); throws UsageError naming the option when malformed.
-  long long Integer(const std::string& name) const;
+  /// Integer value (or default) in [lo, hi]: plain decimal digits with an optional '-', nothing
+  /// around them; throws UsageError naming the option when malformed or out of range.
+  long long Integer(const std::string& name, long long lo, long long hi) const;
+  /// A comma-separated list value ("a,b,c"); throws UsageError naming the option for an empty
+  /// list or an empty item ("a,,b", ",,,").
+  std::vector<std::string> List(const std::string& name) const;
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:
@@ -46,8 +53,10 @@ class Args {
   bool help_ = false;
 };
 
-/// Splits "a,b,,c" into {"a", "b", "c"} (for list-valued options).
-std::vector<std::string> SplitCommas(const std::string& s);
+/// --max-input-mb: the subcommands that read user JSON take it to raise the input caps.
+OptionSpec MaxInputOption();
+/// The caps --max-input-mb gives (the defaults when absent); UsageError when out of range.
+JsonLimits JsonLimitsFromArgs(const Args& args);
 
 /// Formats a subcommand's --help text.
 std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs);

@@ -10,7 +10,8 @@
 namespace hitf::app {
 
 /// --backend, --reasoner-config, --llm-url, --llm-model, --llm-cache, --llm-cache-mode, --replay,
-/// --prompt-template and --no-fallback.
+/// --prompt-template and --no-fallback (the caller adds MaxInputOption(), which the config and
+/// replay files obey).
 std::vector<OptionSpec> ReasonerOptionSpecs();
 /// The reasoner options those flags give, over the --reasoner-config file's (InputError naming
 /// the file when it is malformed; unknown backends are refused when the reasoner is built).

@@ -1,0 +1,125 @@
+// Hostile input through the `hitf` binary: each reproduction exits 2 with one line naming the file,
+// the field and the reason (or is answered line by line in --jsonl), writes nothing it should not,
+// and leaves earlier data as it was.
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include "common/common.h"
+#include "memory/memory.h"
+#include "tests/app/cli_helpers.h"
+
+namespace hitf {
+namespace {
+
+// exit 2 and exactly one line of output that holds `expect`
+void ExpectOneLineError(const std::string& args, const std::string& expect) {
+  const RunResult r = RunHitf(args);
+  EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output.substr(0, 1000);
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << args << "\n" << r.output.substr(0, 1000);
+  EXPECT_NE(r.output.find(expect), std::string::npos) << args << "\n" << r.output.substr(0, 1000);
+}
+
+TEST(Hardening, ArgumentEdgeCasesAreUsageErrors) {
+  const auto dir = TempDir();
+  const std::string out = " --out " + (dir / "out").string();
+  ExpectOneLineError("ablation --seeds 4294967297" + out, "--seeds must lie in 1..1000");
+  ExpectOneLineError("ablation --seeds 1e3" + out, "--seeds expects an integer");
+  ExpectOneLineError("render --seed ' 5'" + out, "--seed expects an integer");
+  ExpectOneLineError("render --seed +5" + out, "--seed expects an integer");
+  ExpectOneLineError("render --seed 99999999999999999999" + out, "--seed expects an integer");
+  ExpectOneLineError("render --objects ,,," + out, "--objects has an empty item");
+  ExpectOneLineError("render --objects pen_blue_plastic,,mug_white_ceramic" + out, "--objects has an empty item");
+  ExpectOneLineError("ablation --configs S1, " + out, "--configs has an empty item");
+  ExpectOneLineError("objects extra", "unexpected argument 'extra'");
+  ExpectOneLineError("scenes extra", "unexpected argument 'extra'");
+  ExpectOneLineError("place --reasoner-config " + dir.string(), "it is a folder");
+  ExpectOneLineError("place --max-input-mb 0", "--max-input-mb must lie in 1..65536");
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+TEST(Hardening, InputCapsAreCheckedAndRaisedByAFlag) {
+  const auto dir = TempDir();
+  // a 2 MiB query: refused under a 1 MiB cap, answered under the default
+  std::string big = kPlaceQuery;
+  big.insert(1, "\"padding\": \"" + std::string(2 << 20, 'x') + "\", ");
+  std::ofstream(dir / "big.json") << big;
+  ExpectOneLineError("place --max-input-mb 1 --in " + (dir / "big.json").string(), "big.json: larger than the input cap of 1 MiB");
+  // one line past the cap is answered as an error, and the next line still gets its answer
+  std::ofstream(dir / "q.jsonl") << big << "\n" << kPlaceQuery << "\n";
+  const RunResult r = RunHitf("place --jsonl --max-input-mb 1 --in " + (dir / "q.jsonl").string());
+  EXPECT_EQ(r.exit_code, 2);
+  const auto answers = JsonLines(r.output);
+  ASSERT_EQ(answers.size(), 2u) << r.output.substr(0, 1000);
+  EXPECT_NE(answers[0]["error"].get<std::string>().find("q.jsonl:1: line longer than the input cap"), std::string::npos) << answers[0];
+  EXPECT_EQ(answers[1]["location"], "coffee table");
+}
+
+TEST(Hardening, ARejectedQueryCreatesNoRecordAndNoCache) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "noquery.json") << R"({"history": []})";
+  ExpectOneLineError("place --backend openai --llm-url http://127.0.0.1:9/v1 --llm-cache " + (dir / "cache.db").string() + " --record " +
+                         (dir / "record.jsonl").string() + " --in " + (dir / "noquery.json").string(),
+                     "noquery.json: query: missing");
+  EXPECT_FALSE(std::filesystem::exists(dir / "cache.db"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "record.jsonl"));
+}
+
+TEST(Hardening, TheLlmUrlIsHttpOrHttpsWithoutCredentials) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "q.json") << kPlaceQuery;
+  const std::string common = " --backend openai --llm-cache " + (dir / "cache.db").string() + " --in " + (dir / "q.json").string();
+  ExpectOneLineError("place --llm-url file:///etc/passwd" + common, "llm.base_url: scheme 'file' is not allowed (only http and https)");
+  ExpectOneLineError("place --llm-url ftp://127.0.0.1/v1" + common, "scheme 'ftp' is not allowed");
+  const RunResult r = RunHitf("place --llm-url http://someone:PW-secret@127.0.0.1:9/v1" + common);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("credentials in the URL are refused"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("HITF_LLM_API_KEY"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("PW-secret"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "cache.db")) << "the password never reaches the cache";
+}
+
+TEST(Hardening, InvalidUtf8IdsInAForeignStorePrintAsJson) {
+  const auto dir = TempDir();
+  const auto db = dir / "h.db";
+  {
+    memory::Store s = memory::Store::Open(db);
+    s.AddUser({"alice", "Alice"});
+  }
+  // an id the store API refuses, written by another program
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &raw), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(raw,
+                         "INSERT INTO users (user_id, display_name, created_unix_s, consent_history, consent_biometric) "
+                         "VALUES (CAST(X'75FF' AS TEXT), CAST(X'C3' AS TEXT), 1, 1, 0)",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(raw);
+  RunResult r = RunHitf("db --db " + db.string() + " users --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto users = nlohmann::json::parse(r.output);
+  ASSERT_EQ(users.size(), 2u);
+  EXPECT_EQ(users[1]["user_id"], "u\xef\xbf\xbd");
+  r = RunHitf("db --db " + db.string() + " freq \"$(printf 'u\\377')\" --json");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NO_THROW((void)nlohmann::json::parse(r.output)) << r.output;
+}
+
+TEST(Hardening, RenderWritesWholeFoldersOrNothing) {
+  const auto dir = TempDir();
+  std::filesystem::create_directories(dir / "mine");
+  std::ofstream(dir / "mine" / "notes.txt") << "mine";
+  ExpectOneLineError("render --out " + (dir / "mine").string(), "is a folder with other files in it (no render.json)");
+  EXPECT_TRUE(std::filesystem::exists(dir / "mine" / "notes.txt"));
+  // a camera that does not exist: nothing is written
+  const RunResult r = RunHitf("render --camera nosuch --out " + (dir / "frames").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_FALSE(std::filesystem::exists(dir / "frames"));
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << "left behind: " << e.path();
+  }
+}
+
+}  // namespace
+}  // namespace hitf
