@@ -343,7 +343,7 @@ std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfi
     e.seed = SubSeed(seed, e.name);
     e.source = "sessions protocol (generated)";
     for (int session = 1; session <= o.sessions; ++session) {
-      auto step = [&](std::string kind, std::string object = "") {
+      auto step = [&, &id = id](std::string kind, std::string object = "") {
         EpisodeStep st;
         st.kind = std::move(kind);
         st.user = id;
@@ -412,7 +412,7 @@ std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>&
       e.name = "paper_" + id + "_t" + std::to_string(t);
       e.seed = SubSeed(seed, e.name);
       e.source = "paper protocol (generated)";
-      auto step = [&](std::string kind) {
+      auto step = [&, &id = id](std::string kind) {  // (a structured binding is captured by name)
         EpisodeStep st;
         st.kind = std::move(kind);
         st.user = id;
