@@ -97,7 +97,7 @@ void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels,
       if (pixels[i]) seg["pixels"][labels[i]] = pixels[i];
     }
     seg["encoding"] = "seg.png colours are per label id; the ids themselves are in labels";
-    WriteTextFile(dir / "seg.json", seg.dump(2) + "\n");
+    WriteTextFile(dir / "seg.json", JsonText(seg, 2) + "\n");
   }
   const CameraIntrinsics& k = frame.camera.intrinsics;
   const Eigen::Matrix4d t = frame.camera.T_world_cam.matrix();
@@ -113,7 +113,7 @@ void WriteFrameFiles(const Frame& frame, const std::vector<std::string>& labels,
   cam["sim_time_s"] = frame.sim_time_s;
   cam["conventions"] = "OpenCV camera frame (x right, y down, z forward); pixel centres at integer (u, v); "
                        "depth is metres along z, 0 = no return; T_world_cam maps camera to world coordinates";
-  WriteTextFile(dir / "camera.json", cam.dump(2) + "\n");
+  WriteTextFile(dir / "camera.json", JsonText(cam, 2) + "\n");
 }
 
 }  // namespace hitf::sim

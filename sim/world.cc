@@ -609,9 +609,11 @@ Eigen::Vector2d Project(const CameraIntrinsics& k, const Eigen::Vector3d& p) {
 namespace hitf::sim {
 
 void InstallMujocoMessageHandlers() {
-  mju_user_warning = [](const char* msg) { std::fprintf(stderr, "hitf: MuJoCo warning: %s\n", msg); };
+  mju_user_warning = [](const char* msg) { std::fprintf(stderr, "hitf: MuJoCo warning: %s\n", OneLine(msg).c_str()); };
+  // no exception may cross MuJoCo's C frames: the process ends here (a results folder being
+  // staged is left behind and removed by the next run of the same --out)
   mju_user_error = [](const char* msg) {
-    std::fprintf(stderr, "hitf: MuJoCo error: %s\n", msg);
+    std::fprintf(stderr, "hitf: MuJoCo error: %s\n", OneLine(msg).c_str());
     std::exit(3);
   };
 }

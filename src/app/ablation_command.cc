@@ -68,18 +68,14 @@ int AblationCommand(int argc, char** argv, int first) {
   o.pictures = args.Flag("pictures");
   const bool tty = isatty(STDERR_FILENO);
   nlohmann::json summary;
-  const std::string kept = " (" + o.out.string() + " was left as it was)";
   try {
     summary = harness::RunAblation(o, [&](int done, int total, const std::string& what) {
       if (tty) std::cerr << "\r[" << done << "/" << total << "] " << what << "\x1b[K" << std::flush;
       else if (done == total || done % 10 == 0) std::cerr << "[" << done << "/" << total << "] " << what << "\n";
     });
-  } catch (const InputError& e) {
+  } catch (const std::exception&) {
     if (tty) std::cerr << "\n";
-    throw InputError(e.file(), e.field(), e.reason() + kept);
-  } catch (const std::exception& e) {
-    if (tty) std::cerr << "\n";
-    throw std::runtime_error(e.what() + kept);
+    RethrowKeepingOutput(o.out.string());
   }
   if (tty) std::cerr << "\n";
   std::cout << harness::SummaryMarkdown(summary) << "results: " << o.out.string() << "\n";

@@ -1,5 +1,6 @@
 #include "app/internal/args.h"
 
+#include <algorithm>
 #include <charconv>
 #include <sstream>
 
@@ -25,6 +26,7 @@ Args::Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int firs
     }
     const OptionSpec* spec = Find(name);
     if (!spec) throw UsageError("unknown option --" + name + " (see --help)");
+    if (values_.count(name)) throw UsageError("option --" + name + " is given more than once");
     if (spec->value_name.empty()) {
       if (has_value) throw UsageError("option --" + name + " takes no value");
       values_[name] = "1";
@@ -34,9 +36,10 @@ Args::Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int firs
       if (i + 1 >= argc) throw UsageError("option --" + name + " needs a value " + spec->value_name);
       value = argv[++i];
     }
+    if (value.empty()) throw UsageError("option --" + name + " needs a non-empty value " + spec->value_name);
     values_[name] = value;
   }
-  if (positional_.size() > max_positional) throw UsageError("unexpected argument '" + positional_[max_positional] + "'");
+  if (!help_ && positional_.size() > max_positional) throw UsageError("unexpected argument '" + positional_[max_positional] + "'");
 }
 
 const OptionSpec* Args::Find(const std::string& name) const {
@@ -81,6 +84,9 @@ std::vector<std::string> Args::List(const std::string& name) const {
     const size_t comma = v.find(',', start);
     out.push_back(v.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
     if (out.back().empty()) throw UsageError("option --" + name + " has an empty item in '" + v + "' (expected A,B,...)");
+    if (std::find(out.begin(), out.end() - 1, out.back()) != out.end() - 1) {
+      throw UsageError("option --" + name + " names '" + out.back() + "' twice");
+    }
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -96,6 +102,19 @@ JsonLimits JsonLimitsFromArgs(const Args& args) {
   JsonLimits limits;
   limits.max_file_bytes = limits.max_line_bytes = size_t(args.Integer("max-input-mb", 1, 65536)) << 20;
   return limits;
+}
+
+void RethrowKeepingOutput(const std::string& out) {
+  const std::string kept = " (" + out + " was left as it was)";
+  try {
+    throw;
+  } catch (const UsageError&) {
+    throw;
+  } catch (const InputError& e) {
+    throw InputError(e.file(), e.field(), e.reason() + kept);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(e.what() + kept);
+  }
 }
 
 std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs) {

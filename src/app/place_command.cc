@@ -71,8 +71,7 @@ int PlaceCommand(int argc, char** argv, int first) {
     session.prompt_template = options.prompt_template.empty() ? reasoning::PromptTemplate::LoadDefault()
                                                               : reasoning::PromptTemplate::Load(options.prompt_template);
     session.record_path = *file;
-    std::error_code ec;
-    if (std::filesystem::is_directory(*file, ec)) throw InputError(*file, "", "is a folder, not a record file");
+    RequireCreatableFile(*file, "a record file");  // made at the first decision worth recording
   }
   const JsonLimits limits = JsonLimitsFromArgs(args);
 
@@ -80,20 +79,15 @@ int PlaceCommand(int argc, char** argv, int first) {
   const std::string source = in_file ? *in_file : "stdin";
   std::ifstream file_stream;
   if (in_file) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(*in_file, ec)) throw InputError(*in_file, "", "cannot read queries: it is a folder");
     file_stream.open(*in_file, std::ios::binary);
     if (!file_stream) throw InputError(*in_file, "", "cannot open the query file");
   }
   std::istream& in = in_file ? static_cast<std::istream&>(file_stream) : std::cin;
 
   if (!args.Flag("jsonl")) {
-    std::string text;
-    char chunk[1 << 16];
-    while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
-      text.append(chunk, size_t(in.gcount()));
-      if (text.size() > limits.max_file_bytes) {
-        throw InputError(source, "", "larger than the input cap of " + std::to_string(limits.max_file_bytes >> 20) + " MiB (--max-input-mb raises it)");
-      }
-    }
+    const std::string text = ReadAllBounded(in, source, limits);
     nlohmann::json json;
     try {
       json = ParseJsonText(text, limits.max_depth);
@@ -108,7 +102,9 @@ int PlaceCommand(int argc, char** argv, int first) {
   bool any_bad = false;
   std::string line;
   bool too_long = false;
+  int last_line = 0;
   for (int number = 1; ReadLineBounded(in, line, limits.max_line_bytes, too_long); ++number) {
+    last_line = number;
     if (!too_long && line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::string where = source + ":" + std::to_string(number);
     nlohmann::json answer;
@@ -122,6 +118,7 @@ int PlaceCommand(int argc, char** argv, int first) {
     answer["line"] = number;
     std::cout << JsonText(answer) << "\n" << std::flush;
   }
+  if (in.bad()) throw InputError(source, "", "read error after line " + std::to_string(last_line));
   if (any_bad) std::cerr << "hitf place: some queries were malformed (see the error objects)\n";
   return any_bad ? 2 : 0;
 }

@@ -15,31 +15,8 @@ namespace {
 
 uint64_t ParseSeed(const Args& args) { return uint64_t(args.Integer("seed", 0, std::numeric_limits<long long>::max())); }
 
-}  // namespace
-
-int RenderCommand(int argc, char** argv, int first) {
-  const std::vector<OptionSpec> specs = {
-      {"scene", "NAME|PATH", "shipped scene name, manifest .json or MJCF .xml", "desk_default"},
-      {"camera", "NAME", "desk_rgbd | face | overview (the scene's cameras)", "desk_rgbd"},
-      {"lighting", "PRESET", "lighting preset (bright | dim)", ""},
-      {"seed", "N", "layout seed for objects without a fixed pose", "0"},
-      {"objects", "A,B,...", "objects to place instead of the scene's default set", ""},
-      {"no-user", "", "render with the seat empty", ""},
-      {"gl", "BACKEND", "auto | egl | osmesa (or $HITF_GL)", ""},
-      {"out", "DIR", "output folder (created, or replaced whole if it holds an earlier render.json)", ""},
-  };
-  Args args(specs, argc, argv, first);
-  if (args.help()) {
-    std::cout << HelpText("hitf render [--scene NAME|PATH] [--camera NAME] [--lighting bright|dim] [--seed N] --out DIR",
-                          "Builds the scene, lets it settle and writes rgb.png, depth.png (uint16 mm), depth.npy\n"
-                          "(float32 m), seg.png, seg.json (label id -> name), camera.json (K, T_world_cam) and\n"
-                          "render.json (versions, GL backend, ground truth) into DIR.",
-                          specs);
-    return 0;
-  }
-  const std::string out = args.Require("out");
-  // every file lands in a staging folder first: a failure anywhere leaves --out as it was
-  StagedFolder staged(out, "render.json");
+// renders as the options say into `out`, whole or not at all
+int RenderInto(const Args& args, const std::string& out) {
   const sim::GlBackend gl =
       args.Get("gl") ? sim::ParseGlBackend(*args.Get("gl")) : sim::GlBackendFromEnvironment(sim::GlBackend::kAuto);
   if (gl == sim::GlBackend::kNone) throw UsageError("--gl none renders no images; choose auto, egl or osmesa");
@@ -57,6 +34,8 @@ int RenderCommand(int argc, char** argv, int first) {
 
   sim::World world = sim::World::Build(manifest, library, options);  // checks objects and lighting
   world.Camera(camera);  // checks the camera name before a GL context is opened
+  // every file lands in a staging folder first: a failure anywhere leaves `out` as it was
+  StagedFolder staged(out, "render.json");
   auto renderer = sim::Renderer::Create(world, gl);
   if (renderer->backend() == sim::GlBackend::kNone) {
     throw std::runtime_error("no GL backend could start: " + renderer->description());
@@ -94,6 +73,36 @@ int RenderCommand(int argc, char** argv, int first) {
             << " (" << camera << ", " << frame.camera.intrinsics.width << "x" << frame.camera.intrinsics.height << ", "
             << world.lighting().name << ", seed " << options.seed << ")\n";
   return 0;
+}
+
+}  // namespace
+
+int RenderCommand(int argc, char** argv, int first) {
+  const std::vector<OptionSpec> specs = {
+      {"scene", "NAME|PATH", "shipped scene name, manifest .json or MJCF .xml", "desk_default"},
+      {"camera", "NAME", "desk_rgbd | face | overview (the scene's cameras)", "desk_rgbd"},
+      {"lighting", "PRESET", "lighting preset (bright | dim)", ""},
+      {"seed", "N", "layout seed for objects without a fixed pose", "0"},
+      {"objects", "A,B,...", "objects to place instead of the scene's default set", ""},
+      {"no-user", "", "render with the seat empty", ""},
+      {"gl", "BACKEND", "auto | egl | osmesa (or $HITF_GL)", ""},
+      {"out", "DIR", "output folder (created, or replaced whole if it holds an earlier render.json)", ""},
+  };
+  Args args(specs, argc, argv, first);
+  if (args.help()) {
+    std::cout << HelpText("hitf render [--scene NAME|PATH] [--camera NAME] [--lighting bright|dim] [--seed N] --out DIR",
+                          "Builds the scene, lets it settle and writes rgb.png, depth.png (uint16 mm), depth.npy\n"
+                          "(float32 m), seg.png, seg.json (label id -> name), camera.json (K, T_world_cam) and\n"
+                          "render.json (versions, GL backend, ground truth) into DIR.",
+                          specs);
+    return 0;
+  }
+  const std::string out = args.Require("out");
+  try {
+    return RenderInto(args, out);
+  } catch (const std::exception&) {
+    RethrowKeepingOutput(out);
+  }
 }
 
 int ObjectsCommand(int argc, char** argv, int first) {

@@ -2,6 +2,7 @@
 
 #include <stdio.h>  // renameat2
 #include <fcntl.h>  // AT_FDCWD
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -57,21 +58,26 @@ std::string Mebibytes(size_t bytes) {
 
 }  // namespace
 
-nlohmann::json ReadJsonFile(const std::filesystem::path& path, const JsonLimits& limits) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "", "cannot read: it is a folder, not a JSON file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string(), "", "cannot open file");
-  // read at most one byte past the cap (a pipe or /dev/zero has no size to ask for)
+std::string ReadAllBounded(std::istream& in, const std::string& source, const JsonLimits& limits) {
+  // read at most one chunk past the cap (a pipe or /dev/zero has no size to ask for)
   std::string text;
   char chunk[1 << 16];
   while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
     text.append(chunk, size_t(in.gcount()));
     if (text.size() > limits.max_file_bytes) {
-      throw InputError(path.string(), "", "larger than the input cap of " + Mebibytes(limits.max_file_bytes) + " (--max-input-mb raises it)");
+      throw InputError(source, "", "larger than the input cap of " + Mebibytes(limits.max_file_bytes) + " (--max-input-mb sets it)");
     }
   }
-  if (in.bad()) throw InputError(path.string(), "", "read error");
+  if (in.bad()) throw InputError(source, "", "read error");
+  return text;
+}
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& path, const JsonLimits& limits) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path.string(), "", "cannot read: it is a folder, not a JSON file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open file");
+  const std::string text = ReadAllBounded(in, path.string(), limits);
   try {
     return ParseJsonText(text, limits.max_depth);
   } catch (const JsonParseFailure& e) {
@@ -87,18 +93,24 @@ bool ReadLineBounded(std::istream& in, std::string& line, size_t max_bytes, bool
   too_long = false;
   std::streambuf* buf = in.rdbuf();
   bool any = false;
-  for (int c = buf->sbumpc(); c != std::char_traits<char>::eof(); c = buf->sbumpc()) {
-    any = true;
-    if (c == '\n') return true;
-    if (line.size() < max_bytes) line.push_back(char(c));
-    else too_long = true;  // the rest of the line is read and dropped, never held
+  try {
+    for (int c = buf->sbumpc(); c != std::char_traits<char>::eof(); c = buf->sbumpc()) {
+      any = true;
+      if (c == '\n') return true;
+      if (line.size() < max_bytes) line.push_back(char(c));
+      else too_long = true;  // the rest of the line is read and dropped, never held
+    }
+  } catch (const std::ios_base::failure&) {
+    // libstdc++'s file buffer throws on a read error (EIO, EISDIR); the stream reports it instead
+    in.setstate(std::ios::badbit);
+    return false;
   }
   in.setstate(std::ios::eofbit);
   return any;
 }
 
 InputError LineTooLongError(const std::string& where, const JsonLimits& limits) {
-  return InputError(where, "", "line longer than the input cap of " + Mebibytes(limits.max_line_bytes) + " (--max-input-mb raises it)");
+  return InputError(where, "", "line longer than the input cap of " + Mebibytes(limits.max_line_bytes) + " (--max-input-mb sets it)");
 }
 
 nlohmann::json ParseJsonLine(std::string_view line, const std::string& where, const JsonLimits& limits) {
@@ -183,24 +195,61 @@ std::string OneLine(std::string_view text) {
   return out;
 }
 
-bool IsSafeFileName(std::string_view name) {
-  if (name.empty() || name.size() > 100 || name[0] == '.') return false;
+bool IsSafeFileName(std::string_view name, size_t max_length) {
+  if (name.empty() || name.size() > max_length || name[0] == '.') return false;
   return std::all_of(name.begin(), name.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
   });
 }
 
 std::filesystem::path SafeChildPath(const std::filesystem::path& folder, std::string_view name, std::string_view what) {
-  if (!IsSafeFileName(name)) {
+  if (!IsSafeFileName(name, kMaxJoinedFileName)) {
     throw InputError(std::string(what), "", "'" + OneLine(name.substr(0, 120)) + "' cannot name a file: " + std::string(kSafeFileNameRule));
   }
   return folder / std::string(name);
 }
 
+void RequireCreatableFile(const std::filesystem::path& path, std::string_view what) {
+  std::error_code ec;
+  const std::string name = path.string(), kind(what);
+  if (std::filesystem::is_directory(path, ec)) throw InputError(name, "", "is a folder, not " + kind);
+  if (std::filesystem::exists(path, ec)) return;
+  const std::filesystem::path folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  if (!std::filesystem::is_directory(folder, ec)) throw InputError(name, "", "the folder for " + kind + " does not exist");
+  if (access(folder.c_str(), W_OK) != 0) throw InputError(name, "", "the folder for " + kind + " is not writable");
+}
+
+namespace {
+
+std::string HostName() {
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::string name;
+  for (char c : std::string(host)) name += (std::isalnum(static_cast<unsigned char>(c)) || c == '-') ? c : '_';
+  return name.empty() ? "host" : name;
+}
+
+// removes staging folders of `final` left by processes of this host that are gone (killed,
+// or ended by a fatal error before their destructors ran)
+void SweepAbandonedStaging(const std::filesystem::path& final, const std::string& prefix) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(final.parent_path(), ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string rest = name.substr(prefix.size());  // "PID-XXXXXX"
+    const long pid = std::strtol(rest.c_str(), nullptr, 10);
+    if (pid <= 0 || (kill(pid_t(pid), 0) == 0 || errno != ESRCH)) continue;  // alive, or not ours to judge
+    std::filesystem::remove_all(entry.path(), ec);
+  }
+}
+
+}  // namespace
+
 StagedFolder::StagedFolder(std::filesystem::path final_path, std::string marker_file) {
+  const std::string shown = final_path.string();
+  if (shown.empty()) throw InputError("--out", "", "needs a folder name");
   final_ = std::filesystem::absolute(final_path).lexically_normal();
   if (!final_.has_filename()) final_ = final_.parent_path();  // "out/" names "out"
-  const std::string shown = final_path.string();
   std::error_code ec;
   if (std::filesystem::exists(final_, ec)) {
     if (!std::filesystem::is_directory(final_, ec)) throw InputError(shown, "", "exists and is not a folder");
@@ -210,13 +259,20 @@ StagedFolder::StagedFolder(std::filesystem::path final_path, std::string marker_
   }
   std::filesystem::create_directories(final_.parent_path(), ec);
   if (ec) throw InputError(shown, "", "cannot create its parent folder: " + ec.message());
-  staging_ = final_.parent_path() / ("." + final_.filename().string() + ".partial-" + std::to_string(getpid()));
-  std::filesystem::remove_all(staging_, ec);
-  std::filesystem::create_directory(staging_, ec);
-  if (ec) throw InputError(shown, "", "cannot create a folder beside it to write into: " + ec.message());
+  // a unique name per run (host, process and random suffix): runs on machines that share the
+  // folder, or in containers with equal process ids, never meet
+  const std::string prefix = "." + final_.filename().string() + ".partial-" + HostName() + "-";
+  SweepAbandonedStaging(final_, prefix);
+  std::string pattern = (final_.parent_path() / (prefix + std::to_string(getpid()) + "-XXXXXX")).string();
+  if (!mkdtemp(pattern.data())) {
+    throw InputError(shown, "", "cannot create a folder beside it to write into (" + std::string(std::strerror(errno)) +
+                                    "): the folder that holds it must be writable");
+  }
+  staging_ = pattern;
 }
 
 StagedFolder::~StagedFolder() {
+  if (keep_) return;  // a finished run whose move failed: its results stay where the error said
   std::error_code ec;
   std::filesystem::remove_all(staging_, ec);  // after Commit() it holds the previous folder
 }
@@ -226,9 +282,31 @@ void StagedFolder::Commit() {
   std::error_code ec;
   const bool exists = std::filesystem::exists(final_, ec);
   // one rename either way: exchanged with the previous folder, or moved into a free name
-  const int rc = exists ? renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE)
-                        : renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_NOREPLACE);
-  if (rc != 0) throw std::runtime_error("cannot move the finished results into " + final_.string() + ": " + std::strerror(errno));
+  int rc = exists ? renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE)
+                  : renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_NOREPLACE);
+  if (rc != 0 && (errno == EINVAL || errno == ENOSYS || errno == EOPNOTSUPP)) {
+    // a file system without renameat2's flags (NFS, CIFS, some FUSE): two plain renames, with
+    // the previous folder moved back if the second fails
+    if (!exists) {
+      rc = std::rename(staging_.c_str(), final_.c_str());
+    } else {
+      std::filesystem::path previous = staging_;
+      previous += ".previous";
+      rc = std::rename(final_.c_str(), previous.c_str());
+      if (rc == 0) {
+        rc = std::rename(staging_.c_str(), final_.c_str());
+        const int saved = errno;
+        if (rc != 0) std::rename(previous.c_str(), final_.c_str());
+        else std::filesystem::rename(previous, staging_, ec);  // removed with the staging folder
+        errno = saved;
+      }
+    }
+  }
+  if (rc != 0) {
+    keep_ = true;
+    throw std::runtime_error("cannot move the finished output into " + final_.string() + " (" + std::strerror(errno) +
+                             "); it is complete in " + staging_.string());
+  }
   committed_ = true;
 }
 

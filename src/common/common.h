@@ -36,7 +36,7 @@ constexpr int kMaxJsonDepth = 64;
 /// manifest, a single query) may hold at most `max_file_bytes`, one line of a JSONL stream (queries,
 /// replay files, the text benchmark) at most `max_line_bytes`, and either may nest `max_depth`
 /// levels. The defaults (64 MiB, 16 MiB, 64) are far above any input this project ships; the
-/// subcommands that read user JSON take `--max-input-mb` to raise both byte caps.
+/// subcommands that read user JSON take `--max-input-mb N`, which sets both byte caps to N MiB.
 struct JsonLimits {
   size_t max_file_bytes = size_t(64) << 20;
   size_t max_line_bytes = size_t(16) << 20;
@@ -63,6 +63,9 @@ int LineOfByte(std::string_view text, size_t byte);
 /// errors) when it is missing, a folder, unreadable, larger than `limits.max_file_bytes` or
 /// malformed (ParseJsonText's rules).
 nlohmann::json ReadJsonFile(const std::filesystem::path& path, const JsonLimits& limits = {});
+/// All of `in` as text, at most `limits.max_file_bytes` of it; InputError naming `source` past the
+/// cap or on a read error.
+std::string ReadAllBounded(std::istream& in, const std::string& source, const JsonLimits& limits = {});
 /// Parses one JSONL line (`where` = "source:line") under `limits.max_line_bytes` and the depth cap;
 /// throws InputError naming `where`.
 nlohmann::json ParseJsonLine(std::string_view line, const std::string& where, const JsonLimits& limits = {});
@@ -90,22 +93,34 @@ bool IsValidUtf8(std::string_view text);
 std::string OneLine(std::string_view text);
 
 /// The one rule for names that become file names (users, episodes, scenes, lighting presets,
-/// anything read from input): 1-100 ASCII letters, digits, '_', '-' or '.', not starting with '.',
-/// so no separator, no "..", no hidden file and nothing absolute.
-bool IsSafeFileName(std::string_view name);
+/// anything read from input): 1-`max_length` ASCII letters, digits, '_', '-' or '.', not
+/// starting with '.', so no separator, no "..", no hidden file and nothing absolute. Input names
+/// are held to 100 characters, so the file names built from them fit kMaxJoinedFileName.
+bool IsSafeFileName(std::string_view name, size_t max_length = 100);
+/// The longest file name built from input names (a file system's NAME_MAX).
+constexpr size_t kMaxJoinedFileName = 255;
 /// The reason IsSafeFileName gives, for error messages.
 constexpr std::string_view kSafeFileNameRule =
     "must be 1-100 letters, digits, '_', '-' or '.' (it names files), not starting with '.'";
-/// `folder / name` after checking `name` by IsSafeFileName; every writer builds its paths from input
-/// names through this. Throws InputError(`what`, "", reason) for an unsafe name.
+/// `folder / name` after checking the built file name `name` by IsSafeFileName (up to
+/// kMaxJoinedFileName characters); every writer builds its paths from input names through this.
+/// Throws InputError(`what`, "", reason) for an unsafe name.
 std::filesystem::path SafeChildPath(const std::filesystem::path& folder, std::string_view name, std::string_view what);
 
+/// Checks, without creating it, that a file can be made at `path` later: it is not a folder and
+/// its folder exists and is writable. InputError naming the path and `what` otherwise. For
+/// outputs that are created only when there is something to store.
+void RequireCreatableFile(const std::filesystem::path& path, std::string_view what);
+
 /// An output folder written atomically: files go into a hidden temporary sibling
-/// (".NAME.partial-PID"), and Commit() swaps it into place in one rename (the previous folder,
-/// if any, is then removed). Destroyed without Commit(), it removes the temporary sibling, so a
-/// failed run leaves the previous folder exactly as it was. A `final_path` that exists and is
-/// neither empty nor holds `marker_file` (a file every such folder has, e.g. "run.json") is
-/// refused with an InputError: it is not this tool's output, so it is never replaced.
+/// (".NAME.partial-HOST-PID-XXXXXX", so the folder holding `final_path` must be writable), and
+/// Commit() swaps it into place in one rename (renameat2 RENAME_EXCHANGE; on file systems without
+/// it, two renames). The previous folder, if any, is then removed. Destroyed without Commit(), it
+/// removes the temporary sibling, so a failed run leaves the previous folder exactly as it was;
+/// siblings left by killed processes of this host are removed by the next StagedFolder of the
+/// same name. A `final_path` that exists and is neither empty nor holds `marker_file` (a file
+/// every such folder has, e.g. "run.json") is refused with an InputError: it is not this tool's
+/// output, so it is never replaced.
 class StagedFolder {
  public:
   StagedFolder(std::filesystem::path final_path, std::string marker_file);
@@ -115,13 +130,13 @@ class StagedFolder {
   /// Where to write now (the temporary sibling).
   const std::filesystem::path& path() const { return staging_; }
   const std::filesystem::path& final_path() const { return final_; }
-  /// Puts the staged folder in place of `final_path`; throws std::runtime_error if the rename fails
-  /// (the previous folder is then untouched).
+  /// Puts the staged folder in place of `final_path`. Throws std::runtime_error if that fails: the
+  /// previous folder is then untouched, and the finished output stays in path(), which the error names.
   void Commit();
 
  private:
   std::filesystem::path final_, staging_;
-  bool committed_ = false;
+  bool committed_ = false, keep_ = false;
 };
 
 /// A JSON object being read strictly: every accessor names `file` and the dotted field path in

@@ -224,6 +224,23 @@ nlohmann::json AblationOptions::ToJson() const {
           {"out", out.string()}, {"quick", quick}, {"pictures", pictures}};
 }
 
+namespace {
+
+// whether `path` is `folder` or lies inside it (after resolving links and "..")
+bool IsInside(const std::filesystem::path& path, const std::filesystem::path& folder) {
+  if (path.empty()) return false;
+  std::error_code ec;
+  const auto p = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
+  const auto f = std::filesystem::weakly_canonical(std::filesystem::absolute(folder), ec);
+  auto fi = f.begin(), pi = p.begin();
+  for (; fi != f.end() && !fi->empty(); ++fi, ++pi) {
+    if (pi == p.end() || *pi != *fi) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& progress) {
   AblationOptions options = options_in;
   if (options.users.empty()) options.users = DataRoot() / "scenes" / "users";
@@ -231,6 +248,15 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   if (options.quick) options.seeds = 1;
   if (options.seeds < 1) throw InputError("--seeds", "", "must be at least 1");
   if (options.out.empty()) throw InputError("--out", "", "a results folder is needed");
+  // the results folder is replaced whole: nothing the run reads or keeps may live in it
+  const std::pair<const char*, std::filesystem::path> inputs[] = {
+      {"--users", options.users}, {"--episodes", options.episodes}, {"--llm-cache", options.reasoner.llm_cache},
+      {"--replay", options.reasoner.replay_file}, {"--prompt-template", options.reasoner.prompt_template}};
+  for (const auto& [flag, path] : inputs) {
+    if (IsInside(path, options.out)) {
+      throw InputError(flag, "", path.string() + " lies inside --out " + options.out.string() + ", which a run replaces whole; keep it elsewhere");
+    }
+  }
   const auto library = sim::ObjectLibrary::LoadDefault();
   const auto users = LoadUsers(options.users, options.json_limits);
   std::vector<EpisodeScript> episodes;

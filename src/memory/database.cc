@@ -9,8 +9,8 @@ namespace {
 
 // "file:" URI of a path, escaping what SQLite's URI parser would read as syntax
 std::string SqliteUri(const std::filesystem::path& path, const std::string& query) {
-  std::string uri = "file:";
-  for (char c : path.string()) {
+  std::string uri = "file://";  // an empty authority, then the absolute path ("//x" stays a path)
+  for (char c : std::filesystem::absolute(path).string()) {
     if (c == '%' || c == '?' || c == '#') {
       static const char* hex = "0123456789ABCDEF";
       uri += '%';
@@ -72,18 +72,29 @@ void Database::Open(const OpenSpec& spec) {
   int flags = spec.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (spec.create ? SQLITE_OPEN_CREATE : 0));
   if (spec.read_only && !FolderWritable(spec.path)) {
     // read-only media (or a folder this user cannot write): a WAL database needs its -shm file,
-    // which cannot be made here, so the file is opened immutable; unless a writer left changes in
-    // the -wal file, which only a -shm beside it lets SQLite read
-    std::filesystem::path wal = spec.path, shm = spec.path;
-    wal += "-wal";
-    shm += "-shm";
-    const bool pending = std::filesystem::exists(wal, ec) && std::filesystem::file_size(wal, ec) > 0;
-    if (!pending) {
+    // which cannot be made here. With no -wal, -shm or -journal beside it, no writer is at work
+    // and nothing is unmerged, so the file is opened immutable (no locks, no -shm). An existing
+    // -shm lets SQLite read read-only as usual; a -wal without one, or a hot -journal, cannot be
+    // read safely from here.
+    const auto beside = [&](const char* suffix) {
+      std::filesystem::path p = spec.path;
+      p += suffix;
+      return p;
+    };
+    const auto non_empty = [&](const std::filesystem::path& p) {
+      return std::filesystem::exists(p, ec) && std::filesystem::file_size(p, ec) > 0;
+    };
+    if (non_empty(beside("-journal"))) {
+      fail("", "the folder is read-only and a -journal file beside the database holds an unfinished write; "
+               "copy the database with its -journal file to a writable folder to read it");
+    } else if (!std::filesystem::exists(beside("-shm"), ec)) {
+      // an active WAL writer always has a -shm: without one, an empty -wal is a leftover
+      if (non_empty(beside("-wal"))) {
+        fail("", "the folder is read-only and the database's -wal file holds changes not yet merged into it; "
+                 "copy the database with its -wal file to a writable folder to read it");
+      }
       target = SqliteUri(spec.path, "immutable=1");
       flags |= SQLITE_OPEN_URI;
-    } else if (!std::filesystem::exists(shm, ec)) {
-      fail("", "the folder is read-only and the database's -wal file holds changes not yet merged into it; "
-               "copy the database with its -wal file to a writable folder to read it");
     }
   }
   try {

@@ -45,14 +45,15 @@ CacheMode ParseCacheMode(std::string_view name) {
 struct ResponseCache::Impl {
   CacheMode mode = CacheMode::kOff;
   std::filesystem::path path;
-  std::optional<internal::Database> db;
+  std::unique_ptr<internal::Database> db;
   int64_t hits = 0, misses = 0;
 
   void OpenDatabase() {
-    db.emplace();
     const bool writes = mode == CacheMode::kReadWrite;
-    db->Open({path, !writes, writes, true, std::vector<const char*>(std::begin(kCacheMigrations), std::end(kCacheMigrations)),
-              "HITF response cache", "a readwrite run creates it", 0x48495443 /* "HITC" */});
+    auto opened = std::make_unique<internal::Database>();  // kept only once open: a failed open is retried
+    opened->Open({path, !writes, writes, true, std::vector<const char*>(std::begin(kCacheMigrations), std::end(kCacheMigrations)),
+                 "HITF response cache", "a readwrite run creates it", 0x48495443 /* "HITC" */});
+    db = std::move(opened);
   }
 };
 
@@ -68,7 +69,12 @@ ResponseCache ResponseCache::Open(const std::filesystem::path& path, CacheMode m
   // an existing file is checked now; a new one is created by the first reply stored, so a run
   // that stores nothing leaves no file behind
   std::error_code ec;
-  if (mode == CacheMode::kRead || (mode == CacheMode::kReadWrite && std::filesystem::exists(path, ec))) impl->OpenDatabase();
+  if (mode == CacheMode::kRead || (mode == CacheMode::kReadWrite && std::filesystem::exists(path, ec))) {
+    impl->OpenDatabase();
+  } else if (mode == CacheMode::kReadWrite) {
+    // the file will be made later: whether it can be is checked now, before any reply is paid for
+    RequireCreatableFile(path, "a response cache");
+  }
   return ResponseCache(std::move(impl));
 }
 

@@ -114,7 +114,7 @@ std::array<double, 4> BboxFromJson(const std::string& text, const std::filesyste
 // tags as stored JSON; names and values must be valid UTF-8 (they are read back verbatim)
 std::string TagsToJson(const std::map<std::string, std::string>& tags, const std::filesystem::path& db) {
   try {
-    return JsonText(nlohmann::json(tags));
+    return nlohmann::json(tags).dump();  // strict: bad bytes are refused, never rewritten
   } catch (const nlohmann::json::exception&) {
     throw InputError(db.string(), "items.tags", "tag names and values must be valid UTF-8");
   }

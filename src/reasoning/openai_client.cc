@@ -81,7 +81,8 @@ void CheckLlmBaseUrl(const std::string& url) {
   const auto fail = [](const std::string& reason) { throw InputError("llm.base_url", "", reason); };
   std::unique_ptr<CURLU, void (*)(CURLU*)> u(curl_url(), curl_url_cleanup);
   if (!u) throw std::runtime_error("curl_url failed");
-  if (curl_url_set(u.get(), CURLUPART_URL, url.c_str(), 0) != CURLUE_OK) fail("not a URL: '" + OneLine(url) + "'");
+  // the URL itself is never echoed: it may hold a password
+  if (curl_url_set(u.get(), CURLUPART_URL, url.c_str(), 0) != CURLUE_OK) fail("not a valid URL");
   const auto part = [&](CURLUPart which) -> std::optional<std::string> {
     char* value = nullptr;
     if (curl_url_get(u.get(), which, &value, 0) != CURLUE_OK || !value) return std::nullopt;
@@ -91,9 +92,11 @@ void CheckLlmBaseUrl(const std::string& url) {
   };
   const std::string scheme = part(CURLUPART_SCHEME).value_or("");
   if (scheme != "http" && scheme != "https") fail("scheme '" + OneLine(scheme) + "' is not allowed (only http and https)");
-  // the URL itself is never echoed here: it may hold a password
   if (part(CURLUPART_USER) || part(CURLUPART_PASSWORD)) {
     fail("credentials in the URL are refused (they would reach the response cache and logs); put the key in $HITF_LLM_API_KEY");
+  }
+  if (part(CURLUPART_QUERY) || part(CURLUPART_FRAGMENT)) {
+    fail("a query or fragment is refused (\"/chat/completions\" is appended to the URL, and a key belongs in $HITF_LLM_API_KEY)");
   }
 }
 
@@ -141,8 +144,12 @@ LlmResult OpenAiClient::Complete(const std::string& prompt) {
       t.limit = config_.max_response_bytes;
       const long attempt_ms = long(1000 * std::min(config_.request_timeout_s, remaining));
       curl_easy_setopt(curl.get(), CURLOPT_URL, url.c_str());
-      curl_easy_setopt(curl.get(), CURLOPT_PROTOCOLS_STR, "http,https");  // never file://, ftp://, ...
-      curl_easy_setopt(curl.get(), CURLOPT_REDIR_PROTOCOLS_STR, "http,https");
+      // never file://, ftp://, ...: a curl that cannot be limited does not send at all
+      if (curl_easy_setopt(curl.get(), CURLOPT_PROTOCOLS_STR, "http,https") != CURLE_OK ||
+          curl_easy_setopt(curl.get(), CURLOPT_REDIR_PROTOCOLS_STR, "http,https") != CURLE_OK) {
+        result.error = {LlmErrorKind::kTransport, "this libcurl cannot be limited to http and https", 0};
+        break;
+      }
       curl_easy_setopt(curl.get(), CURLOPT_HTTPHEADER, headers.get());
       curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDS, payload.c_str());
       curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDSIZE, long(payload.size()));

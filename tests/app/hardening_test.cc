@@ -36,6 +36,12 @@ TEST(Hardening, ArgumentEdgeCasesAreUsageErrors) {
   ExpectOneLineError("scenes extra", "unexpected argument 'extra'");
   ExpectOneLineError("place --reasoner-config " + dir.string(), "it is a folder");
   ExpectOneLineError("place --max-input-mb 0", "--max-input-mb must lie in 1..65536");
+  ExpectOneLineError("ablation --configs S1,S3,S1" + out, "--configs names 'S1' twice");
+  ExpectOneLineError("ablation --seeds 2 --seeds 3" + out, "--seeds is given more than once");
+  ExpectOneLineError("render --out ''", "--out needs a non-empty value");
+  ExpectOneLineError("place --in " + dir.string(), "cannot read queries: it is a folder");
+  ExpectOneLineError("place --jsonl --in " + dir.string(), "cannot read queries: it is a folder");
+  EXPECT_EQ(RunHitf("objects extra --help").exit_code, 0) << "help wins over a stray argument";
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
@@ -64,6 +70,13 @@ TEST(Hardening, ARejectedQueryCreatesNoRecordAndNoCache) {
                      "noquery.json: query: missing");
   EXPECT_FALSE(std::filesystem::exists(dir / "cache.db"));
   EXPECT_FALSE(std::filesystem::exists(dir / "record.jsonl"));
+  // ... but a file that could never be made is refused at the start, before anything is paid for
+  std::ofstream(dir / "q.json") << kPlaceQuery;
+  ExpectOneLineError("place --record " + (dir / "missing" / "record.jsonl").string() + " --in " + (dir / "q.json").string(),
+                     "the folder for a record file does not exist");
+  ExpectOneLineError("place --backend openai --llm-url http://127.0.0.1:9/v1 --llm-cache " + (dir / "missing" / "c.db").string() +
+                         " --in " + (dir / "q.json").string(),
+                     "the folder for a response cache does not exist");
 }
 
 TEST(Hardening, TheLlmUrlIsHttpOrHttpsWithoutCredentials) {
@@ -72,6 +85,10 @@ TEST(Hardening, TheLlmUrlIsHttpOrHttpsWithoutCredentials) {
   const std::string common = " --backend openai --llm-cache " + (dir / "cache.db").string() + " --in " + (dir / "q.json").string();
   ExpectOneLineError("place --llm-url file:///etc/passwd" + common, "llm.base_url: scheme 'file' is not allowed (only http and https)");
   ExpectOneLineError("place --llm-url ftp://127.0.0.1/v1" + common, "scheme 'ftp' is not allowed");
+  ExpectOneLineError("place --llm-url 'http://127.0.0.1:9/v1?api_key=K'" + common, "a query or fragment is refused");
+  const RunResult bad = RunHitf("place --llm-url 'http://u:PW-secret@h:99999999/v1'" + common);
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_EQ(bad.output.find("PW-secret"), std::string::npos) << "a URL that does not parse is not echoed either: " << bad.output;
   const RunResult r = RunHitf("place --llm-url http://someone:PW-secret@127.0.0.1:9/v1" + common);
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("credentials in the URL are refused"), std::string::npos) << r.output;

@@ -1,5 +1,6 @@
 #include <unistd.h>
 
+#include <cctype>
 #include <fstream>
 #include <sstream>
 
@@ -116,7 +117,10 @@ TEST(SafeFileName, RefusesEverythingThatIsNotAPlainName) {
   for (const char* bad : {"", ".", "..", ".hidden", "../../victims/v1", "/abs/path", "a/b", "a\\b", "a b", "x\n", "caf\xc3\xa9"}) {
     EXPECT_FALSE(IsSafeFileName(bad)) << bad;
   }
-  EXPECT_FALSE(IsSafeFileName(std::string(101, 'a')));
+  EXPECT_FALSE(IsSafeFileName(std::string(101, 'a'))) << "input names are held to 100 characters";
+  // ... so that the names built from them (name, seed, lighting, suffix) fit a file system's 255
+  EXPECT_NO_THROW(SafeChildPath("/out", std::string(100, 'a') + "_seed18446744073709551615_" + std::string(100, 'b') + ".db", "store"));
+  EXPECT_THROW(SafeChildPath("/out", std::string(256, 'a'), "store"), InputError);
   EXPECT_EQ(SafeChildPath("/out/stores", "u1_seed0.db", "store"), std::filesystem::path("/out/stores/u1_seed0.db"));
   try {
     SafeChildPath("/out/stores", "../../../../victims/v1_seed0.db", "episode store");
@@ -157,6 +161,23 @@ TEST(StagedFolder, ReplacesOnCommitAndLeavesThePreviousFolderOnFailure) {
   size_t entries = 0;
   for (const auto& e : std::filesystem::directory_iterator(root)) entries += e.path().filename() != "results";
   EXPECT_EQ(entries, 0u) << "no staging folder is left beside the results";
+  // a staging folder left by a process of this host that is gone (killed) is swept away; a live
+  // one (this process's own) is not
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::string host_name;
+  for (char c : std::string(host)) host_name += (std::isalnum(static_cast<unsigned char>(c)) || c == '-') ? c : '_';
+  const auto abandoned = root / (".results.partial-" + host_name + "-999999999-abcdef");
+  const auto live = root / (".results.partial-" + host_name + "-" + std::to_string(getpid()) + "-abcdef");
+  std::filesystem::create_directories(abandoned);
+  std::filesystem::create_directories(live);
+  {
+    StagedFolder third(out, "run.json");
+    EXPECT_FALSE(std::filesystem::exists(abandoned));
+    EXPECT_TRUE(std::filesystem::exists(live));
+    EXPECT_NE(third.path(), live) << "every run stages into a fresh folder";
+  }
+  std::filesystem::remove_all(live);
   // a folder that is not this tool's output is never replaced
   std::filesystem::create_directories(root / "mine");
   std::ofstream(root / "mine" / "thesis.tex") << "precious";

@@ -362,6 +362,11 @@ TEST(Ablation, AFailedRunLeavesThePreviousResultsAsTheyWere) {
   EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --quick --perception nope --out " + fresh.string(), output), 2) << output;
   EXPECT_NE(output.find("unknown perception backend 'nope'"), std::string::npos) << output;
   EXPECT_FALSE(std::filesystem::exists(fresh));
+  // an input inside --out would go with the folder it replaces: refused
+  output.clear();
+  EXPECT_EQ(RunCommand(ablation + " --episodes " + (out / "run.json").string(), output), 2) << output;
+  EXPECT_NE(output.find("lies inside --out"), std::string::npos) << output;
+  EXPECT_EQ(read(out / "run.json"), run_before);
   // a folder that is not a results folder is not replaced
   std::filesystem::create_directories(dir / "mine");
   std::ofstream(dir / "mine" / "notes.txt") << "mine";

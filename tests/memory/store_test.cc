@@ -447,7 +447,16 @@ TEST(Store, ReadsOnReadOnlyMediaAsAUserWithoutWriteAccess) {
                                         perms::others_read | perms::others_exec);
   const std::string pending = ReadUsersWithoutWriteAccess(path);
   EXPECT_NE(pending.find("-wal file holds changes not yet merged"), std::string::npos) << pending;
+  // so is an unfinished rollback-journal write
   std::filesystem::permissions(dir, perms::owner_all);
+  std::filesystem::remove(dir / "h.db-wal");
+  std::ofstream(dir / "h.db-journal") << "hot";
+  std::filesystem::permissions(dir, perms::owner_read | perms::owner_exec | perms::group_read | perms::group_exec |
+                                        perms::others_read | perms::others_exec);
+  const std::string journal = ReadUsersWithoutWriteAccess(path);
+  EXPECT_NE(journal.find("-journal file beside the database holds an unfinished write"), std::string::npos) << journal;
+  std::filesystem::permissions(dir, perms::owner_all);
+  std::filesystem::remove(dir / "h.db-journal");
 }
 
 }  // namespace

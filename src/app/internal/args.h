@@ -29,8 +29,9 @@ struct OptionSpec {
 /// Parsed options of one subcommand.
 class Args {
  public:
-  /// Parses argv[first..] against `specs`; throws UsageError, also for more than
-  /// `max_positional` arguments that are not options. "--help"/"-h" sets help().
+  /// Parses argv[first..] against `specs`; throws UsageError for an unknown option, one given twice,
+  /// a missing or empty value, and more than `max_positional` arguments that are not options
+  /// (unless "--help"/"-h", which sets help(), is among them).
   Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional = 0);
   bool help() const { return help_; }
   bool Flag(const std::string& name) const;
@@ -41,7 +42,7 @@ class Args {
   /// around them; throws UsageError naming the option when malformed or out of range.
   long long Integer(const std::string& name, long long lo, long long hi) const;
   /// A comma-separated list value ("a,b,c"); throws UsageError naming the option for an empty
-  /// list or an empty item ("a,,b", ",,,").
+  /// list, an empty item ("a,,b", ",,,") or an item named twice.
   std::vector<std::string> List(const std::string& name) const;
   const std::vector<std::string>& positional() const { return positional_; }
 
@@ -57,6 +58,11 @@ class Args {
 OptionSpec MaxInputOption();
 /// The caps --max-input-mb gives (the defaults when absent); UsageError when out of range.
 JsonLimits JsonLimitsFromArgs(const Args& args);
+
+/// For a command that writes `out` through a StagedFolder; call it inside a catch block. Rethrows
+/// the exception being handled with " (OUT was left as it was)" added, keeping its kind
+/// (InputError stays exit 2); usage errors, which come before anything is written, pass unchanged.
+[[noreturn]] void RethrowKeepingOutput(const std::string& out);
 
 /// Formats a subcommand's --help text.
 std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs);
