@@ -435,28 +435,29 @@ TEST(Store, ReadsOnReadOnlyMediaAsAUserWithoutWriteAccess) {
   ASSERT_FALSE(std::filesystem::exists(dir / "h.db-wal"));
   using std::filesystem::perms;
   std::filesystem::permissions(path, perms::owner_read | perms::group_read | perms::others_read);
-  std::filesystem::permissions(dir, perms::owner_read | perms::owner_exec | perms::group_read | perms::group_exec |
-                                        perms::others_read | perms::others_exec);
-  EXPECT_EQ(ReadUsersWithoutWriteAccess(path), "alice;history=1");
+  const auto read_only = [&] {
+    std::filesystem::permissions(dir, perms::owner_read | perms::owner_exec | perms::group_read | perms::group_exec |
+                                          perms::others_read | perms::others_exec);
+  };
+  // a file beside the store, put there while the folder is writable; then read as nobody
+  const auto read_with = [&](const char* suffix, const char* content) {
+    std::filesystem::permissions(dir, perms::owner_all);
+    for (const char* s : {"-wal", "-journal"}) std::filesystem::remove(dir / (std::string("h.db") + s));
+    if (suffix) std::ofstream(dir / (std::string("h.db") + suffix)) << content;
+    read_only();
+    return ReadUsersWithoutWriteAccess(path);
+  };
+  EXPECT_EQ(read_with(nullptr, ""), "alice;history=1");
   EXPECT_FALSE(std::filesystem::exists(dir / "h.db-shm")) << "nothing was created beside the store";
   EXPECT_FALSE(std::filesystem::exists(dir / "h.db-wal"));
   // a store whose -wal still holds changes (a writer was killed) cannot be read there: said plainly
-  std::filesystem::permissions(dir, perms::owner_all);
-  std::ofstream(dir / "h.db-wal") << "pending";
-  std::filesystem::permissions(dir, perms::owner_read | perms::owner_exec | perms::group_read | perms::group_exec |
-                                        perms::others_read | perms::others_exec);
-  const std::string pending = ReadUsersWithoutWriteAccess(path);
+  const std::string pending = read_with("-wal", "pending");
   EXPECT_NE(pending.find("-wal file holds changes not yet merged"), std::string::npos) << pending;
   // so is an unfinished rollback-journal write
-  std::filesystem::permissions(dir, perms::owner_all);
-  std::filesystem::remove(dir / "h.db-wal");
-  std::ofstream(dir / "h.db-journal") << "hot";
-  std::filesystem::permissions(dir, perms::owner_read | perms::owner_exec | perms::group_read | perms::group_exec |
-                                        perms::others_read | perms::others_exec);
-  const std::string journal = ReadUsersWithoutWriteAccess(path);
+  const std::string journal = read_with("-journal", "hot");
   EXPECT_NE(journal.find("-journal file beside the database holds an unfinished write"), std::string::npos) << journal;
+  read_with(nullptr, "");
   std::filesystem::permissions(dir, perms::owner_all);
-  std::filesystem::remove(dir / "h.db-journal");
 }
 
 }  // namespace
