@@ -229,6 +229,16 @@ std::string HostName() {
   return name.empty() ? "host" : name;
 }
 
+// the process's umask, read without changing it (umask() would, for every thread at once)
+mode_t CurrentUmask() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("Umask:", 0) == 0) return mode_t(std::strtol(line.c_str() + 6, nullptr, 8));
+  }
+  return 022;
+}
+
 // removes staging folders of `final` left by processes of this host that are gone (killed,
 // or ended by a fatal error before their destructors ran)
 void SweepAbandonedStaging(const std::filesystem::path& final, const std::string& prefix) {
@@ -269,6 +279,8 @@ StagedFolder::StagedFolder(std::filesystem::path final_path, std::string marker_
                                     "): the folder that holds it must be writable");
   }
   staging_ = pattern;
+  // mkdtemp makes the folder private (0700); the results get the permissions any new folder would
+  std::filesystem::permissions(staging_, static_cast<std::filesystem::perms>(0777 & ~CurrentUmask()), ec);
 }
 
 StagedFolder::~StagedFolder() {

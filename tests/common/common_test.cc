@@ -1,3 +1,4 @@
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cctype>
@@ -142,6 +143,10 @@ TEST(StagedFolder, ReplacesOnCommitAndLeavesThePreviousFolderOnFailure) {
     first.Commit();
   }
   ASSERT_TRUE(std::filesystem::exists(out / "run.json"));
+  const mode_t mask = ::umask(022);
+  ::umask(mask);
+  EXPECT_EQ(static_cast<unsigned>(std::filesystem::status(out).permissions()), 0777u & ~unsigned(mask))
+      << "the results folder gets a new folder's permissions, not a temporary folder's 0700";
   {
     StagedFolder failed(out, "run.json");
     std::ofstream(failed.path() / "run.json") << "second";
