@@ -209,6 +209,11 @@ std::filesystem::path SafeChildPath(const std::filesystem::path& folder, std::st
   return folder / std::string(name);
 }
 
+bool FolderOfFileWritable(const std::filesystem::path& file) {
+  const std::filesystem::path folder = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+  return access(folder.c_str(), W_OK) == 0;
+}
+
 void RequireCreatableFile(const std::filesystem::path& path, std::string_view what) {
   std::error_code ec;
   const std::string name = path.string(), kind(what);
@@ -216,7 +221,7 @@ void RequireCreatableFile(const std::filesystem::path& path, std::string_view wh
   if (std::filesystem::exists(path, ec)) return;
   const std::filesystem::path folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
   if (!std::filesystem::is_directory(folder, ec)) throw InputError(name, "", "the folder for " + kind + " does not exist");
-  if (access(folder.c_str(), W_OK) != 0) throw InputError(name, "", "the folder for " + kind + " is not writable");
+  if (!FolderOfFileWritable(path)) throw InputError(name, "", "the folder for " + kind + " is not writable");
 }
 
 namespace {

@@ -107,6 +107,8 @@ constexpr std::string_view kSafeFileNameRule =
 /// Throws InputError(`what`, "", reason) for an unsafe name.
 std::filesystem::path SafeChildPath(const std::filesystem::path& folder, std::string_view name, std::string_view what);
 
+/// Whether this process may create files in the folder that holds `file` ("." for a bare name).
+bool FolderOfFileWritable(const std::filesystem::path& file);
 /// Checks, without creating it, that a file can be made at `path` later: it is not a folder and
 /// its folder exists and is writable. InputError naming the path and `what` otherwise. For
 /// outputs that are created only when there is something to store.

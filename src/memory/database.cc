@@ -1,7 +1,5 @@
 #include "memory/internal/database.h"
 
-#include <unistd.h>
-
 #include "common/common.h"
 
 namespace hitf::memory::internal {
@@ -21,11 +19,6 @@ std::string SqliteUri(const std::filesystem::path& path, const std::string& quer
     }
   }
   return uri + "?" + query;
-}
-
-bool FolderWritable(const std::filesystem::path& file) {
-  const std::filesystem::path folder = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
-  return access(folder.c_str(), W_OK) == 0;
 }
 
 }  // namespace
@@ -70,7 +63,7 @@ void Database::Open(const OpenSpec& spec) {
   const int schema_version = int(spec.migrations.size());
   std::string target = where;
   int flags = spec.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | (spec.create ? SQLITE_OPEN_CREATE : 0));
-  if (spec.read_only && !FolderWritable(spec.path)) {
+  if (spec.read_only && !FolderOfFileWritable(spec.path)) {
     // read-only media (or a folder this user cannot write): a WAL database needs its -shm file,
     // which cannot be made here. With no -wal, -shm or -journal beside it, no writer is at work
     // and nothing is unmerged, so the file is opened immutable (no locks, no -shm). An existing
