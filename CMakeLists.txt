@@ -3,7 +3,7 @@ project(hitf_sim VERSION 0.1.0 LANGUAGES C CXX)
 
 # HITF-Sim: a headless MuJoCo harness for identity-conditioned desk tidying.
 # One library target per module; modules depend downward only:
-#   hitf_common <- hitf_sim, hitf_memory <- hitf_reasoning, hitf_perception, hitf_identity,
+#   hitf_geometry, hitf_common <- hitf_sim, hitf_memory <- hitf_reasoning, hitf_perception, hitf_identity,
 #   hitf_planning <- hitf_pipeline <- hitf_harness <- hitf_app (CLI)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -27,7 +27,7 @@ option(HITF_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 
 find_package(mujoco 2.2 REQUIRED CONFIG)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SQLite3 3.40 REQUIRED)
@@ -50,6 +50,7 @@ if(HITF_FUZZ)
 endif()
 
 add_subdirectory(src/common)
+add_subdirectory(src/geometry)
 add_subdirectory(sim)
 add_subdirectory(src/memory)
 add_subdirectory(src/reasoning)

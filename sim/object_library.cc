@@ -86,29 +86,6 @@ Footprint ObjectInfo::FootprintAt(const Eigen::Vector2d& xy_m, double yaw_rad) c
   return f;
 }
 
-std::array<Eigen::Vector2d, 4> Footprint::Corners() const {
-  const Eigen::Rotation2Dd r(yaw_rad);
-  const Eigen::Vector2d ax = r * Eigen::Vector2d(half_extents_m.x(), 0), ay = r * Eigen::Vector2d(0, half_extents_m.y());
-  return {center_xy_m + ax + ay, center_xy_m - ax + ay, center_xy_m - ax - ay, center_xy_m + ax - ay};
-}
-
-double Footprint::Reach(const Eigen::Vector2d& d) const {
-  const Eigen::Rotation2Dd r(yaw_rad);
-  return std::abs(d.dot(r * Eigen::Vector2d::UnitX())) * half_extents_m.x() + std::abs(d.dot(r * Eigen::Vector2d::UnitY())) * half_extents_m.y();
-}
-
-bool Footprint::Overlaps(const Footprint& other, double clearance_m) const {
-  // separating axis theorem: the rectangles are apart if their projections on one of the four edge
-  // normals do not meet
-  const Eigen::Vector2d delta = other.center_xy_m - center_xy_m;
-  for (double yaw : {yaw_rad, other.yaw_rad}) {
-    for (const Eigen::Vector2d& axis : {Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), Eigen::Vector2d(-std::sin(yaw), std::cos(yaw))}) {
-      if (std::abs(delta.dot(axis)) > Reach(axis) + other.Reach(axis) + clearance_m) return false;
-    }
-  }
-  return true;
-}
-
 std::map<std::string, std::string> ObjectInfo::Attributes() const {
   return {{"category", category}, {"color", color}, {"shape", shape}, {"material", material}, {"function", function}};
 }

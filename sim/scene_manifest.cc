@@ -16,42 +16,6 @@ Eigen::Vector3d Vec3(const JsonReader& r, std::string_view key) {
 
 }  // namespace
 
-std::map<char, Eigen::Vector3d> Desk::LetterToCoord() const {
-  std::map<char, Eigen::Vector3d> out;
-  for (const auto& r : regions) out[r.letter] = {r.center_xy_m.x(), r.center_xy_m.y(), top_z_m};
-  return out;
-}
-
-bool Desk::Contains(double x_m, double y_m, double margin_m) const {
-  const Eigen::Vector2d half = 0.5 * size_xy_m;
-  return std::abs(x_m - center_xy_m.x()) <= half.x() - margin_m &&
-         std::abs(y_m - center_xy_m.y()) <= half.y() - margin_m;
-}
-
-bool Desk::Contains(const Footprint& footprint, double margin_m) const {
-  for (const auto& c : footprint.Corners()) {
-    if (!Contains(c.x(), c.y(), margin_m)) return false;
-  }
-  return true;
-}
-
-std::optional<char> Desk::RegionAt(double x_m, double y_m) const {
-  if (!Contains(x_m, y_m)) return std::nullopt;
-  for (const auto& r : regions) {
-    if (x_m >= r.min_xy_m.x() && x_m <= r.max_xy_m.x() && y_m >= r.min_xy_m.y() && y_m <= r.max_xy_m.y()) {
-      return r.letter;
-    }
-  }
-  return std::nullopt;
-}
-
-const DeskRegion* Desk::Region(char letter) const {
-  for (const auto& r : regions) {
-    if (r.letter == letter) return &r;
-  }
-  return nullptr;
-}
-
 SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
   const nlohmann::json json = ReadJsonFile(path);
   JsonReader root(json, path.string());

@@ -22,11 +22,21 @@
 #include <opencv2/core.hpp>
 
 #include "common/common.h"
+#include "geometry/geometry.h"
 
 struct mjModel_;
 struct mjData_;
 
 namespace hitf::sim {
+
+// the desk geometry lives in hitf_geometry; these names keep the simulator's code short
+using geometry::CameraIntrinsics;
+using geometry::CameraModel;
+using geometry::Deproject;
+using geometry::Desk;
+using geometry::DeskRegion;
+using geometry::Footprint;
+using geometry::Project;
 
 // ---------------------------------------------------------------------------------------------
 // MuJoCo version
@@ -64,19 +74,6 @@ struct ObjectPart {
   std::array<double, 3> euler_deg{};
   std::string color;     // a colour name from the vocabulary
   std::string material;  // a material name from the vocabulary
-};
-
-/// An oriented rectangle on the desk top (world frame): what an object covers.
-struct Footprint {
-  Eigen::Vector2d center_xy_m = Eigen::Vector2d::Zero();
-  Eigen::Vector2d half_extents_m = Eigen::Vector2d::Zero();  // along the rectangle's own x and y
-  double yaw_rad = 0;
-  /// True if the rectangles, each grown by clearance / 2 on every side, intersect (separating axes).
-  bool Overlaps(const Footprint& other, double clearance_m = 0) const;
-  /// How far the rectangle reaches from its centre along the unit direction `d`.
-  double Reach(const Eigen::Vector2d& d) const;
-  /// The four corners.
-  std::array<Eigen::Vector2d, 4> Corners() const;
 };
 
 /// Ground truth of one library object: its attributes and its build.
@@ -124,31 +121,6 @@ class ObjectLibrary {
 
 // ---------------------------------------------------------------------------------------------
 // Scene manifests
-
-/// One lettered desk region (a cell of the 3 x 3 grid), world frame.
-struct DeskRegion {
-  char letter = '?';
-  Eigen::Vector2d center_xy_m = Eigen::Vector2d::Zero();
-  Eigen::Vector2d min_xy_m = Eigen::Vector2d::Zero(), max_xy_m = Eigen::Vector2d::Zero();
-};
-
-/// The desk top and its lettered region grid (defined once, in the scene manifest).
-struct Desk {
-  Eigen::Vector2d center_xy_m = Eigen::Vector2d::Zero();
-  Eigen::Vector2d size_xy_m = Eigen::Vector2d(1.0, 0.7);
-  double top_z_m = 0.75;
-  std::vector<DeskRegion> regions;  // in letter order
-
-  /// The paper's letter_to_coord map: region letter -> centre on the desk top (x, y, top_z).
-  std::map<char, Eigen::Vector3d> LetterToCoord() const;
-  /// The region containing (x, y), or std::nullopt if the point is off the desk top.
-  std::optional<char> RegionAt(double x_m, double y_m) const;
-  /// The region with this letter; nullptr if there is none.
-  const DeskRegion* Region(char letter) const;
-  bool Contains(double x_m, double y_m, double margin_m = 0) const;
-  /// True if the whole footprint lies on the desk top at least `margin_m` inside its edges.
-  bool Contains(const Footprint& footprint, double margin_m = 0) const;
-};
 
 /// A named lighting preset: scene lights scaled and tinted, headlight levels set.
 struct LightingPreset {
@@ -234,29 +206,6 @@ struct ObjectState {
   bool upright = false;        // object z axis within 30 degrees of world z
 };
 
-/// Intrinsics of a pinhole camera (OpenCV convention: pixel centres at integer coordinates,
-/// cx = (width - 1) / 2), plus MuJoCo's clipping planes in metres.
-struct CameraIntrinsics {
-  int width = 0, height = 0;
-  double fx = 0, fy = 0, cx = 0, cy = 0;
-  double znear_m = 0, zfar_m = 0;
-  double fovy_deg = 0;
-  Eigen::Matrix3d K() const;
-};
-
-/// A camera's intrinsics and pose (T_world_cam maps OpenCV camera coordinates to world).
-struct CameraModel {
-  std::string name;
-  CameraIntrinsics intrinsics;
-  Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
-};
-
-/// Back-projects pixel (u, v) at metric depth `depth_m` (along the optical axis) into camera
-/// coordinates (OpenCV frame).
-Eigen::Vector3d Deproject(const CameraIntrinsics& k, double u, double v, double depth_m);
-/// Projects a camera-frame point to pixel coordinates (u, v).
-Eigen::Vector2d Project(const CameraIntrinsics& k, const Eigen::Vector3d& p_cam);
-
 /// A built scene: owns the MuJoCo model and data. Build fails with InputError on bad input
 /// (unknown object, unplaceable layout, MJCF error with MuJoCo's message, missing named element).
 /// Same manifest, options and seed give the same model and the same state after any number of
@@ -308,6 +257,16 @@ class World {
   /// naming the valid presets.
   void SetLighting(std::string_view preset);
   const LightingPreset& lighting() const;
+  /// Sets a lighting that need not be one of the manifest's presets (for randomized renders).
+  void SetLighting(const LightingPreset& lighting);
+
+  /// Moves a camera away from the scene's pose by `offset_m` (metres) and `rotation_rad` (an
+  /// axis-angle vector), both in the camera's own OpenCV frame; replaces any earlier offset (zero
+  /// restores the scene's pose). For camera jitter in randomized renders. InputError for an unknown camera.
+  void SetCameraOffset(std::string_view camera, const Eigen::Vector3d& offset_m, const Eigen::Vector3d& rotation_rad);
+  /// Changes how the desk top looks: its material's colour multiplied by `tint` and its texture
+  /// repeated `texture_repeat` times as often as built ({1,1,1} and 1: as built).
+  void SetDeskLook(const Rgb& tint, double texture_repeat = 1.0);
 
   /// Puts the user in the seat or takes them away (out of every camera's view).
   void SetUserPresent(bool present);
@@ -384,6 +343,38 @@ class Renderer {
   struct State;
   explicit Renderer(std::unique_ptr<State> state);
   std::unique_ptr<State> state_;
+};
+
+/// A structured-light depth camera's errors, applied to a rendered frame's depth. Axial noise grows
+/// with distance as sigma(z) = base + quad * (z - offset)^2 (the Kinect model of Nguyen, Izadi and
+/// Lovell, 2012: about 2 mm at the desk camera's 1.1 m); pixels next to a depth jump drop out
+/// (no return, as the projector's pattern breaks at edges); glass and shiny metal return weakly
+/// or not at all. All parameters are plain data with the defaults in place.
+struct DepthNoiseOptions {
+  bool enabled = true;
+  double sigma_base_m = 0.0012, sigma_quad_per_m = 0.0019, sigma_offset_m = 0.4;
+  double edge_jump_m = 0.015;   // a neighbour this much nearer or farther makes an edge pixel
+  double edge_dropout = 0.5;    // probability that an edge pixel has no return
+  double glass_dropout = 0.6;   // probability of no return on glass ...
+  double metal_dropout = 0.25;  // ... and on metal
+  double glass_noise_scale = 3.0, metal_noise_scale = 2.0;  // axial noise multipliers where they do return
+};
+
+/// Applies DepthNoiseOptions to frames, with its own random stream (the same seed and the same
+/// frames give the same noise). Needs the frame's segmentation labels (to know glass and metal);
+/// frames without depth are left as they are.
+class DepthNoise {
+ public:
+  DepthNoise(DepthNoiseOptions options, uint64_t seed);
+  const DepthNoiseOptions& options() const { return options_; }
+  /// Adds the noise to `frame.depth_m` in place (`world` gives each label's material).
+  /// std::invalid_argument if the frame has depth but no labels.
+  void Apply(const World& world, Frame& frame);
+
+ private:
+  DepthNoiseOptions options_;
+  uint64_t seed_;
+  uint64_t frames_ = 0;
 };
 
 /// Writes a frame as rgb.png, depth.png (uint16 millimetres), depth.npy (float32 metres),

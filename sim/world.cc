@@ -350,8 +350,20 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
   char error[1024] = "";
   st->model.reset(mj_loadXML(path.c_str(), vfs.get(), error, sizeof(error)));
   if (!st->model) throw InputError(path, "", std::string("MJCF error: ") + error);
+  // every object resting somewhere (parked ones on the floor) holds a few contacts: the buffers grow
+  // with the object count, so a scene holding the whole library stays stable
+  {
+    mjModel* mm = st->model.get();
+    const int n = int(st->object_names.size());
+    mm->nconmax = std::max(mm->nconmax, 100 + 12 * n);
+    mm->njmax = std::max(mm->njmax, 200 + 48 * n);
+  }
   const mjModel* m = st->model.get();
   st->ids = SceneIds::FromModel(m, manifest, st->object_names);
+  if (const int mat = m->geom_matid[st->ids.desk_top_geom]; mat >= 0) {
+    for (int k = 0; k < 4; ++k) st->desk_rgba_home[size_t(k)] = m->mat_rgba[4 * mat + k];
+    for (int k = 0; k < 2; ++k) st->desk_texrepeat_home[size_t(k)] = m->mat_texrepeat[2 * mat + k];
+  }
   st->data.reset(mj_makeData(m));
   if (!st->data) throw std::runtime_error("mj_makeData failed for " + path);
 
@@ -528,6 +540,44 @@ void World::SetLighting(std::string_view preset) {
 
 const LightingPreset& World::lighting() const { return state_->lighting; }
 
+void World::SetLighting(const LightingPreset& lighting) { state_->lighting = lighting; }
+
+void World::SetCameraOffset(std::string_view camera, const Eigen::Vector3d& offset_m, const Eigen::Vector3d& rotation_rad) {
+  const auto it = state_->ids.cameras.find(std::string(camera));
+  if (it == state_->ids.cameras.end()) {
+    throw InputError(state_->manifest.manifest_path.string(), "camera",
+                     "unknown camera '" + std::string(camera) + "' (valid: " + JoinNames(CameraNames()) + ")");
+  }
+  mjModel* m = state_->model.get();
+  const int id = it->second;
+  auto [home, inserted] = state_->camera_home.try_emplace(id);
+  if (inserted) {
+    for (int k = 0; k < 3; ++k) home->second[size_t(k)] = m->cam_pos[3 * id + k];
+    for (int k = 0; k < 4; ++k) home->second[size_t(3 + k)] = m->cam_quat[4 * id + k];
+  }
+  const auto& h = home->second;
+  const Eigen::Quaterniond q_home(h[3], h[4], h[5], h[6]);  // MuJoCo's camera frame (x right, y up, z back)
+  // OpenCV's frame is MuJoCo's with y and z flipped
+  const Eigen::Matrix3d flip = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  const Eigen::Vector3d offset_mj = flip * offset_m, rot_mj = flip * rotation_rad;
+  const Eigen::Vector3d pos = Eigen::Vector3d(h[0], h[1], h[2]) + q_home * offset_mj;
+  Eigen::Quaterniond q = q_home;
+  if (rot_mj.norm() > 0) q = q_home * Eigen::Quaterniond(Eigen::AngleAxisd(rot_mj.norm(), rot_mj.normalized()));
+  q.normalize();
+  for (int k = 0; k < 3; ++k) m->cam_pos[3 * id + k] = pos[k];
+  m->cam_quat[4 * id] = q.w(), m->cam_quat[4 * id + 1] = q.x(), m->cam_quat[4 * id + 2] = q.y(), m->cam_quat[4 * id + 3] = q.z();
+  mj_kinematics(m, state_->data.get());
+  mj_camlight(m, state_->data.get());
+}
+
+void World::SetDeskLook(const Rgb& tint, double texture_repeat) {
+  mjModel* m = state_->model.get();
+  const int mat = m->geom_matid[state_->ids.desk_top_geom];
+  if (mat < 0) return;
+  for (int k = 0; k < 3; ++k) m->mat_rgba[4 * mat + k] = state_->desk_rgba_home[size_t(k)] * tint[size_t(k)];
+  for (int k = 0; k < 2; ++k) m->mat_texrepeat[2 * mat + k] = state_->desk_texrepeat_home[size_t(k)] * float(texture_repeat);
+}
+
 void World::SetUserPresent(bool present) {
   const Eigen::Vector3d& p = present ? state_->manifest.user_seat_xyz_m : state_->manifest.user_away_xyz_m;
   mjData* d = state_->data.get();
@@ -588,20 +638,6 @@ CameraModel World::Camera(std::string_view name) const {
   cam.T_world_cam.linear() = r_mj * Eigen::Vector3d(1, -1, -1).asDiagonal();
   cam.T_world_cam.translation() = Eigen::Vector3d(d->cam_xpos[3 * id], d->cam_xpos[3 * id + 1], d->cam_xpos[3 * id + 2]);
   return cam;
-}
-
-Eigen::Matrix3d CameraIntrinsics::K() const {
-  Eigen::Matrix3d k;
-  k << fx, 0, cx, 0, fy, cy, 0, 0, 1;
-  return k;
-}
-
-Eigen::Vector3d Deproject(const CameraIntrinsics& k, double u, double v, double depth_m) {
-  return {(u - k.cx) / k.fx * depth_m, (v - k.cy) / k.fy * depth_m, depth_m};
-}
-
-Eigen::Vector2d Project(const CameraIntrinsics& k, const Eigen::Vector3d& p) {
-  return {k.fx * p.x() / p.z() + k.cx, k.fy * p.y() / p.z() + k.cy};
 }
 
 }  // namespace hitf::sim

@@ -43,8 +43,11 @@ target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory SQLite::SQL
 target_compile_definitions(hitf_app_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_app_tests hitf)
 
+hitf_test(hitf_perception_tests perception/onnx_perception_test.cc)
+target_link_libraries(hitf_perception_tests PRIVATE hitf_perception opencv_dnn opencv_imgproc)
+
 hitf_test(hitf_pipeline_tests pipeline/pipeline_test.cc)
-target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory)
+target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory hitf_sim)
 
 hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/text_benchmark_test.cc)
 target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim)

@@ -6,6 +6,7 @@
 #include "app/internal/args.h"
 #include "app/internal/reasoner_args.h"
 #include "app/internal/commands.h"
+#include "app/internal/perception_args.h"
 #include "harness/harness.h"
 
 namespace hitf::app {
@@ -23,7 +24,6 @@ int AblationCommand(int argc, char** argv, int first) {
       {"episodes", "DIR|FILE", "tidy protocol: episode scripts (default: the shipped scenes/episodes)", ""},
       {"seeds", "N", "seeds per episode (0..N-1)", "1"},
       {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
-      {"perception", "NAME", "perception backend", "oracle"},
       {"identity", "NAME", "identity backend", "oracle"},
       {"executor", "NAME", "executor backend", "kinematic"},
       {"out", "DIR", "results folder", "out/ablation"},
@@ -31,6 +31,7 @@ int AblationCommand(int argc, char** argv, int first) {
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
   };
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
+  for (auto& s : PerceptionOptionSpecs()) specs.push_back(std::move(s));
   specs.push_back(MaxInputOption());
   Args args(specs, argc, argv, first);
   if (args.help()) {
@@ -60,7 +61,11 @@ int AblationCommand(int argc, char** argv, int first) {
   if (args.Get("lighting")) o.lighting = args.List("lighting");
   o.reasoner = ReasonerOptionsFromArgs(args);
   o.json_limits = JsonLimitsFromArgs(args);
-  o.perception = args.Require("perception");
+  const PerceptionArgs perception = PerceptionArgsFrom(args);
+  o.perception = perception.backend;
+  o.perception_models = perception.models_dir;
+  o.onnx_files = perception.onnx;
+  o.depth_noise = perception.depth_noise;
   o.identity = args.Require("identity");
   o.executor = args.Require("executor");
   o.out = args.Require("out");

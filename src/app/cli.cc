@@ -24,6 +24,9 @@ constexpr Subcommand kSubcommands[] = {
     {"db", "inspect and manage the per-user store (users, history, freq, forget, export)", DbCommand},
     {"place", "decide where a new object goes (JSON queries in, JSON answers out)", PlaceCommand},
     {"ablation", "run the S1/S2/S3 ablation over the scripted episodes (the main job)", AblationCommand},
+    {"dataset", "render randomized desks with YOLO / COCO labels and the embedded CNN's training crops", DatasetCommand},
+    {"perceive", "one look at a desk: what the perception backend detects, beside the ground truth", PerceiveCommand},
+    {"perception-eval", "the recognition study: precision, recall, attributes, position error, bright vs dim", PerceptionEvalCommand},
     {"textbench", "score a reasoner on the text benchmark (per split and kind, beside majority and random)", TextBenchCommand},
 };
 
@@ -33,7 +36,7 @@ void PrintHelp() {
             << "usage: hitf SUBCOMMAND [OPTIONS]    (hitf SUBCOMMAND --help for its options)\n\nsubcommands:\n";
   for (const auto& s : kSubcommands) {
     std::string name = s.name;
-    std::cout << "  " << name << std::string(12 - name.size(), ' ') << s.summary << "\n";
+    std::cout << "  " << name << std::string(name.size() < 16 ? 16 - name.size() : 1, ' ') << s.summary << "\n";
   }
   std::cout << "\nenvironment: HITF_GL=auto|egl|osmesa|none (GL backend), HITF_DATA_DIR (shipped data folder),\n             HITF_LLM_API_KEY or OPENAI_API_KEY (openai reasoner), WNSEARCHDIR (WordNet dict folder)\n";
 }

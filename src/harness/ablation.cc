@@ -220,7 +220,10 @@ nlohmann::json AblationOptions::ToJson() const {
           {"sessions", {{"sessions", sessions.sessions}, {"pool_objects", sessions.pool_objects}, {"desk_objects", sessions.desk_objects},
                         {"new_objects", sessions.new_objects}}},
           {"configs", c}, {"users", users.string()}, {"episodes", episodes.string()}, {"seeds", seeds}, {"lighting", lighting},
-          {"reasoner", reasoner.ToJson()}, {"perception", perception}, {"identity", identity}, {"executor", executor},
+          {"reasoner", reasoner.ToJson()}, {"perception", perception}, {"perception_models", perception_models.string()},
+          {"onnx_files", {{"detector", onnx_files.detector.string()}, {"detector_classes", onnx_files.detector_classes.string()},
+                          {"clip_image", onnx_files.clip_image.string()}, {"clip_text", onnx_files.clip_text.string()}}},
+          {"depth_noise", depth_noise}, {"identity", identity}, {"executor", executor},
           {"out", out.string()}, {"quick", quick}, {"pictures", pictures}};
 }
 
@@ -288,7 +291,12 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   }
   // a reasoner per run: its caches never carry one config's evidence into another's
   auto reasoner = reasoning::MakeReasoner(options.reasoner);  // fails early on a bad backend
-  perception::MakePerception(options.perception);             // ... and so do the others
+  if (options.perception != "oracle") {                       // ... and so do the others (the oracle
+    perception::PerceptionSetup setup;                        // is built per run, with its truth)
+    setup.models_dir = options.perception_models;
+    setup.onnx = options.onnx_files;
+    perception::MakePerception(options.perception, setup);
+  }
   identity::MakeIdentifier(options.identity);
   planning::MakeExecutor(options.executor);
   // everything is written into a staging sibling and swapped in at the end: a run that fails
@@ -313,6 +321,9 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           ro.seed = uint64_t(seed);
           ro.lighting = lighting;
           ro.perception = options.perception;
+          ro.perception_models = options.perception_models;
+          ro.onnx_files = options.onnx_files;
+          ro.depth_noise = options.depth_noise;
           ro.identity = options.identity;
           ro.executor = options.executor;
           ro.commit_policy = options.commit_policy;

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "perception/perception.h"
 #include "pipeline/pipeline.h"
 #include "reasoning/reasoning.h"
 #include "sim/sim.h"
@@ -158,7 +159,10 @@ constexpr int kRandomDraws = 16;
 /// How an episode run is set up.
 struct RunOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
-  std::string perception = "oracle", identity = "oracle", executor = "kinematic";
+  std::string perception = "embedded", identity = "oracle", executor = "kinematic";
+  std::filesystem::path perception_models;  // the embedded perception's model folder (empty: assets/models/perception)
+  perception::OnnxModelFiles onnx_files;    // the onnx perception's user files
+  bool depth_noise = true;              // the desk camera's depth has a structured-light camera's errors
   uint64_t seed = 0;                    // the run's seed, combined with the script's
   std::optional<std::string> lighting;  // a fixed lighting for the whole run (the script's own switches are skipped)
   double observe_period_s = 0.5;        // how often the system looks at the desk (simulated time)
@@ -178,6 +182,7 @@ struct RunOptions {
 /// came to rest.
 struct DecisionRow {
   std::string episode, config, backend, user, believed_user, object, source, lighting;
+  std::string perceived;  // the perception's label of the object decided ("" when perception missed it)
   std::string policy = "policy", user_split, stratum;  // stratum: "inferable" | "not_inferable" (reasoner decisions)
   int session = 0;                                      // the sessions protocol: the session (1-based); 0 elsewhere
   uint64_t seed = 0;
@@ -200,8 +205,12 @@ struct EpisodeResult {
   double sim_time_s = 0, wall_s = 0;
   int snapshots_committed = 0;
   std::vector<std::string> events;  // "12.5 O_new perfume_pink_glass", for inspection
+  int phantom_decisions = 0;        // decisions on a perceived object where the desk holds none (not rated)
   std::string renderer;             // the GL backend and renderer the perception used
 };
+
+/// What the oracle perception is told about a library object (its class word and attributes).
+perception::ObjectTruth ObjectTruthOf(const sim::ObjectInfo& info);
 
 /// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and
 /// std::runtime_error when no GL context can be had (the oracle perception renders).
@@ -222,7 +231,10 @@ struct AblationOptions {
   int seeds = 1;
   std::vector<std::string> lighting;       // empty: each script's own; else every episode under each, held fixed
   reasoning::ReasonerOptions reasoner;
-  std::string perception = "oracle", identity = "oracle", executor = "kinematic";
+  std::string perception = "embedded", identity = "oracle", executor = "kinematic";
+  std::filesystem::path perception_models;  // the embedded perception's model folder (empty: the shipped one)
+  perception::OnnxModelFiles onnx_files;    // the onnx perception's user files
+  bool depth_noise = true;                 // structured-light depth errors on the desk camera
   std::filesystem::path out;               // the results folder
   bool quick = false;                      // the first 3 episodes (paper: 1 trial per user), 1 seed
   bool pictures = false;                   // overview PNGs before and after each tidy, in out/pictures/
@@ -238,6 +250,56 @@ using ProgressFn = std::function<void(int done, int total, const std::string& wh
 nlohmann::json RunAblation(const AblationOptions& options, const ProgressFn& progress = {});
 /// The summary tables as markdown (what summary.md holds and the CLI prints).
 std::string SummaryMarkdown(const nlohmann::json& summary);
+
+// ---------------------------------------------------------------------------------------------
+// Perception: randomized desks for training data and for the recognition study
+
+/// How randomized desks are drawn: a random subset of the library on the desk at random poses, the
+/// lighting's intensity and colour, the camera's pose, the desk top's colour and texture scale.
+struct RandomDeskOptions {
+  std::string scene = "desk_default";
+  int min_objects = 3, max_objects = 12;
+  bool vary_lighting = true;   // false: the named presets only (the recognition study's bright and dim)
+  double camera_jitter_m = 0.02, camera_jitter_deg = 1.5;
+  bool depth_noise = true;     // the structured-light camera's errors
+};
+
+/// `hitf dataset`: randomized desk frames with labels for training a detector.
+struct DatasetOptions {
+  RandomDeskOptions desk;
+  int frames = 100;
+  uint64_t seed = 1;
+  std::vector<std::string> lighting;  // presets to draw around (empty: all of the scene's)
+  std::filesystem::path out;
+};
+
+/// Renders the frames and writes, into options.out (staged; replaced whole): images/NNNNNN.png
+/// (RGB), depth/NNNNNN.png (uint16 mm, the camera's errors included), labels/NNNNNN.txt (YOLO: class
+/// cx cy w h, normalized), annotations.json (COCO: boxes, polygon masks, and color/shape/material
+/// attributes per annotation), crops/ (the embedded CNN's inputs for every candidate segment,
+/// labelled by ground truth or "background": crops.npy uint8 [N,6,64,64], crops.jsonl, vocab.json)
+/// and dataset.json (seed, frames, options, classes). Returns dataset.json's content.
+nlohmann::json WriteDataset(const DatasetOptions& options, const ProgressFn& progress = {});
+
+/// `hitf perception-eval`: the recognition study (the paper's Tables 1-2) on randomized desks.
+struct PerceptionEvalOptions {
+  RandomDeskOptions desk;
+  int frames = 100;                   // per lighting
+  uint64_t seed = 1000003;            // far from any training seed: scenes never used in training
+  std::vector<std::string> lighting = {"bright", "dim"};
+  std::string perception = "embedded";
+  std::filesystem::path perception_models;
+  perception::OnnxModelFiles onnx_files;
+  std::filesystem::path out;          // eval.json, summary.md, pr_curve.csv, confusion_*.csv (+ PNGs by tools/plot_perception)
+};
+
+/// Runs perception on every frame and scores it against ground truth: per-class precision and
+/// recall at the operating point, the precision-recall curve, the confusion matrix, attribute
+/// accuracy per attribute, position error and time per frame, per lighting. A detection matches
+/// the object whose true footprint holds its position. Returns eval.json's content.
+nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const ProgressFn& progress = {});
+/// The eval's tables as markdown.
+std::string PerceptionEvalMarkdown(const nlohmann::json& eval);
 
 // ---------------------------------------------------------------------------------------------
 // The text benchmark: placement queries with their expected location, for any reasoner

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <set>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -58,7 +59,8 @@ class EpisodeRun {
     world_.emplace(sim::World::Build(manifest, library_, wo));
     renderer_ = sim::Renderer::Create(*world_, sim::GlBackendFromEnvironment());
     result_.renderer = renderer_->description();
-    perception_ = perception::MakePerception(options_.perception);
+    perception_ = perception::MakePerception(options_.perception, PerceptionSetup());
+    depth_noise_.emplace(sim::DepthNoiseOptions{.enabled = options_.depth_noise}, SubSeed(wo.seed, "harness.depth_noise"));
     identity_ = identity::MakeIdentifier(options_.identity);
     executor_ = planning::MakeExecutor(options_.executor);
     if (HasStore()) {
@@ -96,8 +98,52 @@ class EpisodeRun {
     return identity_->ActiveUser(in);
   }
 
+  // what perception is built with: the desk, the model folder, and for the oracle alone the
+  // ground truth of each frame (the clean render's labels and depth)
+  perception::PerceptionSetup PerceptionSetup() {
+    perception::PerceptionSetup setup;
+    setup.desk = world_->manifest().desk;
+    setup.models_dir = options_.perception_models;
+    setup.onnx = options_.onnx_files;
+    if (options_.perception == "oracle") {
+      perception::OracleTruth truth;
+      truth.label_names = world_->SegmentationLabels();
+      for (const auto& name : world_->ObjectNames()) truth.objects[name] = ObjectTruthOf(library_.Get(name));
+      truth.truth_of = [this](const perception::RgbdFrame&) { return perception::TruthFrame{last_frame_.labels, last_clean_depth_}; };
+      setup.truth = std::move(truth);
+    }
+    return setup;
+  }
+
+  // the desk camera: RGB, depth with the camera's errors, and (for the noise model and the oracle)
+  // the segmentation
+  perception::RgbdFrame DeskFrame() {
+    last_frame_ = renderer_->Render(*world_, "desk_rgbd", {true, true, true});
+    if (last_frame_.depth_m.empty()) throw std::runtime_error("perception needs a GL renderer (RGB-D frames); got none");
+    last_clean_depth_ = last_frame_.depth_m.clone();
+    depth_noise_->Apply(*world_, last_frame_);
+    return {last_frame_.camera, last_frame_.sim_time_s, last_frame_.rgb, last_frame_.depth_m};
+  }
+
+  // which object on the desk a detection is: the one whose true footprint holds its position
+  // (the nearest centre when several do); none for a phantom
+  std::optional<std::string> TruthOf(const perception::Detection& d) const {
+    std::optional<std::string> best;
+    double best_dist = 1e9;
+    for (const auto& [name, footprint] : world_->FootprintsOnDesk()) {
+      if (!footprint.Contains(d.position_world_m.head<2>(), 0.01)) continue;
+      const double dist = (footprint.center_xy_m - d.position_world_m.head<2>()).norm();
+      if (dist < best_dist) best = name, best_dist = dist;
+    }
+    return best;
+  }
+
   perception::Observation Look() {
-    auto obs = perception_->Observe(*world_, *renderer_);
+    auto obs = perception_->Observe(DeskFrame());
+    truth_of_label_.clear();
+    for (const auto& d : obs.detections) {
+      if (auto name = TruthOf(d)) truth_of_label_[d.label] = ever_truth_of_label_[d.label] = *name;
+    }
     for (const auto& e : pipeline_->Observe(obs, Believed())) {
       std::string line = Clock(e.sim_time_s) + " " + std::string(pipeline::SceneEventKindName(e.kind));
       if (e.kind != pipeline::SceneEventKind::kChanged) {
@@ -200,6 +246,7 @@ class EpisodeRun {
       // each visit draws from its own stream, so what a user does does not depend on earlier steps' draws
       rng_.seed(SubSeed(base_seed_, "harness.users.step" + std::to_string(index)));
       seated_ = u.user_id;
+      added_this_task_.clear();
       world_->SetFaceAppearance(u.face);
       world_->SetUserPresent(true);
       pipeline_->StartTask(world_->time_s());
@@ -241,6 +288,7 @@ class EpisodeRun {
       }
       Wait(kSettleAfterHumanS);
     } else if (step.kind == "add") {
+      added_this_task_.insert(step.object);
       if (auto spot = SpotAnywhere(step.object)) world_->SetObjectPose(step.object, spot->xy, spot->yaw);
       Wait(kAddedObjectLookS);
     } else if (step.kind == "remove") {
@@ -275,11 +323,27 @@ class EpisodeRun {
     const UserProfile& rater = users_.at(*seated_);
     Picture(index, "before");
     const auto first = Look();
-    for (const auto& object : pipeline_->TidySet(first)) {
+    // the objects this tidy should decide, by ground truth: every object on the desk, or (new
+    // objects only) those added in this task; one perception misses gets a row rated 1
+    std::set<std::string> expected;
+    for (const auto& name : OnDesk()) {
+      if (!options_.new_only || added_this_task_.count(name)) expected.insert(name);
+    }
+    for (const auto& label : pipeline_->TidySet(first)) {
       const auto obs = Look();
       const auto believed = Believed();
-      const auto d = pipeline_->Decide(object, obs, believed);
+      const auto d = pipeline_->Decide(label, obs, believed);
+      const auto truth = truth_of_label_.find(label);
+      if (truth == truth_of_label_.end()) {
+        // the desk holds nothing where perception saw this: nothing to move and nothing to rate
+        ++result_.phantom_decisions;
+        result_.events.push_back(Clock(world_->time_s()) + " phantom " + label);
+        continue;
+      }
+      const std::string object = truth->second;
+      if (!expected.erase(object)) continue;  // a second detection of an object already decided
       DecisionRow row;
+      row.perceived = label;
       row.episode = script_.name;
       row.config = std::string(reasoning::AblationConfigName(options_.config));
       row.seed = options_.seed;
@@ -344,9 +408,38 @@ class EpisodeRun {
       if (d.query && oracle_) AskBaselines(*d.query, row, index);
       result_.decisions.push_back(std::move(row));
     }
+    for (const auto& object : expected) result_.decisions.push_back(MissedRow(index, rater, object));
     pipeline_->FinishTrigger(world_->time_s());
     Picture(index, "after");
     Wait(options_.after_tidy_s);
+  }
+
+  // a decision perception made impossible: an object on the desk that no detection was; rated 1
+  DecisionRow MissedRow(int index, const UserProfile& rater, const std::string& object) {
+    DecisionRow row;
+    row.episode = script_.name;
+    row.config = std::string(reasoning::AblationConfigName(options_.config));
+    row.seed = options_.seed;
+    row.step = index;
+    row.session = script_.steps[size_t(index)].session;
+    row.user = rater.user_id;
+    row.object = object;
+    row.source = row.backend = "not_perceived";
+    row.lighting = world_->lighting().name;
+    row.is_new = added_this_task_.count(object) > 0;
+    row.user_split = rater.split;
+    row.preferred_region = Letter(rater.PreferredRegion(library_.Get(object)));
+    row.status = "not_perceived";
+    row.failure = "perception did not see it";
+    RateDecision(0, row);
+    const auto rest = world_->ObjectStateOf(object);
+    const Rating rating = Rate(rater, library_.Get(object), rest, false);
+    row.rest_x_m = rest.position_world_m.x();
+    row.rest_y_m = rest.position_world_m.y();
+    row.rest_region = Letter(rating.rest);
+    row.execution_likert = rating.likert;
+    row.execution_distance = rating.distance;
+    return row;
   }
 
   // rates the region a decision names against the row's preferred region (none named: 1)
@@ -414,11 +507,14 @@ class EpisodeRun {
     };
     const auto& desk = world_->manifest().desk;
     for (const auto& d : obs.detections) {
-      if (shows_rule(d.label, desk.RegionAt(d.position_world_m.x(), d.position_world_m.y()))) return true;
+      const auto truth = truth_of_label_.find(d.label);
+      if (truth != truth_of_label_.end() && shows_rule(truth->second, desk.RegionAt(d.position_world_m.x(), d.position_world_m.y()))) return true;
     }
     if (store_ && believed && options_.config == reasoning::AblationConfig::kS3) {
+      // β keeps perceived labels: the objects they were when last seen
       for (const auto& o : store_->Summarize(*believed).objects) {
-        if (o.modal_region && shows_rule(o.object_name, o.modal_region)) return true;
+        const auto truth = ever_truth_of_label_.find(o.object_name);
+        if (o.modal_region && truth != ever_truth_of_label_.end() && shows_rule(truth->second, o.modal_region)) return true;
       }
     }
     return false;
@@ -436,6 +532,12 @@ class EpisodeRun {
   std::optional<sim::World> world_;
   std::unique_ptr<sim::Renderer> renderer_;
   std::unique_ptr<perception::Perception> perception_;
+  std::optional<sim::DepthNoise> depth_noise_;
+  sim::Frame last_frame_;           // the latest desk frame (with the camera's errors) and ...
+  cv::Mat last_clean_depth_;        // ... its depth without them (the oracle's ground truth)
+  std::map<std::string, std::string> truth_of_label_;       // perceived label -> object, in the latest look
+  std::map<std::string, std::string> ever_truth_of_label_;  // ... in any look of this run (for β's labels)
+  std::set<std::string> added_this_task_;                   // objects an `add` step put on the desk in this task
   std::unique_ptr<identity::Identifier> identity_;
   std::unique_ptr<planning::Executor> executor_;
   std::optional<memory::Store> store_;
@@ -446,9 +548,15 @@ class EpisodeRun {
 
 }  // namespace
 
+perception::ObjectTruth ObjectTruthOf(const sim::ObjectInfo& info) {
+  perception::ObjectTruth t{info.name, info.category, info.color, info.shape, info.material};
+  std::replace(t.class_name.begin(), t.class_name.end(), '_', ' ');
+  return t;
+}
+
 nlohmann::json DecisionRow::ToJson() const {
   return {{"episode", episode}, {"seed", seed}, {"step", step}, {"config", config}, {"user", user}, {"believed_user", believed_user},
-          {"object", object}, {"is_new", is_new}, {"source", source}, {"backend", backend}, {"fallback", fallback},
+          {"object", object}, {"perceived", perceived}, {"is_new", is_new}, {"source", source}, {"backend", backend}, {"fallback", fallback},
           {"fallback_reason", fallback_reason}, {"next_to", next_to}, {"decided_region", decided_region},
           {"target_region", target_region}, {"target_xy_m", {target_x_m, target_y_m}}, {"status", status}, {"failure", failure},
           {"already_in_place", already_in_place}, {"rest_xy_m", {rest_x_m, rest_y_m}}, {"rest_region", rest_region},

@@ -1,4 +1,5 @@
-# hitf_perception: detections from the desk camera (oracle backend for now).
-add_library(hitf_perception perception_oracle.cc)
+# hitf_perception: detections from one RGB-D frame of the desk camera (embedded, onnx, oracle).
+# It sees frames and the desk geometry only: no simulator here.
+add_library(hitf_perception perception.cc desk_vision.cc perception_embedded.cc perception_onnx.cc onnx_decode.cc perception_oracle.cc)
 target_include_directories(hitf_perception PUBLIC ${HITF_SOURCE_ROOT}/src ${HITF_SOURCE_ROOT})
-target_link_libraries(hitf_perception PUBLIC hitf_common hitf_sim PRIVATE opencv_imgproc)
+target_link_libraries(hitf_perception PUBLIC hitf_common hitf_geometry opencv_core PRIVATE opencv_imgproc opencv_dnn opencv_imgcodecs)

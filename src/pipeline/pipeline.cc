@@ -14,7 +14,7 @@ double MsSince(Clock::time_point t) { return std::chrono::duration<double, std::
 constexpr double kTimestampBase = 1.7e9;  // β timestamps: a fixed epoch plus simulated time (deterministic)
 constexpr const char* kClassTag = "class";  // β items keep the detector's class word in their tags
 
-nlohmann::json SnapshotJson(const perception::Observation& obs, const sim::Desk& desk) {
+nlohmann::json SnapshotJson(const perception::Observation& obs, const geometry::Desk& desk) {
   nlohmann::json objects = nlohmann::json::array();
   for (const auto& d : obs.detections) {
     const auto region = desk.RegionAt(d.position_world_m.x(), d.position_world_m.y());
@@ -117,14 +117,14 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
 // ---------------------------------------------------------------------------------------------
 // TargetResolver
 
-sim::Footprint TargetResolver::Shape(const std::string& object, const std::vector<perception::Detection>& scene) {
+geometry::Footprint TargetResolver::Shape(const std::string& object, const std::vector<perception::Detection>& scene) {
   if (const auto* d = FindDetection(scene, object)) return d->footprint;
-  sim::Footprint unknown;
+  geometry::Footprint unknown;
   unknown.half_extents_m = {0.05, 0.05};
   return unknown;
 }
 
-bool TargetResolver::Free(const std::string& object, const sim::Footprint& candidate, const std::vector<perception::Detection>& scene) const {
+bool TargetResolver::Free(const std::string& object, const geometry::Footprint& candidate, const std::vector<perception::Detection>& scene) const {
   if (!desk_.Contains(candidate, edge_margin_m_)) return false;
   for (const auto& d : scene) {
     if (d.label != object && candidate.Overlaps(d.footprint, clearance_m_)) return false;
@@ -134,8 +134,8 @@ bool TargetResolver::Free(const std::string& object, const sim::Footprint& candi
 
 namespace {
 // the object's footprint set down square to the desk at `xy` (its long side along x, or along y)
-std::array<sim::Footprint, 2> SquareShapes(const sim::Footprint& shape, const Eigen::Vector2d& xy) {
-  std::array<sim::Footprint, 2> out;
+std::array<geometry::Footprint, 2> SquareShapes(const geometry::Footprint& shape, const Eigen::Vector2d& xy) {
+  std::array<geometry::Footprint, 2> out;
   for (int k = 0; k < 2; ++k) {
     out[size_t(k)].center_xy_m = xy;
     out[size_t(k)].half_extents_m = shape.half_extents_m;
@@ -152,17 +152,17 @@ Target TargetResolver::NextTo(const std::string& object, const std::string& anch
     t.reason = "the anchor " + anchor + " is not on the desk";
     return t;
   }
-  const sim::Footprint shape = Shape(object, scene);
+  const geometry::Footprint shape = Shape(object, scene);
   const Eigen::Vector2d a = other->footprint.center_xy_m;
   const auto anchor_region = desk_.RegionAt(a.x(), a.y());
   // rings of spots around the anchor: its reach and the object's along each direction, plus clearance
-  std::optional<sim::Footprint> elsewhere;
+  std::optional<geometry::Footprint> elsewhere;
   for (int ring = 0; ring < 4; ++ring) {
     for (int k = 0; k < 8; ++k) {
       const double angle = M_PI * (k < 4 ? k : k - 4 + 0.5) / 2.0;  // the four sides first, then the diagonals
       const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
       for (const auto& candidate : SquareShapes(shape, a)) {
-        sim::Footprint c = candidate;
+        geometry::Footprint c = candidate;
         c.center_xy_m = a + dir * (other->footprint.Reach(dir) + c.Reach(dir) + clearance_m_ + 0.005 + 0.03 * ring);
         if (!Free(object, c, scene)) continue;
         if (desk_.RegionAt(c.center_xy_m.x(), c.center_xy_m.y()) == anchor_region) {
@@ -191,12 +191,12 @@ Target TargetResolver::NextTo(const std::string& object, const std::string& anch
 
 Target TargetResolver::InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene) const {
   Target t;
-  const sim::DeskRegion* cell = desk_.Region(region);
+  const geometry::DeskRegion* cell = desk_.Region(region);
   if (!cell) {
     t.reason = std::string("no desk region '") + region + "'";
     return t;
   }
-  const sim::Footprint shape = Shape(object, scene);
+  const geometry::Footprint shape = Shape(object, scene);
   const Eigen::Vector2d c = desk_.LetterToCoord().at(region).head<2>();
   // a spiral of 1.5 cm steps from letter_to_coord, with the footprint centre inside the cell
   for (int ring = 0; ring < 16; ++ring) {
@@ -223,7 +223,7 @@ Target TargetResolver::InRegion(const std::string& object, char region, const st
 // ---------------------------------------------------------------------------------------------
 // DecisionPipeline
 
-DecisionPipeline::DecisionPipeline(PipelineOptions options, reasoning::Reasoner& reasoner, memory::Store* store, const sim::Desk& desk)
+DecisionPipeline::DecisionPipeline(PipelineOptions options, reasoning::Reasoner& reasoner, memory::Store* store, const geometry::Desk& desk)
     : options_(std::move(options)), reasoner_(reasoner), store_(store), desk_(desk), resolver_(desk), tracker_(options_.timing) {
   if (options_.config == reasoning::AblationConfig::kS3 && !store_) throw InputError("pipeline", "store", "S3 needs a per-user store");
   if (options_.config != reasoning::AblationConfig::kS3) store_ = nullptr;  // S1 and S2 have no β
@@ -406,7 +406,7 @@ reasoning::ObjectView ViewOf(const perception::Detection& detection) {
   return {detection.class_name.empty() ? std::string("object") : detection.class_name, detection.tags, ""};
 }
 
-ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, const sim::Desk& desk, const std::string& exclude) {
+ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, const geometry::Desk& desk, const std::string& exclude) {
   ReasonerScene scene;
   std::map<std::string, int> namesakes;
   // namesakes are numbered by where they are (x, then y), never by their labels, which are

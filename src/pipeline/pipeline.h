@@ -15,7 +15,7 @@
 #include "memory/memory.h"
 #include "perception/perception.h"
 #include "reasoning/reasoning.h"
-#include "sim/sim.h"
+#include "geometry/geometry.h"
 
 namespace hitf::pipeline {
 
@@ -84,7 +84,7 @@ struct Target {
 /// square to the desk (footprint yaw 0 or 90 degrees), whichever fits.
 class TargetResolver {
  public:
-  TargetResolver(const sim::Desk& desk, double clearance_m = 0.015, double edge_margin_m = 0.03)
+  TargetResolver(const geometry::Desk& desk, double clearance_m = 0.015, double edge_margin_m = 0.03)
       : desk_(desk), clearance_m_(clearance_m), edge_margin_m_(edge_margin_m) {}
   /// A free spot for `object` beside `anchor`: the sides of the anchor at a lateral offset of the
   /// two footprints' reaches plus clearance, the anchor's own region first, then farther rings.
@@ -93,9 +93,9 @@ class TargetResolver {
   Target InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene) const;
 
  private:
-  bool Free(const std::string& object, const sim::Footprint& candidate, const std::vector<perception::Detection>& scene) const;
-  static sim::Footprint Shape(const std::string& object, const std::vector<perception::Detection>& scene);
-  const sim::Desk& desk_;
+  bool Free(const std::string& object, const geometry::Footprint& candidate, const std::vector<perception::Detection>& scene) const;
+  static geometry::Footprint Shape(const std::string& object, const std::vector<perception::Detection>& scene);
+  const geometry::Desk& desk_;
   double clearance_m_, edge_margin_m_;
 };
 
@@ -110,7 +110,7 @@ struct ReasonerScene {
   std::map<std::string, std::string> label_of;
 };
 /// The desk objects other than `exclude` that lie in a region, as views.
-ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, const sim::Desk& desk, const std::string& exclude);
+ReasonerScene ViewScene(const std::vector<perception::Detection>& detections, const geometry::Desk& desk, const std::string& exclude);
 /// The class word and attribute tags of one detection (the new object's view: no instance number).
 reasoning::ObjectView ViewOf(const perception::Detection& detection);
 
@@ -163,7 +163,7 @@ struct PipelineOptions {
 class DecisionPipeline {
  public:
   /// `store` must outlive the pipeline; pass nullptr for S1/S2 (InputError if S3 has none).
-  DecisionPipeline(PipelineOptions options, reasoning::Reasoner& reasoner, memory::Store* store, const sim::Desk& desk);
+  DecisionPipeline(PipelineOptions options, reasoning::Reasoner& reasoner, memory::Store* store, const geometry::Desk& desk);
 
   memory::ExchangeCache& alpha() { return alpha_; }
   const SceneEventTracker& tracker() const { return tracker_; }
@@ -193,7 +193,7 @@ class DecisionPipeline {
   reasoning::Reasoner& reasoner_;
   memory::Store* store_;
   std::optional<memory::HistoryPolicy> policy_;
-  const sim::Desk& desk_;
+  const geometry::Desk& desk_;
   TargetResolver resolver_;
   memory::ExchangeCache alpha_;
   SceneEventTracker tracker_;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/pipeline.h"
+#include "sim/sim.h"
 
 namespace hitf::pipeline {
 namespace {
@@ -82,10 +83,10 @@ TEST(SceneEventTracker, FollowsThePapersWindows) {
   EXPECT_TRUE(t.new_objects().empty());
 }
 
-sim::Desk TestDesk() { return sim::SceneManifest::Resolve("desk_default").desk; }
+geometry::Desk TestDesk() { return sim::SceneManifest::Resolve("desk_default").desk; }
 
 TEST(TargetResolver, FindsFreeSpotsBesideAnchorsAndInRegions) {
-  const sim::Desk desk = TestDesk();
+  const geometry::Desk desk = TestDesk();
   TargetResolver r(desk);
   const Eigen::Vector2d e = desk.LetterToCoord().at('E').head<2>();
   std::vector<perception::Detection> scene = {Det("anchor", e.x(), e.y()), Det("obj", -0.45, -0.3)};
@@ -162,7 +163,7 @@ class PipelineTest : public testing::Test {
     p.Observe(Obs(t, before), user);
     for (int i = 0; i < 10; ++i) p.Observe(Obs(t += 0.5, scene), user);
   }
-  sim::Desk desk_ = TestDesk();
+  geometry::Desk desk_ = TestDesk();
   std::filesystem::path path_;
   std::optional<memory::Store> store_;
   std::unique_ptr<reasoning::Reasoner> reasoner_;

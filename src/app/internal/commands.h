@@ -10,5 +10,8 @@ int DbCommand(int argc, char** argv, int first);
 int PlaceCommand(int argc, char** argv, int first);
 int AblationCommand(int argc, char** argv, int first);
 int TextBenchCommand(int argc, char** argv, int first);
+int DatasetCommand(int argc, char** argv, int first);
+int PerceiveCommand(int argc, char** argv, int first);
+int PerceptionEvalCommand(int argc, char** argv, int first);
 
 }  // namespace hitf::app

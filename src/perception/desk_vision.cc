@@ -1,0 +1,234 @@
+// Height above the desk plane, depth-plane segmentation, anchoring and the CNN's crop tensor.
+#include "perception/internal/desk_vision.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+namespace hitf::perception::internal {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+void CheckFrame(const RgbdFrame& frame) {
+  if (frame.depth_m.empty() || frame.depth_m.type() != CV_32FC1) throw std::invalid_argument("perception: the frame has no CV_32FC1 depth image");
+  if (!frame.rgb.empty() && (frame.rgb.type() != CV_8UC3 || frame.rgb.size() != frame.depth_m.size())) {
+    throw std::invalid_argument("perception: the frame's RGB image is not CV_8UC3 of the depth image's size");
+  }
+  if (frame.camera.intrinsics.width != frame.depth_m.cols || frame.camera.intrinsics.height != frame.depth_m.rows) {
+    throw std::invalid_argument("perception: the frame's intrinsics do not match its image size");
+  }
+}
+
+}  // namespace
+
+cv::Mat HeightAboveDesk(const RgbdFrame& frame, const geometry::Desk& desk) {
+  CheckFrame(frame);
+  // the median keeps edges and drops per-pixel noise; pixels without a return take part as "far"
+  // (kFar), so a neighbourhood that is mostly returns keeps its depth and one that is mostly
+  // dropouts (glass, shiny metal) stays without a return
+  constexpr float kFar = 1000.f;
+  cv::Mat depth = frame.depth_m.clone();
+  depth.setTo(kFar, depth <= 0);
+  cv::medianBlur(depth, depth, 5);
+  depth.setTo(0, depth >= kFar / 2);
+  const auto& k = frame.camera.intrinsics;
+  const Eigen::Matrix3d R = frame.camera.T_world_cam.linear();
+  const Eigen::Vector3d t = frame.camera.T_world_cam.translation();
+  cv::Mat height(depth.size(), CV_32FC1);
+  for (int v = 0; v < depth.rows; ++v) {
+    const float* z = depth.ptr<float>(v);
+    float* h = height.ptr<float>(v);
+    for (int u = 0; u < depth.cols; ++u) {
+      if (!(z[u] > 0)) {
+        h[u] = kNaN;
+        continue;
+      }
+      const Eigen::Vector3d p = R * Eigen::Vector3d((u - k.cx) / k.fx * z[u], (v - k.cy) / k.fy * z[u], z[u]) + t;
+      h[u] = desk.Contains(p.x(), p.y()) ? float(p.z() - desk.top_z_m) : -std::numeric_limits<float>::infinity();
+    }
+  }
+  return height;
+}
+
+namespace {
+
+// the desk top's outline in the image (255 inside): its corners projected
+cv::Mat DeskOutline(const RgbdFrame& frame, const geometry::Desk& desk) {
+  const auto& k = frame.camera.intrinsics;
+  const Eigen::Isometry3d T_cam_world = frame.camera.T_world_cam.inverse();
+  std::vector<cv::Point> corners;
+  for (const auto [sx, sy] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
+    const Eigen::Vector3d p_world(desk.center_xy_m.x() + sx * desk.size_xy_m.x() / 2, desk.center_xy_m.y() + sy * desk.size_xy_m.y() / 2, desk.top_z_m);
+    const Eigen::Vector3d p_cam = T_cam_world * p_world;
+    if (p_cam.z() <= 0) continue;
+    const Eigen::Vector2d uv = geometry::Project(k, p_cam);
+    corners.emplace_back(int(std::lround(uv.x())), int(std::lround(uv.y())));
+  }
+  cv::Mat outline = cv::Mat::zeros(frame.depth_m.size(), CV_8UC1);
+  if (corners.size() == 4) cv::fillConvexPoly(outline, corners, cv::Scalar(255));
+  return outline;
+}
+
+// pixel masks of a height image (OpenCV's comparisons do not see NaN, so they are made here)
+struct HeightMasks {
+  cv::Mat raised, no_return, low;  // CV_8UC1: above `min_height`; NaN (no return); finite and below `cap`
+};
+HeightMasks MasksOf(const cv::Mat& height_m, float min_height, float cap) {
+  HeightMasks m{cv::Mat::zeros(height_m.size(), CV_8UC1), cv::Mat::zeros(height_m.size(), CV_8UC1), cv::Mat::zeros(height_m.size(), CV_8UC1)};
+  for (int v = 0; v < height_m.rows; ++v) {
+    const float* h = height_m.ptr<float>(v);
+    uchar *raised = m.raised.ptr<uchar>(v), *none = m.no_return.ptr<uchar>(v), *low = m.low.ptr<uchar>(v);
+    for (int u = 0; u < height_m.cols; ++u) {
+      if (std::isnan(h[u])) none[u] = 255;
+      else if (std::isfinite(h[u])) raised[u] = h[u] > min_height ? 255 : 0, low[u] = h[u] < cap ? 255 : 0;
+    }
+  }
+  return m;
+}
+
+// the mean of the heights where `valid` over a `size` box; NaN where valid pixels fill less than half of it
+cv::Mat MeanWhere(const cv::Mat& height_m, const cv::Mat& valid, int size) {
+  cv::Mat values = cv::Mat::zeros(height_m.size(), CV_32FC1), weights;
+  height_m.copyTo(values, valid);
+  valid.convertTo(weights, CV_32FC1, 1.0 / 255);
+  cv::boxFilter(values, values, -1, {size, size}, {-1, -1}, false);
+  cv::boxFilter(weights, weights, -1, {size, size}, {-1, -1}, false);
+  cv::Mat mean = values / cv::max(weights, 1e-6);
+  mean.setTo(-1.f, weights < 0.5f * size * size);
+  return mean;
+}
+
+}  // namespace
+
+std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Mat& height_m, const SegmentationParams& params) {
+  CheckFrame(frame);
+  const cv::Mat outline = DeskOutline(frame, desk);
+  const HeightMasks masks = MasksOf(height_m, float(params.min_height_m), float(params.flat_cap_m));
+  // things standing up: above the plane in the median-filtered depth
+  cv::Mat fg = masks.raised.clone();
+  // flat things (keys, a ruler): the mean over a box of the low pixels alone, so that a tall
+  // neighbour does not raise the desk beside it
+  fg |= (MeanWhere(height_m, masks.low, params.flat_box_px) > float(params.flat_height_m)) & masks.low;
+  // no return over the desk (the median leaves whole blobs, not edge dropouts): glass, shiny metal
+  fg |= masks.no_return;
+  fg &= outline;
+  cv::morphologyEx(fg, fg, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {params.open_px, params.open_px}));
+  // one object's parts (a glass body without returns beside its cap, a bowl's rim) join up
+  cv::morphologyEx(fg, fg, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {params.join_px, params.join_px}));
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(fg, labels, stats, centroids, 8, CV_32S);
+  std::vector<Segment> out;
+  for (int i = 1; i < n; ++i) {
+    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area < params.min_pixels) continue;
+    Segment s;
+    s.box = {stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP), stats.at<int>(i, cv::CC_STAT_WIDTH),
+             stats.at<int>(i, cv::CC_STAT_HEIGHT)};
+    s.mask = (labels(s.box) == i);
+    s.pixels = area;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Rect& box, const cv::Mat& mask, Detection* d) {
+  const auto& k = frame.camera.intrinsics;
+  std::vector<cv::Point2f> xy;
+  int pixels = 0;
+  int u0 = box.x + box.width, v0 = box.y + box.height, u1 = box.x, v1 = box.y;
+  for (int r = 0; r < box.height; ++r) {
+    const uchar* m = mask.ptr<uchar>(r);
+    const float* z = frame.depth_m.ptr<float>(box.y + r);
+    for (int c = 0; c < box.width; ++c) {
+      if (!m[c]) continue;
+      const int u = box.x + c, v = box.y + r;
+      ++pixels;
+      u0 = std::min(u0, u), v0 = std::min(v0, v), u1 = std::max(u1, u), v1 = std::max(v1, v);
+      if (!(z[u] > 0)) continue;
+      const Eigen::Vector3d p = frame.camera.T_world_cam * geometry::Deproject(k, u, v, z[u]);
+      if (p.z() < desk.top_z_m + 0.001) continue;  // the desk itself (a mask's rim)
+      xy.emplace_back(float(p.x()), float(p.y()));
+    }
+  }
+  if (xy.size() < 10) return false;
+  const cv::RotatedRect rect = cv::minAreaRect(xy);
+  d->footprint.center_xy_m = {rect.center.x, rect.center.y};
+  d->footprint.half_extents_m = {rect.size.width / 2.0, rect.size.height / 2.0};
+  d->footprint.yaw_rad = rect.angle * M_PI / 180.0;
+  d->position_world_m = {rect.center.x, rect.center.y, desk.top_z_m};
+  d->bbox_px = {double(u0), double(v0), double(u1), double(v1)};
+  d->pixels = pixels;
+  return true;
+}
+
+void MakeCrop(const RgbdFrame& frame, const cv::Mat& height_m, const Segment& segment, float* out) {
+  // a square around the segment, grown by 15 %, clipped to the image with zero padding
+  const double side = std::max(segment.box.width, segment.box.height) * 1.15 + 4;
+  const cv::Point2d c(segment.box.x + segment.box.width / 2.0, segment.box.y + segment.box.height / 2.0);
+  const cv::Rect square(int(std::floor(c.x - side / 2)), int(std::floor(c.y - side / 2)), int(std::ceil(side)), int(std::ceil(side)));
+  const cv::Rect inside = square & cv::Rect(0, 0, frame.depth_m.cols, frame.depth_m.rows);
+  cv::Mat rgb = cv::Mat::zeros(square.size(), CV_8UC3), height = cv::Mat::zeros(square.size(), CV_32FC1),
+          mask = cv::Mat::zeros(square.size(), CV_8UC1);
+  const cv::Rect dst = inside - square.tl();
+  if (!frame.rgb.empty()) frame.rgb(inside).copyTo(rgb(dst));
+  cv::Mat h = height_m(inside).clone();
+  cv::patchNaNs(h, 0);
+  cv::max(h, 0, h);
+  h.copyTo(height(dst));
+  segment.mask.copyTo(mask(segment.box - square.tl()));
+  const cv::Size size(kCropSize, kCropSize);
+  cv::resize(rgb, rgb, size, 0, 0, cv::INTER_AREA);
+  cv::resize(height, height, size, 0, 0, cv::INTER_AREA);
+  cv::resize(mask, mask, size, 0, 0, cv::INTER_AREA);
+  // the square's side on the desk, in metres, at the segment's median depth
+  std::vector<float> z;
+  for (int r = 0; r < segment.box.height; ++r) {
+    for (int col = 0; col < segment.box.width; ++col) {
+      const float d = frame.depth_m.at<float>(segment.box.y + r, segment.box.x + col);
+      if (segment.mask.at<uchar>(r, col) && d > 0) z.push_back(d);
+    }
+  }
+  double depth = 1.0;
+  if (!z.empty()) {
+    std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+    depth = z[z.size() / 2];
+  }
+  const float side_scale = float(std::clamp(side * depth / frame.camera.intrinsics.fx / kCropSideScaleM, 0.0, 1.0));
+  const size_t plane = size_t(kCropSize) * kCropSize;
+  for (int r = 0; r < kCropSize; ++r) {
+    const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(r);
+    const float* hr = height.ptr<float>(r);
+    const uchar* mr = mask.ptr<uchar>(r);
+    for (int col = 0; col < kCropSize; ++col) {
+      const size_t i = size_t(r) * kCropSize + col;
+      for (int ch = 0; ch < 3; ++ch) out[ch * plane + i] = p[col][ch] / 255.f;
+      out[3 * plane + i] = std::clamp(hr[col] / float(kCropHeightScaleM), 0.f, 1.f);
+      out[4 * plane + i] = mr[col] / 255.f;
+      out[5 * plane + i] = side_scale;
+    }
+  }
+}
+
+}  // namespace hitf::perception::internal
+
+namespace hitf::perception {
+
+std::vector<EmbeddedCandidate> EmbeddedCandidates(const RgbdFrame& frame, const geometry::Desk& desk) {
+  const cv::Mat height = internal::HeightAboveDesk(frame, desk);
+  std::vector<EmbeddedCandidate> out;
+  for (auto& s : internal::SegmentDesk(frame, desk, height)) {
+    EmbeddedCandidate c;
+    if (!internal::AnchorOnDesk(frame, desk, s.box, s.mask, &c.anchored)) continue;
+    c.crop.resize(size_t(kEmbeddedCropChannels) * kEmbeddedCropSize * kEmbeddedCropSize);
+    internal::MakeCrop(frame, height, s, c.crop.data());
+    c.box = s.box;
+    c.mask = std::move(s.mask);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+}  // namespace hitf::perception

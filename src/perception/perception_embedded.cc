@@ -1,0 +1,148 @@
+// The embedded perception: what stands on the desk is found by depth-plane segmentation (the
+// height of every pixel above the desk plane), and a small CNN made by the project
+// (tools/train_perception, trained on `hitf dataset` renders) names each segment's class (or
+// "background": the arm, a hand, a shadowed dropout), colour, shape and material from a 6-channel
+// RGB + height + mask crop, run through OpenCV DNN. Positions come from the segment's depth pixels.
+#include <algorithm>
+#include <chrono>
+
+#include <opencv2/dnn.hpp>
+
+#include "common/common.h"
+#include "perception/internal/backends.h"
+#include "perception/internal/desk_vision.h"
+
+namespace hitf::perception::internal {
+namespace {
+
+const char* const kHeads[] = {"class", "color", "shape", "material"};
+
+struct Vocab {
+  std::map<std::string, std::vector<std::string>> words;  // head -> words in output order
+};
+
+Vocab ReadVocab(const std::filesystem::path& path) {
+  const nlohmann::json json = ReadJsonFile(path);
+  JsonReader root(json, path.string());
+  root.RejectUnknownKeys({"class", "color", "shape", "material"});
+  Vocab v;
+  for (const char* head : kHeads) {
+    const nlohmann::json& list = root.Child(head).value();
+    if (!list.is_array() || list.empty()) root.Fail(head, "must be a non-empty array of words");
+    for (const auto& word : list) {
+      if (!word.is_string() || word.get<std::string>().empty()) root.Fail(head, "every entry must be a non-empty string");
+      v.words[head].push_back(word.get<std::string>());
+    }
+  }
+  if (v.words["class"][0] != "background") throw InputError(path.string(), "class", "the first class must be \"background\"");
+  return v;
+}
+
+class EmbeddedPerception : public Perception {
+ public:
+  EmbeddedPerception(geometry::Desk desk, const std::filesystem::path& dir) : desk_(std::move(desk)) {
+    const auto manifest_path = dir / "manifest.json";
+    const nlohmann::json manifest = ReadJsonFile(manifest_path);
+    JsonReader m(manifest, manifest_path.string());
+    const std::string model_file = m.String("model");
+    if (!IsSafeFileName(model_file)) throw InputError(manifest_path.string(), "model", std::string(kSafeFileNameRule));
+    vocab_ = ReadVocab(dir / "vocab.json");
+    const auto model_path = dir / model_file;
+    if (!std::filesystem::is_regular_file(model_path)) throw InputError(model_path.string(), "", "no such model file (train one with tools/train_perception)");
+    try {
+      net_ = cv::dnn::readNetFromONNX(model_path.string());
+    } catch (const cv::Exception& e) {
+      throw InputError(model_path.string(), "", "OpenCV DNN cannot read it: " + OneLine(e.what()));
+    }
+    net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+    net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+    // one dry run: a model whose outputs do not match the vocabulary fails here, not mid-episode
+    std::vector<cv::Mat> outs = Forward(cv::Mat(std::vector<int>{1, kCropChannels, kCropSize, kCropSize}, CV_32F, cv::Scalar(0)));
+    for (size_t i = 0; i < outs.size(); ++i) {
+      const size_t want = vocab_.words[kHeads[i]].size();
+      if (outs[i].total() != want) {
+        throw InputError(model_path.string(), kHeads[i], "the model gives " + std::to_string(outs[i].total()) + " outputs; vocab.json lists " + std::to_string(want));
+      }
+    }
+  }
+
+  std::string_view name() const override { return "embedded"; }
+
+  Observation Observe(const RgbdFrame& frame) override {
+    const auto start = std::chrono::steady_clock::now();
+    Observation obs;
+    obs.sim_time_s = frame.sim_time_s;
+    const cv::Mat height = HeightAboveDesk(frame, desk_);
+    std::vector<Detection> found;
+    std::vector<Segment> kept;
+    for (auto& s : SegmentDesk(frame, desk_, height)) {
+      Detection d;
+      if (!AnchorOnDesk(frame, desk_, s.box, s.mask, &d)) continue;
+      found.push_back(std::move(d));
+      kept.push_back(std::move(s));
+    }
+    if (!kept.empty()) {
+      const int n = int(kept.size());
+      cv::Mat blob(std::vector<int>{n, kCropChannels, kCropSize, kCropSize}, CV_32F);
+      for (int i = 0; i < n; ++i) MakeCrop(frame, height, kept[size_t(i)], blob.ptr<float>(i));
+      const std::vector<cv::Mat> outs = Forward(blob);
+      for (int i = 0; i < n; ++i) {
+        Detection& d = found[size_t(i)];
+        const auto [cls, p] = Top1(outs[0], i);
+        if (cls == 0) continue;  // background
+        d.class_name = vocab_.words["class"][size_t(cls)];
+        std::replace(d.class_name.begin(), d.class_name.end(), '_', ' ');
+        d.confidence = p;
+        for (size_t h = 1; h < 4; ++h) {
+          const auto [k, q] = Top1(outs[h], i);
+          d.tags[kHeads[h]] = vocab_.words[kHeads[h]][size_t(k)];
+          d.tag_confidence[kHeads[h]] = q;
+        }
+        obs.detections.push_back(std::move(d));
+      }
+    }
+    NameTracks(obs.detections);
+    obs.elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    return obs;
+  }
+
+ private:
+  std::vector<cv::Mat> Forward(const cv::Mat& blob) {
+    net_.setInput(blob, "crop");
+    std::vector<cv::Mat> outs;
+    net_.forward(outs, std::vector<cv::String>(std::begin(kHeads), std::end(kHeads)));
+    return outs;
+  }
+
+  static std::pair<int, double> Top1(const cv::Mat& probs, int row) {
+    const int k = int(probs.total() / size_t(probs.size[0]));
+    const float* p = probs.ptr<float>() + size_t(row) * k;
+    const int best = int(std::max_element(p, p + k) - p);
+    return {best, p[best]};
+  }
+
+  // a label from what is seen: "white ceramic cup"; namesakes numbered left to right
+  static void NameTracks(std::vector<Detection>& detections) {
+    std::sort(detections.begin(), detections.end(), [](const Detection& a, const Detection& b) { return a.bbox_px[0] < b.bbox_px[0]; });
+    std::map<std::string, int> seen;
+    for (auto& d : detections) {
+      const std::string base = d.tags["color"] + " " + d.tags["material"] + " " + d.class_name;
+      const int k = ++seen[base];
+      d.label = k == 1 ? base : base + " " + std::to_string(k);
+    }
+    std::sort(detections.begin(), detections.end(), [](const Detection& a, const Detection& b) { return a.label < b.label; });
+  }
+
+  geometry::Desk desk_;
+  Vocab vocab_;
+  cv::dnn::Net net_;
+};
+
+}  // namespace
+
+std::unique_ptr<Perception> MakeEmbeddedPerception(const PerceptionSetup& setup) {
+  const auto dir = setup.models_dir.empty() ? DataRoot() / "assets/models/perception" : setup.models_dir;
+  return std::make_unique<EmbeddedPerception>(setup.desk, dir);
+}
+
+}  // namespace hitf::perception::internal
