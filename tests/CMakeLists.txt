@@ -21,7 +21,8 @@ hitf_test(hitf_sim_tests
   sim/world_test.cc
   sim/renderer_test.cc
   sim/frame_io_test.cc
-  sim/footprint_test.cc)
+  sim/footprint_test.cc
+  sim/depth_noise_test.cc)
 target_link_libraries(hitf_sim_tests PRIVATE hitf_sim mujoco::mujoco opencv_imgcodecs)
 
 # OSMesa gets its own binary: a process can use only one GL library (see sim/internal/gl_context.h)
@@ -43,14 +44,18 @@ target_link_libraries(hitf_app_tests PRIVATE hitf_common hitf_memory SQLite::SQL
 target_compile_definitions(hitf_app_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_app_tests hitf)
 
-hitf_test(hitf_perception_tests perception/onnx_perception_test.cc)
-target_link_libraries(hitf_perception_tests PRIVATE hitf_perception opencv_dnn opencv_imgproc)
+hitf_test(hitf_geometry_tests geometry/geometry_test.cc)
+target_link_libraries(hitf_geometry_tests PRIVATE hitf_geometry)
+
+hitf_test(hitf_perception_tests perception/onnx_perception_test.cc perception/desk_vision_test.cc perception/perception_contract_test.cc)
+target_link_libraries(hitf_perception_tests PRIVATE hitf_perception hitf_sim hitf_harness opencv_dnn opencv_imgproc)
 
 hitf_test(hitf_pipeline_tests pipeline/pipeline_test.cc)
 target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory hitf_sim)
 
-hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/text_benchmark_test.cc)
-target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim)
+hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/text_benchmark_test.cc
+  harness/perception_study_test.cc)
+target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception opencv_imgcodecs)
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_harness_tests hitf)
 

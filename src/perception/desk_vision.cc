@@ -26,14 +26,23 @@ void CheckFrame(const RgbdFrame& frame) {
 
 cv::Mat HeightAboveDesk(const RgbdFrame& frame, const geometry::Desk& desk) {
   CheckFrame(frame);
-  // the median keeps edges and drops per-pixel noise; pixels without a return take part as "far"
-  // (kFar), so a neighbourhood that is mostly returns keeps its depth and one that is mostly
-  // dropouts (glass, shiny metal) stays without a return
+  // the median keeps edges and drops per-pixel noise. Pixels without a return take part once as
+  // "near" and once as "far", and the two medians are averaged, so dropouts (25 % on metal) bias the
+  // depth neither way; a neighbourhood of mostly dropouts (glass) stays without a return
   constexpr float kFar = 1000.f;
-  cv::Mat depth = frame.depth_m.clone();
-  depth.setTo(kFar, depth <= 0);
-  cv::medianBlur(depth, depth, 5);
-  depth.setTo(0, depth >= kFar / 2);
+  cv::Mat near_median, far_median = frame.depth_m.clone();
+  cv::medianBlur(frame.depth_m, near_median, 5);
+  far_median.setTo(kFar, frame.depth_m <= 0);
+  cv::medianBlur(far_median, far_median, 5);
+  cv::Mat depth(frame.depth_m.size(), CV_32FC1);
+  for (int v = 0; v < depth.rows; ++v) {
+    const float *n = near_median.ptr<float>(v), *f = far_median.ptr<float>(v);
+    float* d = depth.ptr<float>(v);
+    for (int u = 0; u < depth.cols; ++u) {
+      const bool near_ok = n[u] > 0, far_ok = f[u] < kFar / 2;
+      d[u] = near_ok && far_ok ? 0.5f * (n[u] + f[u]) : near_ok ? n[u] : far_ok ? f[u] : 0.f;
+    }
+  }
   const auto& k = frame.camera.intrinsics;
   const Eigen::Matrix3d R = frame.camera.T_world_cam.linear();
   const Eigen::Vector3d t = frame.camera.T_world_cam.translation();

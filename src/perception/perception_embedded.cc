@@ -7,6 +7,7 @@
 #include <chrono>
 
 #include <opencv2/dnn.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "common/common.h"
 #include "perception/internal/backends.h"
@@ -73,33 +74,14 @@ class EmbeddedPerception : public Perception {
     Observation obs;
     obs.sim_time_s = frame.sim_time_s;
     const cv::Mat height = HeightAboveDesk(frame, desk_);
-    std::vector<Detection> found;
-    std::vector<Segment> kept;
-    for (auto& s : SegmentDesk(frame, desk_, height)) {
-      Detection d;
-      if (!AnchorOnDesk(frame, desk_, s.box, s.mask, &d)) continue;
-      found.push_back(std::move(d));
-      kept.push_back(std::move(s));
-    }
-    if (!kept.empty()) {
-      const int n = int(kept.size());
-      cv::Mat blob(std::vector<int>{n, kCropChannels, kCropSize, kCropSize}, CV_32F);
-      for (int i = 0; i < n; ++i) MakeCrop(frame, height, kept[size_t(i)], blob.ptr<float>(i));
-      const std::vector<cv::Mat> outs = Forward(blob);
-      for (int i = 0; i < n; ++i) {
-        Detection& d = found[size_t(i)];
-        const auto [cls, p] = Top1(outs[0], i);
-        if (cls == 0) continue;  // background
-        d.class_name = vocab_.words["class"][size_t(cls)];
-        std::replace(d.class_name.begin(), d.class_name.end(), '_', ' ');
-        d.confidence = p;
-        for (size_t h = 1; h < 4; ++h) {
-          const auto [k, q] = Top1(outs[h], i);
-          d.tags[kHeads[h]] = vocab_.words[kHeads[h]][size_t(k)];
-          d.tag_confidence[kHeads[h]] = q;
-        }
-        obs.detections.push_back(std::move(d));
-      }
+    std::vector<Segment> segments;
+    for (auto& s : SegmentDesk(frame, desk_, height)) segments.push_back(std::move(s));
+    std::vector<Detection> found = Classify(frame, height, segments);
+    // one object seen in pieces (a metal band with weak returns, a glass body beside its cap): pieces
+    // of one class this close are joined and looked at again as a whole
+    if (JoinFragments(found, segments)) found = Classify(frame, height, segments);
+    for (auto& d : found) {
+      if (!d.class_name.empty()) obs.detections.push_back(std::move(d));
     }
     NameTracks(obs.detections);
     obs.elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -107,6 +89,91 @@ class EmbeddedPerception : public Perception {
   }
 
  private:
+  static constexpr int kJoinGapPx = 10;
+
+  // anchors and classifies every segment (segments that do not anchor are dropped from `segments`);
+  // background leaves class_name empty
+  std::vector<Detection> Classify(const RgbdFrame& frame, const cv::Mat& height, std::vector<Segment>& segments) {
+    std::vector<Detection> found;
+    std::vector<Segment> kept;
+    for (auto& s : segments) {
+      Detection d;
+      if (!AnchorOnDesk(frame, desk_, s.box, s.mask, &d)) continue;
+      found.push_back(std::move(d));
+      kept.push_back(std::move(s));
+    }
+    segments = std::move(kept);
+    if (segments.empty()) return found;
+    const int n = int(segments.size());
+    cv::Mat blob(std::vector<int>{n, kCropChannels, kCropSize, kCropSize}, CV_32F);
+    for (int i = 0; i < n; ++i) MakeCrop(frame, height, segments[size_t(i)], blob.ptr<float>(i));
+    const std::vector<cv::Mat> outs = Forward(blob);
+    for (int i = 0; i < n; ++i) {
+      Detection& d = found[size_t(i)];
+      const auto [cls, p] = Top1(outs[0], i);
+      if (cls == 0) continue;  // background
+      d.class_name = vocab_.words["class"][size_t(cls)];
+      std::replace(d.class_name.begin(), d.class_name.end(), '_', ' ');
+      d.confidence = p;
+      for (size_t h = 1; h < 4; ++h) {
+        const auto [k, q] = Top1(outs[h], i);
+        d.tags[kHeads[h]] = vocab_.words[kHeads[h]][size_t(k)];
+        d.tag_confidence[kHeads[h]] = q;
+      }
+    }
+    return found;
+  }
+
+  // joins segments of the same class within kJoinGapPx of each other; true if any were joined
+  static bool JoinFragments(const std::vector<Detection>& found, std::vector<Segment>& segments) {
+    const size_t n = segments.size();
+    std::vector<size_t> group(n);
+    for (size_t i = 0; i < n; ++i) group[i] = i;
+    auto root = [&](size_t i) {
+      while (group[i] != i) i = group[i] = group[group[i]];
+      return i;
+    };
+    bool joined = false;
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t j = i + 1; j < n; ++j) {
+        if (found[i].class_name.empty() || found[i].class_name != found[j].class_name || root(i) == root(j)) continue;
+        if (!Near(segments[i], segments[j])) continue;
+        group[root(j)] = root(i);
+        joined = true;
+      }
+    }
+    if (!joined) return false;
+    std::map<size_t, Segment> merged;
+    for (size_t i = 0; i < n; ++i) {
+      auto [it, fresh] = merged.try_emplace(root(i));
+      Segment& m = it->second;
+      if (fresh) {
+        m = segments[i];
+        continue;
+      }
+      const cv::Rect box = m.box | segments[i].box;
+      cv::Mat mask = cv::Mat::zeros(box.size(), CV_8UC1);
+      m.mask.copyTo(mask(m.box - box.tl()), m.mask);
+      segments[i].mask.copyTo(mask(segments[i].box - box.tl()), segments[i].mask);
+      m = {box, mask, m.pixels + segments[i].pixels};
+    }
+    segments.clear();
+    for (auto& [unused, s] : merged) segments.push_back(std::move(s));
+    return true;
+  }
+
+  // whether two segments' masks come within kJoinGapPx of each other
+  static bool Near(const Segment& a, const Segment& b) {
+    const cv::Rect grown(a.box.x - kJoinGapPx, a.box.y - kJoinGapPx, a.box.width + 2 * kJoinGapPx, a.box.height + 2 * kJoinGapPx);
+    const cv::Rect overlap = grown & b.box;
+    if (overlap.empty()) return false;
+    cv::Mat a_grown = cv::Mat::zeros(grown.size(), CV_8UC1);
+    a.mask.copyTo(a_grown(a.box - grown.tl()));
+    cv::dilate(a_grown, a_grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * kJoinGapPx + 1, 2 * kJoinGapPx + 1}));
+    const cv::Mat both = a_grown(overlap - grown.tl()) & b.mask(overlap - b.box.tl());
+    return cv::countNonZero(both) > 0;
+  }
+
   std::vector<cv::Mat> Forward(const cv::Mat& blob) {
     net_.setInput(blob, "crop");
     std::vector<cv::Mat> outs;

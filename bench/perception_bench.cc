@@ -1,0 +1,62 @@
+// Perception on one desk frame (rendering excluded): the embedded backend (segmentation, crops and
+// the CNN through OpenCV DNN) and the oracle, on the default desk's ten objects with depth noise.
+#include <benchmark/benchmark.h>
+
+#include "harness/harness.h"
+#include "perception/perception.h"
+#include "sim/sim.h"
+
+namespace hitf::perception {
+namespace {
+
+struct DeskShot {
+  sim::World world;
+  sim::Frame frame;
+  cv::Mat clean_depth;
+};
+
+// the default desk's frame, rendered once; nullptr without a GL renderer
+std::unique_ptr<DeskShot> Shot() {
+  static const sim::SceneManifest manifest = sim::SceneManifest::Resolve("desk_default");
+  static const sim::ObjectLibrary library = sim::ObjectLibrary::LoadDefault();
+  auto shot = std::make_unique<DeskShot>(DeskShot{sim::World::Build(manifest, library), {}, {}});
+  auto renderer = sim::Renderer::Create(shot->world, sim::GlBackendFromEnvironment());
+  if (renderer->backend() == sim::GlBackend::kNone) return nullptr;
+  shot->frame = renderer->Render(shot->world, "desk_rgbd", {true, true, true});
+  shot->clean_depth = shot->frame.depth_m.clone();
+  sim::DepthNoise({}, 1).Apply(shot->world, shot->frame);
+  return shot;
+}
+
+void ObserveBench(benchmark::State& state, const std::string& backend) {
+  auto shot = Shot();
+  if (!shot) {
+    state.SkipWithError("no GL renderer");
+    return;
+  }
+  PerceptionSetup setup;
+  setup.desk = shot->world.manifest().desk;
+  if (backend == "oracle") {
+    OracleTruth truth;
+    truth.label_names = shot->world.SegmentationLabels();
+    for (const auto& name : shot->world.ObjectNames()) truth.objects[name] = harness::ObjectTruthOf(shot->world.library().Get(name));
+    truth.truth_of = [&](const RgbdFrame&) { return TruthFrame{shot->frame.labels, shot->clean_depth}; };
+    setup.truth = std::move(truth);
+  }
+  auto perception = MakePerception(backend, setup);
+  const RgbdFrame frame{shot->frame.camera, shot->frame.sim_time_s, shot->frame.rgb, shot->frame.depth_m};
+  perception->Observe(frame);  // warm-up (OpenCV DNN allocates on the first forward)
+  size_t detections = 0;
+  for (auto _ : state) detections = perception->Observe(frame).detections.size();
+  state.SetItemsProcessed(state.iterations());
+  state.counters["detections"] = double(detections);
+}
+
+void BM_Perception_Embedded_DeskDefault(benchmark::State& state) { ObserveBench(state, "embedded"); }
+BENCHMARK(BM_Perception_Embedded_DeskDefault)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+void BM_Perception_Oracle_DeskDefault(benchmark::State& state) { ObserveBench(state, "oracle"); }
+BENCHMARK(BM_Perception_Oracle_DeskDefault)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+}  // namespace
+}  // namespace hitf::perception
