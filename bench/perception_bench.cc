@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "harness/harness.h"
+#include "perception/internal/desk_vision.h"
 #include "perception/perception.h"
 #include "sim/sim.h"
 
@@ -54,6 +55,25 @@ void ObserveBench(benchmark::State& state, const std::string& backend) {
 
 void BM_Perception_Embedded_DeskDefault(benchmark::State& state) { ObserveBench(state, "embedded"); }
 BENCHMARK(BM_Perception_Embedded_DeskDefault)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// the embedded backend's geometric half alone: height above the desk and segmentation
+void BM_Perception_EmbeddedSegmentation_DeskDefault(benchmark::State& state) {
+  auto shot = Shot();
+  if (!shot) {
+    state.SkipWithError("no GL renderer");
+    return;
+  }
+  const RgbdFrame frame{shot->frame.camera, shot->frame.sim_time_s, shot->frame.rgb, shot->frame.depth_m};
+  const auto& desk = shot->world.manifest().desk;
+  size_t segments = 0;
+  for (auto _ : state) {
+    const cv::Mat height = internal::HeightAboveDesk(frame, desk);
+    segments = internal::SegmentDesk(frame, desk, height).size();
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["segments"] = double(segments);
+}
+BENCHMARK(BM_Perception_EmbeddedSegmentation_DeskDefault)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
 void BM_Perception_Oracle_DeskDefault(benchmark::State& state) { ObserveBench(state, "oracle"); }
 BENCHMARK(BM_Perception_Oracle_DeskDefault)->Unit(benchmark::kMillisecond)->MinTime(1.0);

@@ -147,7 +147,15 @@ class EpisodeRun {
     for (const auto& e : pipeline_->Observe(obs, Believed())) {
       std::string line = Clock(e.sim_time_s) + " " + std::string(pipeline::SceneEventKindName(e.kind));
       if (e.kind != pipeline::SceneEventKind::kChanged) {
-        for (const auto& o : e.objects) line += " " + o;
+        // each label with the object it is (when perception's label is not the object's name)
+        for (const auto& o : e.objects) {
+          const auto truth = truth_of_label_.find(o);
+          line += " " + o;
+          if (truth == truth_of_label_.end()) line += " [phantom]";
+          else if (truth->second != o) line += " [" + truth->second + "]";
+          line += ",";
+        }
+        if (line.back() == ',') line.pop_back();
       } else {
         line += " (" + std::to_string(e.objects.size()) + " objects)";
       }

@@ -29,18 +29,22 @@ cv::Mat HeightAboveDesk(const RgbdFrame& frame, const geometry::Desk& desk) {
   // the median keeps edges and drops per-pixel noise. Pixels without a return take part once as
   // "near" and once as "far", and the two medians are averaged, so dropouts (25 % on metal) bias the
   // depth neither way; a neighbourhood of mostly dropouts (glass) stays without a return
-  constexpr float kFar = 1000.f;
-  cv::Mat near_median, far_median = frame.depth_m.clone();
-  cv::medianBlur(frame.depth_m, near_median, 5);
-  far_median.setTo(kFar, frame.depth_m <= 0);
+  // (in 16-bit units of 0.1 mm, where OpenCV's median is fast; 65535 is "far")
+  constexpr float kUnitsPerM = 10000.f;
+  constexpr uint16_t kFar = 65535;
+  cv::Mat near_median, far_median;
+  frame.depth_m.convertTo(near_median, CV_16U, kUnitsPerM);  // no return stays 0 ("near")
+  far_median = near_median.clone();
+  far_median.setTo(kFar, near_median == 0);
+  cv::medianBlur(near_median, near_median, 5);
   cv::medianBlur(far_median, far_median, 5);
   cv::Mat depth(frame.depth_m.size(), CV_32FC1);
   for (int v = 0; v < depth.rows; ++v) {
-    const float *n = near_median.ptr<float>(v), *f = far_median.ptr<float>(v);
+    const uint16_t *n = near_median.ptr<uint16_t>(v), *f = far_median.ptr<uint16_t>(v);
     float* d = depth.ptr<float>(v);
     for (int u = 0; u < depth.cols; ++u) {
-      const bool near_ok = n[u] > 0, far_ok = f[u] < kFar / 2;
-      d[u] = near_ok && far_ok ? 0.5f * (n[u] + f[u]) : near_ok ? n[u] : far_ok ? f[u] : 0.f;
+      const bool near_ok = n[u] > 0, far_ok = f[u] < kFar;
+      d[u] = (near_ok && far_ok ? 0.5f * (float(n[u]) + float(f[u])) : near_ok ? float(n[u]) : far_ok ? float(f[u]) : 0.f) / kUnitsPerM;
     }
   }
   const auto& k = frame.camera.intrinsics;
@@ -110,6 +114,47 @@ cv::Mat MeanWhere(const cv::Mat& height_m, const cv::Mat& valid, int size) {
   return mean;
 }
 
+// pixels whose colour differs from the desk's around them (the mean over a box of the pixels that
+// are neither foreground nor off the desk), relative to the desk's brightness so that dim light
+// counts the same
+cv::Mat ColourUnlikeDesk(const cv::Mat& rgb, const cv::Mat& fg, const cv::Mat& outline, const SegmentationParams& params) {
+  if (rgb.empty()) return cv::Mat::zeros(fg.size(), CV_8UC1);
+  // the desk's colour varies slowly: it is estimated at a quarter of the resolution
+  const cv::Size small(rgb.cols / 4, rgb.rows / 4);
+  cv::Mat desk_like = outline & ~fg, image_small, weights;
+  cv::Mat sum = cv::Mat::zeros(rgb.size(), CV_8UC3);
+  rgb.copyTo(sum, desk_like);
+  cv::resize(sum, sum, small, 0, 0, cv::INTER_AREA);
+  cv::resize(desk_like, weights, small, 0, 0, cv::INTER_AREA);
+  sum.convertTo(sum, CV_32FC3);
+  weights.convertTo(weights, CV_32FC1, 1.0 / 255);
+  const int box = std::max(3, params.colour_box_px / 4) | 1;
+  cv::boxFilter(sum, sum, -1, {box, box}, {-1, -1}, false);
+  cv::boxFilter(weights, weights, -1, {box, box}, {-1, -1}, false);
+  cv::Mat desk = cv::Mat::zeros(small, CV_32FC3), valid = weights > 0.5f;
+  for (int v = 0; v < small.height; ++v) {
+    const cv::Vec3f* s = sum.ptr<cv::Vec3f>(v);
+    const float* w = weights.ptr<float>(v);
+    cv::Vec3f* d = desk.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < small.width; ++u) d[u] = w[u] > 0.5f ? s[u] / w[u] : cv::Vec3f(-1000, -1000, -1000);
+  }
+  cv::resize(desk, desk, rgb.size(), 0, 0, cv::INTER_LINEAR);
+  cv::Mat out = cv::Mat::zeros(fg.size(), CV_8UC1);
+  for (int v = 0; v < rgb.rows; ++v) {
+    const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(v);
+    const cv::Vec3f* d = desk.ptr<cv::Vec3f>(v);
+    const uchar* inside = outline.ptr<uchar>(v);
+    uchar* o = out.ptr<uchar>(v);
+    for (int u = 0; u < rgb.cols; ++u) {
+      if (!inside[u] || d[u][0] < 0) continue;  // off the desk, or no desk nearby to compare with
+      const float diff = std::abs(p[u][0] - d[u][0]) + std::abs(p[u][1] - d[u][1]) + std::abs(p[u][2] - d[u][2]);
+      o[u] = diff > float(params.colour_contrast) * (d[u][0] + d[u][1] + d[u][2] + 30.f) ? 255 : 0;
+    }
+  }
+  cv::morphologyEx(out, out, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {2, 2}));
+  return out;
+}
+
 }  // namespace
 
 std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Mat& height_m, const SegmentationParams& params) {
@@ -125,14 +170,26 @@ std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& d
   fg |= masks.no_return;
   fg &= outline;
   cv::morphologyEx(fg, fg, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {params.open_px, params.open_px}));
+  // colour: pixels unlike the desk around them join the depth segments they touch, which completes
+  // what depth sees only in part (a thin metal handle under the camera's noise)
+  cv::Mat colour = ColourUnlikeDesk(frame.rgb, fg, outline, params);
+  cv::Mat depth_fg = fg.clone();
+  fg |= colour;
   // one object's parts (a glass body without returns beside its cap, a bowl's rim) join up
   cv::morphologyEx(fg, fg, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {params.join_px, params.join_px}));
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(fg, labels, stats, centroids, 8, CV_32S);
+  // a segment needs depth's support: colour alone is no object
+  std::vector<int> depth_pixels(size_t(n), 0);
+  for (int v = 0; v < labels.rows; ++v) {
+    const int* l = labels.ptr<int>(v);
+    const uchar* d = depth_fg.ptr<uchar>(v);
+    for (int u = 0; u < labels.cols; ++u) depth_pixels[size_t(l[u])] += d[u] != 0;
+  }
   std::vector<Segment> out;
   for (int i = 1; i < n; ++i) {
     const int area = stats.at<int>(i, cv::CC_STAT_AREA);
-    if (area < params.min_pixels) continue;
+    if (area < params.min_pixels || depth_pixels[size_t(i)] < params.min_depth_pixels) continue;
     Segment s;
     s.box = {stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP), stats.at<int>(i, cv::CC_STAT_WIDTH),
              stats.at<int>(i, cv::CC_STAT_HEIGHT)};

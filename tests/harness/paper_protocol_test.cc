@@ -117,6 +117,7 @@ TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {
     return RunEpisode(trial, users, o, *reasoner, library);
   };
   const auto a = run(), b = run();
+  for (const auto& e : a.events) std::cerr << e << "\n";
   EXPECT_GE(a.snapshots_committed, po.history_sessions);  // β holds the earlier sessions
   ASSERT_EQ(a.decisions.size(), size_t(po.new_objects) * 4);  // the policy and three baselines per new object
   ASSERT_EQ(a.decisions.size(), b.decisions.size());

@@ -26,7 +26,10 @@ struct SegmentationParams {
   double flat_cap_m = 0.006;     // flat objects: pixels below this height are averaged ...
   int flat_box_px = 9;           // ... over a box this wide ...
   double flat_height_m = 0.0013; // ... and a mean above this is foreground
-  int join_px = 7;               // gaps narrower than this inside a segment are closed
+  int join_px = 3;               // gaps narrower than this inside a segment are closed
+  int colour_box_px = 41;        // the desk's colour is averaged over a box this wide ...
+  double colour_contrast = 0.25; // ... and a pixel this far from it (sum of |RGB| over the desk's) joins a segment it touches
+  int min_depth_pixels = 10;     // a segment needs this many pixels found by depth
 };
 
 /// One connected segment of things standing on the desk.
@@ -38,7 +41,8 @@ struct Segment {
 
 /// Segments what stands on the desk top (its outline projected into the image): pixels above the
 /// desk plane, flat objects found by averaging low pixels, and no-return blobs too large to be edge
-/// dropouts (glass, shiny metal), as connected components.
+/// dropouts (glass, shiny metal), as connected components; pixels whose colour is unlike the desk
+/// around them join the segments they touch (colour alone makes none).
 std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Mat& height_m,
                                  const SegmentationParams& params = {});
 
