@@ -36,7 +36,7 @@ void PrintHelp() {
             << "usage: hitf SUBCOMMAND [OPTIONS]    (hitf SUBCOMMAND --help for its options)\n\nsubcommands:\n";
   for (const auto& s : kSubcommands) {
     std::string name = s.name;
-    std::cout << "  " << name << std::string(name.size() < 16 ? 16 - name.size() : 1, ' ') << s.summary << "\n";
+    std::cout << "  " << name << std::string(name.size() < 17 ? 17 - name.size() : 1, ' ') << s.summary << "\n";
   }
   std::cout << "\nenvironment: HITF_GL=auto|egl|osmesa|none (GL backend), HITF_DATA_DIR (shipped data folder),\n             HITF_LLM_API_KEY or OPENAI_API_KEY (openai reasoner), WNSEARCHDIR (WordNet dict folder)\n";
 }

@@ -22,54 +22,8 @@ void CheckFrame(const RgbdFrame& frame) {
   }
 }
 
-}  // namespace
-
-cv::Mat HeightAboveDesk(const RgbdFrame& frame, const geometry::Desk& desk) {
-  CheckFrame(frame);
-  // the median keeps edges and drops per-pixel noise. Pixels without a return take part once as
-  // "near" and once as "far", and the two medians are averaged, so dropouts (25 % on metal) bias the
-  // depth neither way; a neighbourhood of mostly dropouts (glass) stays without a return
-  // (in 16-bit units of 0.1 mm, where OpenCV's median is fast; 65535 is "far")
-  constexpr float kUnitsPerM = 10000.f;
-  constexpr uint16_t kFar = 65535;
-  cv::Mat near_median, far_median;
-  frame.depth_m.convertTo(near_median, CV_16U, kUnitsPerM);  // no return stays 0 ("near")
-  far_median = near_median.clone();
-  far_median.setTo(kFar, near_median == 0);
-  cv::medianBlur(near_median, near_median, 5);
-  cv::medianBlur(far_median, far_median, 5);
-  cv::Mat depth(frame.depth_m.size(), CV_32FC1);
-  for (int v = 0; v < depth.rows; ++v) {
-    const uint16_t *n = near_median.ptr<uint16_t>(v), *f = far_median.ptr<uint16_t>(v);
-    float* d = depth.ptr<float>(v);
-    for (int u = 0; u < depth.cols; ++u) {
-      const bool near_ok = n[u] > 0, far_ok = f[u] < kFar;
-      d[u] = (near_ok && far_ok ? 0.5f * (float(n[u]) + float(f[u])) : near_ok ? float(n[u]) : far_ok ? float(f[u]) : 0.f) / kUnitsPerM;
-    }
-  }
-  const auto& k = frame.camera.intrinsics;
-  const Eigen::Matrix3d R = frame.camera.T_world_cam.linear();
-  const Eigen::Vector3d t = frame.camera.T_world_cam.translation();
-  cv::Mat height(depth.size(), CV_32FC1);
-  for (int v = 0; v < depth.rows; ++v) {
-    const float* z = depth.ptr<float>(v);
-    float* h = height.ptr<float>(v);
-    for (int u = 0; u < depth.cols; ++u) {
-      if (!(z[u] > 0)) {
-        h[u] = kNaN;
-        continue;
-      }
-      const Eigen::Vector3d p = R * Eigen::Vector3d((u - k.cx) / k.fx * z[u], (v - k.cy) / k.fy * z[u], z[u]) + t;
-      h[u] = desk.Contains(p.x(), p.y()) ? float(p.z() - desk.top_z_m) : -std::numeric_limits<float>::infinity();
-    }
-  }
-  return height;
-}
-
-namespace {
-
-// the desk top's outline in the image (255 inside): its corners projected
-cv::Mat DeskOutline(const RgbdFrame& frame, const geometry::Desk& desk) {
+// the desk top's corners projected into the image (fewer than 4 if some lie behind the camera)
+std::vector<cv::Point> DeskCorners(const RgbdFrame& frame, const geometry::Desk& desk) {
   const auto& k = frame.camera.intrinsics;
   const Eigen::Isometry3d T_cam_world = frame.camera.T_world_cam.inverse();
   std::vector<cv::Point> corners;
@@ -80,10 +34,85 @@ cv::Mat DeskOutline(const RgbdFrame& frame, const geometry::Desk& desk) {
     const Eigen::Vector2d uv = geometry::Project(k, p_cam);
     corners.emplace_back(int(std::lround(uv.x())), int(std::lround(uv.y())));
   }
+  return corners;
+}
+
+// the desk top's outline in the image (255 inside)
+cv::Mat DeskOutline(const RgbdFrame& frame, const geometry::Desk& desk) {
+  const auto corners = DeskCorners(frame, desk);
   cv::Mat outline = cv::Mat::zeros(frame.depth_m.size(), CV_8UC1);
   if (corners.size() == 4) cv::fillConvexPoly(outline, corners, cv::Scalar(255));
   return outline;
 }
+
+// where the desk top can be in the image: its corners' bounding box, grown by 3 px (the whole image
+// when a corner lies behind the camera); tall objects at the desk's edge lean out of it only past
+// the desk's edge, where they are off the desk anyway
+cv::Rect DeskBounds(const RgbdFrame& frame, const geometry::Desk& desk) {
+  const cv::Rect image(0, 0, frame.depth_m.cols, frame.depth_m.rows);
+  const auto corners = DeskCorners(frame, desk);
+  if (corners.size() < 4) return image;
+  cv::Rect r = cv::boundingRect(corners);
+  return cv::Rect(r.x - 3, r.y - 3, r.width + 6, r.height + 6) & image;
+}
+
+}  // namespace
+
+cv::Mat HeightAboveDesk(const RgbdFrame& frame, const geometry::Desk& desk) {
+  CheckFrame(frame);
+  // the median keeps edges and drops per-pixel noise. Pixels without a return take part once as
+  // "near" and once as "far", and the two medians are averaged, so dropouts (25 % on metal) bias the
+  // depth neither way; a neighbourhood of mostly dropouts (glass) stays without a return
+  // (in 16-bit units of 0.1 mm, where OpenCV's median is fast; 65535 is "far")
+  // Only the desk's part of the image is looked at; the rest is off the desk (-infinity).
+  constexpr float kUnitsPerM = 10000.f;
+  constexpr uint16_t kFar = 65535;
+  const cv::Rect roi = DeskBounds(frame, desk);
+  cv::Mat height(frame.depth_m.size(), CV_32FC1, cv::Scalar(-std::numeric_limits<float>::infinity()));
+  if (roi.empty()) return height;
+  cv::Mat near_median, far_median;
+  frame.depth_m(roi).convertTo(near_median, CV_16U, kUnitsPerM);  // no return stays 0 ("near")
+  far_median = near_median.clone();
+  far_median.setTo(kFar, near_median == 0);
+  cv::medianBlur(near_median, near_median, 5);
+  cv::medianBlur(far_median, far_median, 5);
+  cv::Mat depth(roi.size(), CV_32FC1);
+  cv::parallel_for_(cv::Range(0, depth.rows), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      const uint16_t *n = near_median.ptr<uint16_t>(v), *f = far_median.ptr<uint16_t>(v);
+      float* d = depth.ptr<float>(v);
+      for (int u = 0; u < depth.cols; ++u) {
+        const bool near_ok = n[u] > 0, far_ok = f[u] < kFar;
+        d[u] = (near_ok && far_ok ? 0.5f * (float(n[u]) + float(f[u])) : near_ok ? float(n[u]) : far_ok ? float(f[u]) : 0.f) / kUnitsPerM;
+      }
+    }
+  });
+  // a pixel's world point is t + z * (R * ray(u, v)), and R * ray splits into a column and a row term
+  const auto& k = frame.camera.intrinsics;
+  const Eigen::Matrix3d R = frame.camera.T_world_cam.linear();
+  const Eigen::Vector3d t = frame.camera.T_world_cam.translation();
+  std::vector<Eigen::Vector3d> column_term(size_t(depth.cols));
+  for (int c = 0; c < depth.cols; ++c) column_term[size_t(c)] = R.col(0) * ((roi.x + c - k.cx) / k.fx);
+  cv::parallel_for_(cv::Range(0, depth.rows), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      const Eigen::Vector3d row_term = R.col(1) * ((roi.y + v - k.cy) / k.fy) + R.col(2);
+      const float* z = depth.ptr<float>(v);
+      float* h = height.ptr<float>(roi.y + v) + roi.x;
+      for (int u = 0; u < depth.cols; ++u) {
+        if (!(z[u] > 0)) {
+          h[u] = kNaN;
+          continue;
+        }
+        const Eigen::Vector3d p = t + double(z[u]) * (column_term[size_t(u)] + row_term);
+        h[u] = desk.Contains(p.x(), p.y()) ? float(p.z() - desk.top_z_m) : -std::numeric_limits<float>::infinity();
+      }
+    }
+  });
+  return height;
+}
+
+namespace {
+
 
 // pixel masks of a height image (OpenCV's comparisons do not see NaN, so they are made here)
 struct HeightMasks {
@@ -91,14 +120,16 @@ struct HeightMasks {
 };
 HeightMasks MasksOf(const cv::Mat& height_m, float min_height, float cap) {
   HeightMasks m{cv::Mat::zeros(height_m.size(), CV_8UC1), cv::Mat::zeros(height_m.size(), CV_8UC1), cv::Mat::zeros(height_m.size(), CV_8UC1)};
-  for (int v = 0; v < height_m.rows; ++v) {
-    const float* h = height_m.ptr<float>(v);
-    uchar *raised = m.raised.ptr<uchar>(v), *none = m.no_return.ptr<uchar>(v), *low = m.low.ptr<uchar>(v);
-    for (int u = 0; u < height_m.cols; ++u) {
-      if (std::isnan(h[u])) none[u] = 255;
-      else if (std::isfinite(h[u])) raised[u] = h[u] > min_height ? 255 : 0, low[u] = h[u] < cap ? 255 : 0;
+  cv::parallel_for_(cv::Range(0, height_m.rows), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      const float* h = height_m.ptr<float>(v);
+      uchar *raised = m.raised.ptr<uchar>(v), *none = m.no_return.ptr<uchar>(v), *low = m.low.ptr<uchar>(v);
+      for (int u = 0; u < height_m.cols; ++u) {
+        if (std::isnan(h[u])) none[u] = 255;
+        else if (std::isfinite(h[u])) raised[u] = h[u] > min_height ? 255 : 0, low[u] = h[u] < cap ? 255 : 0;
+      }
     }
-  }
+  });
   return m;
 }
 
@@ -140,17 +171,19 @@ cv::Mat ColourUnlikeDesk(const cv::Mat& rgb, const cv::Mat& fg, const cv::Mat& o
   }
   cv::resize(desk, desk, rgb.size(), 0, 0, cv::INTER_LINEAR);
   cv::Mat out = cv::Mat::zeros(fg.size(), CV_8UC1);
-  for (int v = 0; v < rgb.rows; ++v) {
-    const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(v);
-    const cv::Vec3f* d = desk.ptr<cv::Vec3f>(v);
-    const uchar* inside = outline.ptr<uchar>(v);
-    uchar* o = out.ptr<uchar>(v);
-    for (int u = 0; u < rgb.cols; ++u) {
-      if (!inside[u] || d[u][0] < 0) continue;  // off the desk, or no desk nearby to compare with
-      const float diff = std::abs(p[u][0] - d[u][0]) + std::abs(p[u][1] - d[u][1]) + std::abs(p[u][2] - d[u][2]);
-      o[u] = diff > float(params.colour_contrast) * (d[u][0] + d[u][1] + d[u][2] + 30.f) ? 255 : 0;
+  cv::parallel_for_(cv::Range(0, rgb.rows), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(v);
+      const cv::Vec3f* d = desk.ptr<cv::Vec3f>(v);
+      const uchar* inside = outline.ptr<uchar>(v);
+      uchar* o = out.ptr<uchar>(v);
+      for (int u = 0; u < rgb.cols; ++u) {
+        if (!inside[u] || d[u][0] < 0) continue;  // off the desk, or no desk nearby to compare with
+        const float diff = std::abs(p[u][0] - d[u][0]) + std::abs(p[u][1] - d[u][1]) + std::abs(p[u][2] - d[u][2]);
+        o[u] = diff > float(params.colour_contrast) * (d[u][0] + d[u][1] + d[u][2] + 30.f) ? 255 : 0;
+      }
     }
-  }
+  });
   cv::morphologyEx(out, out, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {2, 2}));
   return out;
 }

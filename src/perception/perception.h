@@ -56,7 +56,9 @@ struct Observation {
 };
 
 /// A perception backend. Observe never throws for what a frame shows (a frame of the wrong type
-/// or size is misuse: std::invalid_argument); one thread at a time.
+/// or size is misuse: std::invalid_argument); one thread at a time. A backend may keep state from
+/// one look to the next (the embedded backend keeps its namesakes' numbers), so one instance
+/// watches one camera.
 class Perception {
  public:
   virtual ~Perception() = default;

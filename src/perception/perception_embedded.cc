@@ -5,6 +5,7 @@
 // RGB + height + mask crop, run through OpenCV DNN. Positions come from the segment's depth pixels.
 #include <algorithm>
 #include <chrono>
+#include <set>
 
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
@@ -188,21 +189,60 @@ class EmbeddedPerception : public Perception {
     return {best, p[best]};
   }
 
-  // a label from what is seen: "white ceramic cup"; namesakes numbered left to right
-  static void NameTracks(std::vector<Detection>& detections) {
+  // a label from what is seen: "white ceramic cup", namesakes numbered. A namesake keeps the number
+  // it had in the previous look when it lies within kTrackRadiusM of where it was (so a flickering
+  // neighbour does not renumber it); the others take the smallest free numbers, left to right.
+  void NameTracks(std::vector<Detection>& detections) {
     std::sort(detections.begin(), detections.end(), [](const Detection& a, const Detection& b) { return a.bbox_px[0] < b.bbox_px[0]; });
-    std::map<std::string, int> seen;
-    for (auto& d : detections) {
-      const std::string base = d.tags["color"] + " " + d.tags["material"] + " " + d.class_name;
-      const int k = ++seen[base];
-      d.label = k == 1 ? base : base + " " + std::to_string(k);
+    std::map<std::string, std::vector<Detection*>> by_base;
+    for (auto& d : detections) by_base[d.tags["color"] + " " + d.tags["material"] + " " + d.class_name].push_back(&d);
+    std::map<std::string, Eigen::Vector2d> now;
+    for (auto& [base, group] : by_base) {
+      std::set<int> taken;
+      std::vector<Detection*> unnamed;
+      for (Detection* d : group) {
+        // the nearest previous namesake not yet taken
+        int best = 0;
+        double best_dist = kTrackRadiusM;
+        for (const auto& [label, xy] : previous_) {
+          const int k = NumberOf(label, base);
+          if (k == 0 || taken.count(k)) continue;
+          const double dist = (xy - d->position_world_m.head<2>()).norm();
+          if (dist < best_dist) best = k, best_dist = dist;
+        }
+        if (best) {
+          taken.insert(best);
+          d->label = Numbered(base, best);
+        } else {
+          unnamed.push_back(d);
+        }
+      }
+      int next = 1;
+      for (Detection* d : unnamed) {
+        while (taken.count(next)) ++next;
+        taken.insert(next);
+        d->label = Numbered(base, next);
+      }
+      for (Detection* d : group) now[d->label] = d->position_world_m.head<2>();
     }
+    previous_ = std::move(now);
     std::sort(detections.begin(), detections.end(), [](const Detection& a, const Detection& b) { return a.label < b.label; });
   }
+  static std::string Numbered(const std::string& base, int k) { return k == 1 ? base : base + " " + std::to_string(k); }
+  // k if `label` is Numbered(base, k), else 0
+  static int NumberOf(const std::string& label, const std::string& base) {
+    if (label == base) return 1;
+    if (label.size() <= base.size() + 1 || label.compare(0, base.size() + 1, base + " ") != 0) return 0;
+    const std::string rest = label.substr(base.size() + 1);
+    if (rest.empty() || rest.size() > 4 || rest.find_first_not_of("0123456789") != std::string::npos) return 0;
+    return std::stoi(rest);
+  }
+  static constexpr double kTrackRadiusM = 0.05;
 
   geometry::Desk desk_;
   Vocab vocab_;
   cv::dnn::Net net_;
+  std::map<std::string, Eigen::Vector2d> previous_;  // the last look's labels and positions
 };
 
 }  // namespace

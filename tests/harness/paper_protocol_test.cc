@@ -117,7 +117,6 @@ TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {
     return RunEpisode(trial, users, o, *reasoner, library);
   };
   const auto a = run(), b = run();
-  for (const auto& e : a.events) std::cerr << e << "\n";
   EXPECT_GE(a.snapshots_committed, po.history_sessions);  // β holds the earlier sessions
   ASSERT_EQ(a.decisions.size(), size_t(po.new_objects) * 4);  // the policy and three baselines per new object
   ASSERT_EQ(a.decisions.size(), b.decisions.size());
@@ -148,6 +147,9 @@ TEST(PaperProtocol, SkippingIdlePhysicsChangesNoDecisionOrRating) {
   po.trials_per_user = 1;
   const auto trial = PaperTrials(users, library, po, 1).front();
   RunOptions o = PaperRunOptions();
+  // the oracle perception: the skip is exact for the world's state, while a learned perception
+  // may read the sub-millimetre settling that stepping on leaves differently
+  o.perception = "oracle";
   auto run = [&](bool skip) {
     o.skip_idle_physics = skip;
     auto reasoner = reasoning::MakeReasoner({});
