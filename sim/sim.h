@@ -237,6 +237,11 @@ class World {
   /// a resting world stepped on would stay where it is. The first step is always taken, so a
   /// teleport or a new control target is simulated. Returns false on a MuJoCo warning.
   bool StepUnlessAtRest(int steps, double rest_speed = 1e-3, double rest_accel = 1e-2);
+  /// Increments whenever what the cameras could see may have changed: every Set*/Park* call and
+  /// every Step that starts or ends with something moving (raw writes through data() do not count).
+  uint64_t revision() const;
+  /// True when every degree of freedom rests (each |qvel| below `rest_speed`, |qacc| below `rest_accel`).
+  bool AtRest(double rest_speed = 1e-3, double rest_accel = 1e-2) const;
   double time_s() const;
   double timestep_s() const;
 

@@ -426,7 +426,10 @@ int World::LabelOfGeom(int geom_id) const {
   return state_->geom_label[geom_id];
 }
 
+uint64_t World::revision() const { return state_->revision; }
+
 bool World::Step(int steps) {
+  const bool rest_before = AtRest();
   const mjModel* m = state_->model.get();
   mjData* d = state_->data.get();
   int warnings_before = 0;
@@ -434,12 +437,23 @@ bool World::Step(int steps) {
   for (int i = 0; i < steps; ++i) mj_step(m, d);
   int warnings_after = 0;
   for (int w = 0; w < mjNWARNING; ++w) warnings_after += d->warning[w].number;
+  if (!rest_before || !AtRest()) ++state_->revision;
   return warnings_after == warnings_before;
+}
+
+bool World::AtRest(double rest_speed, double rest_accel) const {
+  const mjModel* m = state_->model.get();
+  const mjData* d = state_->data.get();
+  for (int k = 0; k < m->nv; ++k) {
+    if (std::abs(d->qvel[k]) >= rest_speed || std::abs(d->qacc[k]) >= rest_accel) return false;
+  }
+  return true;
 }
 
 bool World::StepUnlessAtRest(int steps, double rest_speed, double rest_accel) {
   const mjModel* m = state_->model.get();
   mjData* d = state_->data.get();
+  const bool rest_before = AtRest();
   int warnings_before = 0;
   for (int w = 0; w < mjNWARNING; ++w) warnings_before += d->warning[w].number;
   for (int i = 0; i < steps; ++i) {
@@ -453,6 +467,7 @@ bool World::StepUnlessAtRest(int steps, double rest_speed, double rest_accel) {
   }
   int warnings_after = 0;
   for (int w = 0; w < mjNWARNING; ++w) warnings_after += d->warning[w].number;
+  if (!rest_before || !AtRest()) ++state_->revision;
   return warnings_after == warnings_before;
 }
 
@@ -504,6 +519,7 @@ size_t World::IndexOf(std::string_view name) const {
 }
 
 void World::SetAtRest(size_t i, const Eigen::Vector3d& position_m, double yaw_rad) {
+  ++state_->revision;
   const mjModel* m = state_->model.get();
   mjData* d = state_->data.get();
   mjtNum* q = d->qpos + state_->ids.object_qpos[i];
@@ -536,13 +552,18 @@ void World::SetLighting(std::string_view preset) {
                      "unknown lighting preset '" + std::string(preset) + "' (valid: " + JoinNames(KeysOf(presets)) + ")");
   }
   state_->lighting = it->second;
+  ++state_->revision;
 }
 
 const LightingPreset& World::lighting() const { return state_->lighting; }
 
-void World::SetLighting(const LightingPreset& lighting) { state_->lighting = lighting; }
+void World::SetLighting(const LightingPreset& lighting) {
+  state_->lighting = lighting;
+  ++state_->revision;
+}
 
 void World::SetCameraOffset(std::string_view camera, const Eigen::Vector3d& offset_m, const Eigen::Vector3d& rotation_rad) {
+  ++state_->revision;
   const auto it = state_->ids.cameras.find(std::string(camera));
   if (it == state_->ids.cameras.end()) {
     throw InputError(state_->manifest.manifest_path.string(), "camera",
@@ -571,6 +592,7 @@ void World::SetCameraOffset(std::string_view camera, const Eigen::Vector3d& offs
 }
 
 void World::SetDeskLook(const Rgb& tint, double texture_repeat) {
+  ++state_->revision;
   mjModel* m = state_->model.get();
   const int mat = m->geom_matid[state_->ids.desk_top_geom];
   if (mat < 0) return;
@@ -579,6 +601,7 @@ void World::SetDeskLook(const Rgb& tint, double texture_repeat) {
 }
 
 void World::SetUserPresent(bool present) {
+  ++state_->revision;
   const Eigen::Vector3d& p = present ? state_->manifest.user_seat_xyz_m : state_->manifest.user_away_xyz_m;
   mjData* d = state_->data.get();
   for (int k = 0; k < 3; ++k) d->mocap_pos[3 * state_->ids.user_mocap + k] = p[k];
@@ -590,6 +613,7 @@ void World::SetUserPresent(bool present) {
 bool World::user_present() const { return state_->user_present; }
 
 void World::SetFaceAppearance(const FaceAppearance& face) {
+  ++state_->revision;
   mjModel* m = state_->model.get();
   const int t = state_->ids.face_texture;
   const int w = m->tex_width[t], h = m->tex_height[t];

@@ -37,6 +37,7 @@ struct World::State {
   LightingPreset lighting;
   bool user_present = true;
   uint64_t face_revision = 0;
+  uint64_t revision = 0;  // see World::revision()
   std::map<int, std::array<double, 7>> camera_home;  // camera id -> the model's cam_pos, cam_quat before any offset
   std::array<float, 4> desk_rgba_home{};             // the desk top material's rgba as built
   std::array<float, 2> desk_texrepeat_home{};

@@ -173,6 +173,8 @@ struct RunOptions {
   bool new_only = false;                // a tidy decides only this task's O_new (the paper protocol)
   bool baselines = true;                // also ask the oracle, random and majority baselines at every reasoner decision
   bool skip_idle_physics = true;        // while everything rests, simulated time advances without stepping (same outcomes, faster)
+  bool reuse_resting_looks = true;      // while the desk rests and nothing changed since a look at it at rest, that look stands
+                                        // (the camera's noise is not drawn again; same outcomes with the oracle, faster)
   pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kTidyUps;  // which settled scenes β keeps (S3)
 };
 

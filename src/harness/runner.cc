@@ -125,6 +125,20 @@ class EpisodeRun {
     return {last_frame_.camera, last_frame_.sim_time_s, last_frame_.rgb, last_frame_.depth_m};
   }
 
+  // a fresh observation, or the last one while the desk has rested since it was taken
+  perception::Observation LookAtDesk() {
+    if (options_.reuse_resting_looks && last_look_ && looked_at_rest_ && world_->revision() == look_revision_) {
+      perception::Observation obs = *last_look_;
+      obs.sim_time_s = world_->time_s();
+      obs.elapsed_ms = 0;
+      return obs;
+    }
+    last_look_ = perception_->Observe(DeskFrame());
+    looked_at_rest_ = world_->AtRest();
+    look_revision_ = world_->revision();
+    return *last_look_;
+  }
+
   // which object on the desk a detection is: the one whose true footprint holds its position
   // (the nearest centre when several do); none for a phantom
   std::optional<std::string> TruthOf(const perception::Detection& d) const {
@@ -139,7 +153,7 @@ class EpisodeRun {
   }
 
   perception::Observation Look() {
-    auto obs = perception_->Observe(DeskFrame());
+    auto obs = LookAtDesk();
     truth_of_label_.clear();
     for (const auto& d : obs.detections) {
       if (auto name = TruthOf(d)) truth_of_label_[d.label] = ever_truth_of_label_[d.label] = *name;
@@ -541,6 +555,9 @@ class EpisodeRun {
   std::unique_ptr<sim::Renderer> renderer_;
   std::unique_ptr<perception::Perception> perception_;
   std::optional<sim::DepthNoise> depth_noise_;
+  std::optional<perception::Observation> last_look_;  // the last fresh observation, whether the world rested then,
+  bool looked_at_rest_ = false;                       // and the world's revision at the time
+  uint64_t look_revision_ = 0;
   sim::Frame last_frame_;           // the latest desk frame (with the camera's errors) and ...
   cv::Mat last_clean_depth_;        // ... its depth without them (the oracle's ground truth)
   std::map<std::string, std::string> truth_of_label_;       // perceived label -> object, in the latest look

@@ -173,6 +173,37 @@ TEST(PaperProtocol, SkippingIdlePhysicsChangesNoDecisionOrRating) {
   }
 }
 
+// a look at a resting desk stands until something changes: with the oracle (no camera noise in
+// what it reads) the outcomes are those of looking every time
+TEST(PaperProtocol, ReusingRestingLooksChangesNoDecisionOrRatingUnderTheOracle) {
+  const auto users = LoadUsers(DataRoot() / "scenes" / "users" / "dev" / "carol.json");
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  PaperTrialOptions po;
+  po.trials_per_user = 1;
+  const auto trial = PaperTrials(users, library, po, 2).front();
+  RunOptions o = PaperRunOptions();
+  o.perception = "oracle";
+  auto run = [&](bool reuse) {
+    o.reuse_resting_looks = reuse;
+    auto reasoner = reasoning::MakeReasoner({});
+    return RunEpisode(trial, users, o, *reasoner, library);
+  };
+  const auto every = run(false), reused = run(true);
+  EXPECT_EQ(every.events, reused.events);
+  EXPECT_EQ(every.snapshots_committed, reused.snapshots_committed);
+  ASSERT_EQ(every.decisions.size(), reused.decisions.size());
+  for (size_t i = 0; i < every.decisions.size(); ++i) {
+    auto ja = every.decisions[i].ToJson(), jb = reused.decisions[i].ToJson();
+    for (const char* k : {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms"}) ja.erase(k), jb.erase(k);
+    // a resting desk still settles by fractions of a micrometre: positions agree to 0.1 mm
+    for (const char* k : {"target_xy_m", "rest_xy_m"}) {
+      for (int c = 0; c < 2; ++c) EXPECT_NEAR(ja[k][c].get<double>(), jb[k][c].get<double>(), 1e-4) << i << " " << k;
+      ja.erase(k), jb.erase(k);
+    }
+    EXPECT_EQ(ja, jb) << i << ": " << nlohmann::json::diff(ja, jb).dump();
+  }
+}
+
 TEST(SessionEpisodes, ReuseOnePoolPerUserWithCorrectionsAfterEveryDecision) {
   const auto users = LoadUsers(DataRoot() / "scenes" / "users" / "dev");
   const auto library = sim::ObjectLibrary::LoadDefault();
