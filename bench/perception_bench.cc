@@ -37,13 +37,7 @@ void ObserveBench(benchmark::State& state, const std::string& backend) {
   }
   PerceptionSetup setup;
   setup.desk = shot->world.manifest().desk;
-  if (backend == "oracle") {
-    OracleTruth truth;
-    truth.label_names = shot->world.SegmentationLabels();
-    for (const auto& name : shot->world.ObjectNames()) truth.objects[name] = harness::ObjectTruthOf(shot->world.library().Get(name));
-    truth.truth_of = [&](const RgbdFrame&) { return TruthFrame{shot->frame.labels, shot->clean_depth}; };
-    setup.truth = std::move(truth);
-  }
+  if (backend == "oracle") setup.truth = harness::OracleTruthOf(shot->world, [&] { return TruthFrame{shot->frame.labels, shot->clean_depth}; });
   auto perception = MakePerception(backend, setup);
   const RgbdFrame frame{shot->frame.camera, shot->frame.sim_time_s, shot->frame.rgb, shot->frame.depth_m};
   perception->Observe(frame);  // warm-up (OpenCV DNN allocates on the first forward)

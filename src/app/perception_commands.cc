@@ -133,13 +133,7 @@ int PerceiveCommand(int argc, char** argv, int first) {
   setup.onnx = p.onnx;
   sim::Frame frame;
   cv::Mat clean_depth;
-  if (p.backend == "oracle") {
-    perception::OracleTruth truth;
-    truth.label_names = world.SegmentationLabels();
-    for (const auto& name : world.ObjectNames()) truth.objects[name] = harness::ObjectTruthOf(library.Get(name));
-    truth.truth_of = [&](const perception::RgbdFrame&) { return perception::TruthFrame{frame.labels, clean_depth}; };
-    setup.truth = std::move(truth);
-  }
+  if (p.backend == "oracle") setup.truth = harness::OracleTruthOf(world, [&] { return perception::TruthFrame{frame.labels, clean_depth}; });
   auto backend = perception::MakePerception(p.backend, setup);
   auto renderer = sim::Renderer::Create(world, sim::GlBackendFromEnvironment());
   if (renderer->backend() == sim::GlBackend::kNone) throw std::runtime_error("perception needs a GL renderer; got " + renderer->description());

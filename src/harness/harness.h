@@ -214,6 +214,11 @@ struct EpisodeResult {
 /// What the oracle perception is told about a library object (its class word and attributes).
 perception::ObjectTruth ObjectTruthOf(const sim::ObjectInfo& info);
 
+/// The oracle perception's ground truth for `world`: its segmentation labels, its objects'
+/// attributes, and per frame what `truth_now` returns (the true labels and clean depth of the frame
+/// just rendered).
+perception::OracleTruth OracleTruthOf(const sim::World& world, std::function<perception::TruthFrame()> truth_now);
+
 /// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and
 /// std::runtime_error when no GL context can be had (the oracle perception renders).
 EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,

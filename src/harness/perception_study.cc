@@ -445,11 +445,7 @@ nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const Pr
     std::optional<Shot> current;
     std::vector<Truth> current_truth;
     if (options.perception == "oracle") {
-      perception::OracleTruth truth;
-      truth.label_names = desks.world().SegmentationLabels();
-      for (const auto& o : library.objects()) truth.objects[o.name] = ObjectTruthOf(o);
-      truth.truth_of = [&](const perception::RgbdFrame&) { return perception::TruthFrame{current->frame.labels, current->clean_depth}; };
-      setup.truth = std::move(truth);
+      setup.truth = OracleTruthOf(desks.world(), [&] { return perception::TruthFrame{current->frame.labels, current->clean_depth}; });
     }
     auto perception = perception::MakePerception(options.perception, setup);
     std::vector<Scored> rows;

@@ -106,11 +106,7 @@ class EpisodeRun {
     setup.models_dir = options_.perception_models;
     setup.onnx = options_.onnx_files;
     if (options_.perception == "oracle") {
-      perception::OracleTruth truth;
-      truth.label_names = world_->SegmentationLabels();
-      for (const auto& name : world_->ObjectNames()) truth.objects[name] = ObjectTruthOf(library_.Get(name));
-      truth.truth_of = [this](const perception::RgbdFrame&) { return perception::TruthFrame{last_frame_.labels, last_clean_depth_}; };
-      setup.truth = std::move(truth);
+      setup.truth = OracleTruthOf(*world_, [this] { return perception::TruthFrame{last_frame_.labels, last_clean_depth_}; });
     }
     return setup;
   }
@@ -364,18 +360,10 @@ class EpisodeRun {
       }
       const std::string object = truth->second;
       if (!expected.erase(object)) continue;  // a second detection of an object already decided
-      DecisionRow row;
+      DecisionRow row = RowAt(index, rater, object);
       row.perceived = label;
-      row.episode = script_.name;
-      row.config = std::string(reasoning::AblationConfigName(options_.config));
-      row.seed = options_.seed;
-      row.step = index;
-      row.session = script_.steps[size_t(index)].session;
-      row.user = rater.user_id;
       row.believed_user = believed.value_or("");
-      row.object = object;
       row.source = d.source;
-      row.lighting = world_->lighting().name;
       row.is_new = d.is_new;
       row.already_in_place = d.already_in_place;
       row.decided_region = Letter(d.decided_region);
@@ -436,8 +424,8 @@ class EpisodeRun {
     Wait(options_.after_tidy_s);
   }
 
-  // a decision perception made impossible: an object on the desk that no detection was; rated 1
-  DecisionRow MissedRow(int index, const UserProfile& rater, const std::string& object) {
+  // a row for deciding `object` at step `index`, rated by `rater`: where and when, nothing decided yet
+  DecisionRow RowAt(int index, const UserProfile& rater, const std::string& object) const {
     DecisionRow row;
     row.episode = script_.name;
     row.config = std::string(reasoning::AblationConfigName(options_.config));
@@ -446,8 +434,14 @@ class EpisodeRun {
     row.session = script_.steps[size_t(index)].session;
     row.user = rater.user_id;
     row.object = object;
-    row.source = row.backend = "not_perceived";
     row.lighting = world_->lighting().name;
+    return row;
+  }
+
+  // a decision perception made impossible: an object on the desk that no detection was; rated 1
+  DecisionRow MissedRow(int index, const UserProfile& rater, const std::string& object) {
+    DecisionRow row = RowAt(index, rater, object);
+    row.source = row.backend = "not_perceived";
     row.is_new = added_this_task_.count(object) > 0;
     row.user_split = rater.split;
     row.preferred_region = Letter(rater.PreferredRegion(library_.Get(object)));
@@ -577,6 +571,14 @@ perception::ObjectTruth ObjectTruthOf(const sim::ObjectInfo& info) {
   perception::ObjectTruth t{info.name, info.category, info.color, info.shape, info.material};
   std::replace(t.class_name.begin(), t.class_name.end(), '_', ' ');
   return t;
+}
+
+perception::OracleTruth OracleTruthOf(const sim::World& world, std::function<perception::TruthFrame()> truth_now) {
+  perception::OracleTruth truth;
+  truth.label_names = world.SegmentationLabels();
+  for (const auto& name : world.ObjectNames()) truth.objects[name] = ObjectTruthOf(world.library().Get(name));
+  truth.truth_of = [truth_now = std::move(truth_now)](const perception::RgbdFrame&) { return truth_now(); };
+  return truth;
 }
 
 nlohmann::json DecisionRow::ToJson() const {

@@ -41,13 +41,7 @@ Desk RenderedDesk(const std::string& lighting = "bright") {
 PerceptionSetup SetupFor(const std::string& backend, Desk& desk) {
   PerceptionSetup setup;
   setup.desk = desk.world.manifest().desk;
-  if (backend == "oracle") {
-    OracleTruth truth;
-    truth.label_names = desk.world.SegmentationLabels();
-    for (const auto& name : desk.world.ObjectNames()) truth.objects[name] = harness::ObjectTruthOf(desk.world.library().Get(name));
-    truth.truth_of = [&desk](const RgbdFrame&) { return TruthFrame{desk.frame.labels, desk.clean_depth}; };
-    setup.truth = std::move(truth);
-  }
+  if (backend == "oracle") setup.truth = harness::OracleTruthOf(desk.world, [&desk] { return TruthFrame{desk.frame.labels, desk.clean_depth}; });
   return setup;
 }
 
