@@ -12,8 +12,8 @@ void DepthNoise::Apply(const World& world, Frame& frame) {
   if (!options_.enabled || frame.depth_m.empty()) return;
   if (frame.labels.empty()) throw std::invalid_argument("DepthNoise needs the frame's segmentation labels (render with segmentation)");
   // one stream per frame, so a frame's noise depends only on the seed and how many frames came
-  // before; a pixel takes one 64-bit draw (splitmix64): 24 bits for the dropout, 24 bits for a
-  // standard normal from a table of its quantiles (fast enough for every frame of an episode)
+  // before; a pixel takes one 64-bit draw (splitmix64): 24 bits for the dropout, 12 bits for a
+  // standard normal from a table of its 4096 quantiles (fast enough for every frame of an episode)
   uint64_t state = SubSeed(seed_, "depth_noise.frame" + std::to_string(frames_++));
   auto next = [&state] {
     uint64_t z = (state += 0x9E3779B97F4A7C15ull);

@@ -310,6 +310,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   std::string renderer;
   nlohmann::json runs = nlohmann::json::array();
   std::map<std::string, int> phantoms;  // config -> decisions on perceived objects the desk did not hold
+  std::map<std::string, int> extras;    // config -> decisions on an object already decided, or wrongly taken for new
   const int total = int(options.configs.size() * size_t(options.seeds) * lightings.size() * episodes.size());
   int done = 0;
   for (auto config : options.configs) {
@@ -342,8 +343,10 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           runs.push_back({{"episode", e.name}, {"config", reasoning::AblationConfigName(config)}, {"seed", seed},
                           {"lighting", lighting.value_or(e.lighting)}, {"decisions", result.decisions.size()},
                           {"sim_time_s", result.sim_time_s}, {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed},
-                          {"phantom_decisions", result.phantom_decisions}});
+                          {"phantom_decisions", result.phantom_decisions}, {"extra_decisions", result.extra_decisions},
+                          {"reused_looks", result.reused_looks}});
           phantoms[std::string(reasoning::AblationConfigName(config))] += result.phantom_decisions;
+          extras[std::string(reasoning::AblationConfigName(config))] += result.extra_decisions;
           rows.insert(rows.end(), result.decisions.begin(), result.decisions.end());
           renderer = result.renderer;
           ++done;
@@ -400,7 +403,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                       {"statuses", statuses}, {"not_placed", not_placed}};
     // what perception cost: objects it never saw (rated 1) and decisions on things that were not there (not rated)
     c["perception"] = {{"backend", options.perception}, {"not_perceived", statuses.value("not_perceived", 0)},
-                       {"phantom_decisions", phantoms[name]}};
+                       {"phantom_decisions", phantoms[name]}, {"extra_decisions", extras[name]}};
     c["latency_all"] = Latency(policy);
     c["latency_reasoner"] = Latency(reasoned);
     c["latency_new"] = Latency(fresh);
@@ -594,13 +597,15 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
       md << "\n";
     }
   }
-  md << "\nPerception:";
+  std::string perception_line;
   for (const auto& [config, c] : summary["configs"].items()) {
     if (!c.contains("perception")) continue;
-    md << " " << config << " " << c["perception"].value("not_perceived", 0) << " objects not perceived (rated 1), "
-       << c["perception"].value("phantom_decisions", 0) << " phantom decisions (not rated);";
+    const auto& p = c["perception"];
+    perception_line += " " + config + " (" + p.value("backend", std::string()) + "): " + std::to_string(p.value("not_perceived", 0)) +
+                       " objects not perceived (rated 1), " + std::to_string(p.value("phantom_decisions", 0)) + " phantom and " +
+                       std::to_string(p.value("extra_decisions", 0)) + " extra decisions (not rated);";
   }
-  md << " backend " << summary["configs"].begin()->value("perception", nlohmann::json::object()).value("backend", std::string("?")) << ".\n";
+  if (!perception_line.empty()) md << "\nPerception:" << perception_line << "\n";
   md << "\n" << summary.value("runs", 0) << " episode runs, " << summary.value("decisions", 0) << " decisions (baselines included), "
      << "reasoner backend " << summary.value("backend", "") << ", " << Fixed(summary.value("wall_s", 0.0), 1) << " s wall clock.\n";
   return md.str();

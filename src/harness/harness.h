@@ -172,7 +172,7 @@ struct RunOptions {
   std::filesystem::path pictures_dir;   // if set: overview pictures before and after each tidy
   bool new_only = false;                // a tidy decides only this task's O_new (the paper protocol)
   bool baselines = true;                // also ask the oracle, random and majority baselines at every reasoner decision
-  bool skip_idle_physics = true;        // while everything rests, simulated time advances without stepping (same outcomes, faster)
+  bool skip_idle_physics = true;        // while everything rests, simulated time advances without stepping (same world; faster)
   bool reuse_resting_looks = true;      // while the desk rests and nothing changed since a look at it at rest, that look stands
                                         // (the camera's noise is not drawn again; same outcomes with the oracle, faster)
   pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kTidyUps;  // which settled scenes β keeps (S3)
@@ -207,7 +207,9 @@ struct EpisodeResult {
   double sim_time_s = 0, wall_s = 0;
   int snapshots_committed = 0;
   std::vector<std::string> events;  // "12.5 O_new perfume_pink_glass", for inspection
-  int phantom_decisions = 0;        // decisions on a perceived object where the desk holds none (not rated)
+  int phantom_decisions = 0;        // decisions on a label whose detection, in the look the decision used, lies on no object (not rated)
+  int extra_decisions = 0;          // decisions on an object already decided in the same tidy, or taken for new when it is not (not rated)
+  int reused_looks = 0;             // looks answered by the last look at the resting desk (RunOptions::reuse_resting_looks)
   std::string renderer;             // the GL backend and renderer the perception used
 };
 

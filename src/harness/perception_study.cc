@@ -74,8 +74,10 @@ class RandomDesk {
       if (int(on_desk_.size()) >= want) break;
       const sim::ObjectInfo& info = library_.Get(name);
       for (int attempt = 0; attempt < 60; ++attempt) {
-        const Eigen::Vector2d xy(uniform(desk.center_xy_m.x() - desk.size_xy_m.x() / 2, desk.center_xy_m.x() + desk.size_xy_m.x() / 2),
-                                 uniform(desk.center_xy_m.y() - desk.size_xy_m.y() / 2, desk.center_xy_m.y() + desk.size_xy_m.y() / 2));
+        // draws in a fixed order (y, then x), not in an order the compiler picks
+        const double y = uniform(desk.center_xy_m.y() - desk.size_xy_m.y() / 2, desk.center_xy_m.y() + desk.size_xy_m.y() / 2);
+        const double x = uniform(desk.center_xy_m.x() - desk.size_xy_m.x() / 2, desk.center_xy_m.x() + desk.size_xy_m.x() / 2);
+        const Eigen::Vector2d xy(x, y);
         const double yaw = uniform(-M_PI, M_PI);
         const geometry::Footprint f = info.FootprintAt(xy, yaw);
         if (!desk.Contains(f, 0.01)) continue;
@@ -100,8 +102,12 @@ class RandomDesk {
     const double desk_gain = uniform(0.6, 1.3);
     for (auto& c : desk_tint) c = float(desk_gain * uniform(0.85, 1.15));
     world_->SetDeskLook(desk_tint, uniform(0.6, 2.0));
-    std::normal_distribution<double> jitter_m(0, options_.camera_jitter_m / 2), jitter_rad(0, options_.camera_jitter_deg * M_PI / 180 / 2);
-    world_->SetCameraOffset("desk_rgbd", {jitter_m(rng_), jitter_m(rng_), jitter_m(rng_)}, {jitter_rad(rng_), jitter_rad(rng_), jitter_rad(rng_)});
+    // (a zero jitter is no draw: a normal distribution needs a positive spread)
+    std::normal_distribution<double> jitter_m(0, std::max(options_.camera_jitter_m / 2, 1e-12)),
+        jitter_rad(0, std::max(options_.camera_jitter_deg * M_PI / 180 / 2, 1e-12));
+    const Eigen::Vector3d offset(jitter_m(rng_), jitter_m(rng_), jitter_m(rng_));  // the offset first, then the rotation
+    const Eigen::Vector3d rotation(jitter_rad(rng_), jitter_rad(rng_), jitter_rad(rng_));
+    world_->SetCameraOffset("desk_rgbd", offset, rotation);
     world_->SetUserPresent(u01(rng_) < 0.5);
     world_->StepUnlessAtRest(int(std::lround(0.3 / world_->timestep_s())));
     Shot shot;
@@ -418,6 +424,9 @@ nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<
 
 nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const ProgressFn& progress) {
   if (options.frames < 1) throw InputError("--frames", "", "must be at least 1");
+  if (std::set<std::string>(options.lighting.begin(), options.lighting.end()).size() != options.lighting.size() || options.lighting.empty()) {
+    throw InputError("--lighting", "", "must name each preset once");
+  }
   const auto library = sim::ObjectLibrary::LoadDefault();
   const Vocab vocab(library);
   std::vector<std::string> classes = vocab.classes;  // as class words ("glasses case")

@@ -125,6 +125,7 @@ class EpisodeRun {
   perception::Observation LookAtDesk() {
     if (options_.reuse_resting_looks && last_look_ && looked_at_rest_ && world_->revision() == look_revision_) {
       perception::Observation obs = *last_look_;
+      ++result_.reused_looks;
       obs.sim_time_s = world_->time_s();
       obs.elapsed_ms = 0;
       return obs;
@@ -359,7 +360,12 @@ class EpisodeRun {
         continue;
       }
       const std::string object = truth->second;
-      if (!expected.erase(object)) continue;  // a second detection of an object already decided
+      if (!expected.erase(object)) {
+        // a second detection of an object already decided in this tidy, or (new objects only) an
+        // object perception took for new that is not: not executed, not rated, counted
+        ++result_.extra_decisions;
+        continue;
+      }
       DecisionRow row = RowAt(index, rater, object);
       row.perceived = label;
       row.believed_user = believed.value_or("");

@@ -133,7 +133,7 @@ HeightMasks MasksOf(const cv::Mat& height_m, float min_height, float cap) {
   return m;
 }
 
-// the mean of the heights where `valid` over a `size` box; NaN where valid pixels fill less than half of it
+// the mean of the heights where `valid` over a `size` box; -1 where valid pixels fill less than half of it
 cv::Mat MeanWhere(const cv::Mat& height_m, const cv::Mat& valid, int size) {
   cv::Mat values = cv::Mat::zeros(height_m.size(), CV_32FC1), weights;
   height_m.copyTo(values, valid);
@@ -152,7 +152,7 @@ cv::Mat ColourUnlikeDesk(const cv::Mat& rgb, const cv::Mat& fg, const cv::Mat& o
   if (rgb.empty()) return cv::Mat::zeros(fg.size(), CV_8UC1);
   // the desk's colour varies slowly: it is estimated at a quarter of the resolution
   const cv::Size small(rgb.cols / 4, rgb.rows / 4);
-  cv::Mat desk_like = outline & ~fg, image_small, weights;
+  cv::Mat desk_like = outline & ~fg, weights;
   cv::Mat sum = cv::Mat::zeros(rgb.size(), CV_8UC3);
   rgb.copyTo(sum, desk_like);
   cv::resize(sum, sum, small, 0, 0, cv::INTER_AREA);
@@ -162,25 +162,23 @@ cv::Mat ColourUnlikeDesk(const cv::Mat& rgb, const cv::Mat& fg, const cv::Mat& o
   const int box = std::max(3, params.colour_box_px / 4) | 1;
   cv::boxFilter(sum, sum, -1, {box, box}, {-1, -1}, false);
   cv::boxFilter(weights, weights, -1, {box, box}, {-1, -1}, false);
-  cv::Mat desk = cv::Mat::zeros(small, CV_32FC3), valid = weights > 0.5f;
-  for (int v = 0; v < small.height; ++v) {
-    const cv::Vec3f* s = sum.ptr<cv::Vec3f>(v);
-    const float* w = weights.ptr<float>(v);
-    cv::Vec3f* d = desk.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < small.width; ++u) d[u] = w[u] > 0.5f ? s[u] / w[u] : cv::Vec3f(-1000, -1000, -1000);
-  }
-  cv::resize(desk, desk, rgb.size(), 0, 0, cv::INTER_LINEAR);
+  // sums and weights are brought back to full size apart and divided there, so no pixel mixes
+  // desk colour with "no desk here"
+  cv::resize(sum, sum, rgb.size(), 0, 0, cv::INTER_LINEAR);
+  cv::resize(weights, weights, rgb.size(), 0, 0, cv::INTER_LINEAR);
   cv::Mat out = cv::Mat::zeros(fg.size(), CV_8UC1);
   cv::parallel_for_(cv::Range(0, rgb.rows), [&](const cv::Range& rows) {
     for (int v = rows.start; v < rows.end; ++v) {
       const cv::Vec3b* p = rgb.ptr<cv::Vec3b>(v);
-      const cv::Vec3f* d = desk.ptr<cv::Vec3f>(v);
+      const cv::Vec3f* s = sum.ptr<cv::Vec3f>(v);
+      const float* w = weights.ptr<float>(v);
       const uchar* inside = outline.ptr<uchar>(v);
       uchar* o = out.ptr<uchar>(v);
       for (int u = 0; u < rgb.cols; ++u) {
-        if (!inside[u] || d[u][0] < 0) continue;  // off the desk, or no desk nearby to compare with
-        const float diff = std::abs(p[u][0] - d[u][0]) + std::abs(p[u][1] - d[u][1]) + std::abs(p[u][2] - d[u][2]);
-        o[u] = diff > float(params.colour_contrast) * (d[u][0] + d[u][1] + d[u][2] + 30.f) ? 255 : 0;
+        if (!inside[u] || w[u] < 0.5f) continue;  // off the desk, or too little desk nearby to compare with
+        const cv::Vec3f d = s[u] / w[u];
+        const float diff = std::abs(p[u][0] - d[0]) + std::abs(p[u][1] - d[1]) + std::abs(p[u][2] - d[2]);
+        o[u] = diff > float(params.colour_contrast) * (d[0] + d[1] + d[2] + 30.f) ? 255 : 0;
       }
     }
   });
@@ -234,6 +232,10 @@ std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& d
 }
 
 bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Rect& box, const cv::Mat& mask, Detection* d) {
+  CheckFrame(frame);
+  if ((box & cv::Rect(0, 0, frame.depth_m.cols, frame.depth_m.rows)) != box || mask.size() != box.size() || mask.type() != CV_8UC1) {
+    throw std::invalid_argument("AnchorOnDesk: the box must lie in the frame and the mask be CV_8UC1 of its size");
+  }
   const auto& k = frame.camera.intrinsics;
   std::vector<cv::Point2f> xy;
   int pixels = 0;
@@ -264,6 +266,11 @@ bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::
 }
 
 void MakeCrop(const RgbdFrame& frame, const cv::Mat& height_m, const Segment& segment, float* out) {
+  CheckFrame(frame);
+  if (height_m.size() != frame.depth_m.size() || height_m.type() != CV_32FC1 ||
+      (segment.box & cv::Rect(0, 0, frame.depth_m.cols, frame.depth_m.rows)) != segment.box || segment.mask.size() != segment.box.size()) {
+    throw std::invalid_argument("MakeCrop: the height image must match the frame and the segment lie in it");
+  }
   // a square around the segment, grown by 15 %, clipped to the image with zero padding
   const double side = std::max(segment.box.width, segment.box.height) * 1.15 + 4;
   const cv::Point2d c(segment.box.x + segment.box.width / 2.0, segment.box.y + segment.box.height / 2.0);

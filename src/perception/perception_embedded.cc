@@ -58,8 +58,15 @@ class EmbeddedPerception : public Perception {
     }
     net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
     net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-    // one dry run: a model whose outputs do not match the vocabulary fails here, not mid-episode
-    std::vector<cv::Mat> outs = Forward(cv::Mat(std::vector<int>{1, kCropChannels, kCropSize, kCropSize}, CV_32F, cv::Scalar(0)));
+    // one dry run: a model without the input and outputs named in the manifest's layout, or whose
+    // outputs do not match the vocabulary, fails here, not mid-episode
+    std::vector<cv::Mat> outs;
+    try {
+      outs = Forward(cv::Mat(std::vector<int>{1, kCropChannels, kCropSize, kCropSize}, CV_32F, cv::Scalar(0)));
+    } catch (const cv::Exception& e) {
+      throw InputError(model_path.string(), "", "OpenCV DNN cannot run it on a 1x6x64x64 input \"crop\" with outputs class, color, shape, material: " +
+                                                    OneLine(e.what()));
+    }
     for (size_t i = 0; i < outs.size(); ++i) {
       const size_t want = vocab_.words[kHeads[i]].size();
       if (outs[i].total() != want) {

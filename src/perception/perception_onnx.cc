@@ -233,10 +233,19 @@ class OnnxPerception : public Perception {
         d.tag_confidence[head] = z.probability;
       }
 
-      // the box's pixels that stand on the desk; the whole box when none does (a flat object)
-      cv::Mat mask;
-      cv::compare(height(box), min_height_m, mask, cv::CMP_GT);  // NaN (no return, off the desk) compares false
-      if (cv::countNonZero(mask) == 0) mask.setTo(255);
+      // the box's pixels that stand on the desk; when none does (a flat object), every pixel of
+      // the box that lies over the desk (no return and off the desk left out)
+      cv::Mat mask = cv::Mat::zeros(box.size(), CV_8UC1);
+      for (int r = 0; r < box.height; ++r) {
+        const float* h = height.ptr<float>(box.y + r) + box.x;
+        for (int c = 0; c < box.width; ++c) mask.at<uchar>(r, c) = std::isfinite(h[c]) && h[c] > min_height_m ? 255 : 0;
+      }
+      if (cv::countNonZero(mask) == 0) {
+        for (int r = 0; r < box.height; ++r) {
+          const float* h = height.ptr<float>(box.y + r) + box.x;
+          for (int c = 0; c < box.width; ++c) mask.at<uchar>(r, c) = std::isfinite(h[c]) ? 255 : 0;
+        }
+      }
       if (!AnchorOnDesk(frame, desk_, box, mask, &d)) continue;
       found.push_back(std::move(f));
     }

@@ -189,6 +189,8 @@ TEST(PaperProtocol, ReusingRestingLooksChangesNoDecisionOrRatingUnderTheOracle) 
     return RunEpisode(trial, users, o, *reasoner, library);
   };
   const auto every = run(false), reused = run(true);
+  EXPECT_EQ(every.reused_looks, 0);
+  EXPECT_GT(reused.reused_looks, 20);  // looks were answered without rendering
   EXPECT_EQ(every.events, reused.events);
   EXPECT_EQ(every.snapshots_committed, reused.snapshots_committed);
   ASSERT_EQ(every.decisions.size(), reused.decisions.size());

@@ -55,11 +55,13 @@ TEST(DeskVision, HeightIsMeasuredFromTheDeskPlaneAndOffTheDeskIsMarked) {
   const cv::Mat h = HeightAboveDesk(f, TestDesk());
   EXPECT_NEAR(h.at<float>(220, 320), 0.05, 1e-4);
   EXPECT_NEAR(h.at<float>(100, 100), 0.0, 1e-4);
-  f.depth_m.at<float>(10, 10) = 0;
-  // the view reaches 0.59 m either side at the desk: x = 0.55 m is off the 1.0 m wide desk
+  f.depth_m.at<float>(100, 100) = 0;
+  f.depth_m(cv::Rect(400, 100, 20, 20)).setTo(0);
+  // the view reaches 0.58 m either side at the desk: x = 0.55 m is off the 1.0 m wide desk
   const cv::Mat h2 = HeightAboveDesk(f, TestDesk());
   EXPECT_TRUE(std::isinf(h2.at<float>(240, 639)) && h2.at<float>(240, 639) < 0);
-  EXPECT_FALSE(std::isnan(h2.at<float>(10, 10)));  // one dropout is healed by the median
+  EXPECT_NEAR(h2.at<float>(100, 100), 0.0, 1e-4);  // one dropout is healed by the median
+  EXPECT_TRUE(std::isnan(h2.at<float>(110, 410)));  // a blob of them stays without a return
 }
 
 TEST(DeskVision, SegmentsTallFlatAndNoReturnObjectsAndKeepsNeighboursApart) {

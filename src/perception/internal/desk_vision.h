@@ -13,8 +13,9 @@
 
 namespace hitf::perception::internal {
 
-/// Height above the desk top of every pixel (CV_32FC1, metres; NaN where the depth has no return,
-/// -infinity where the point lies off the desk top, e.g. the seated user or the arm's base). Depth is median-filtered (5x5) first, which takes most of a
+/// Height above the desk top of every pixel (CV_32FC1, metres; NaN where the depth has no return
+/// over the desk's part of the image, -infinity where the point lies off the desk top, e.g. the
+/// seated user or the arm's base, and everywhere outside the desk's part of the image). Depth is median-filtered (5x5) first, which takes most of a
 /// structured-light camera's per-pixel noise out.
 cv::Mat HeightAboveDesk(const RgbdFrame& frame, const geometry::Desk& desk);
 
@@ -46,9 +47,10 @@ struct Segment {
 std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Mat& height_m,
                                  const SegmentationParams& params = {});
 
-/// Fills `d`'s position, footprint, box and pixel count from the mask's pixels with a depth return,
-/// deprojected to the world and projected on the desk top (minimum-area rectangle). Returns false
-/// when fewer than 10 such pixels exist.
+/// Fills `d`'s position, footprint, box and pixel count from the mask's pixels with a depth return
+/// more than 1 mm above the desk, deprojected to the world and projected on the desk top
+/// (minimum-area rectangle). Returns false when fewer than 10 such pixels exist.
+/// std::invalid_argument when the box leaves the frame or the mask is not CV_8UC1 of its size.
 bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Rect& box, const cv::Mat& mask, Detection* d);
 
 /// The embedded CNN's input: kCropChannels x kCropSize x kCropSize float32 (NCHW, one crop):
