@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -176,8 +177,42 @@ struct FaceAppearance {
   bool glasses = false;
 };
 
-/// Paints a face texture (RGB, 8-bit, square, row 0 at the top of the face). Deterministic.
-cv::Mat PaintFace(const FaceAppearance& face, int size_px);
+/// What may pass in front of the face in a frame.
+enum class FaceOccluder { kNone, kHand, kCup };
+
+/// How a face looks in one frame, on top of who it is: the head's pose, the expression, glasses
+/// taken off, and a hand or a cup raised in front of the face.
+struct FaceConditions {
+  double yaw_deg = 0;    // head turn about world z (+: the face turns toward +x)
+  double pitch_deg = 0;  // nod about world x (+: the face tilts up)
+  double smile = 0;      // 0 neutral .. 1 broad smile
+  double mouth_open = 0; // 0 closed .. 1 wide open
+  bool eyes_closed = false;
+  bool glasses_off = false;  // a user who wears glasses has taken them off (no effect otherwise)
+  FaceOccluder occluder = FaceOccluder::kNone;
+  double occlusion = 0;      // how far the occluder rises over the face: 0 chin, 0.5 nose, 1 brows
+  double occluder_dx_m = 0;  // its sideways offset from the face's centre line
+};
+
+/// The spread SampleFaceConditions draws from (probabilities per frame).
+struct FaceVariation {
+  double max_yaw_deg = 30, max_pitch_deg = 15;
+  double p_smile = 0.3, p_mouth_open = 0.15, p_blink = 0.08, p_glasses_off = 0.2;
+  double p_occluded = 0.15, max_occlusion = 0.6;
+};
+
+/// Draws one frame's conditions (uniform pose within the limits; the rest by their probabilities).
+FaceConditions SampleFaceConditions(std::mt19937_64& rng, const FaceVariation& variation = {});
+
+/// A procedural identity: skin tone, hair style and colour, glasses, and the feature geometry (from
+/// `seed`) drawn from fixed palettes. The same seed gives the same face.
+FaceAppearance SyntheticFace(uint64_t seed);
+/// A face that looks like `like` (same skin, hair and glasses) with its own features from `seed`.
+FaceAppearance LookAlikeFace(const FaceAppearance& like, uint64_t seed);
+
+/// Paints a face texture (RGB, 8-bit, square, row 0 at the top of the face) with the expression
+/// and glasses of `conditions` (pose and occluders are the world's). Deterministic.
+cv::Mat PaintFace(const FaceAppearance& face, int size_px, const FaceConditions& conditions = {});
 
 // ---------------------------------------------------------------------------------------------
 // The world
@@ -276,8 +311,21 @@ class World {
   /// Puts the user in the seat or takes them away (out of every camera's view).
   void SetUserPresent(bool present);
   bool user_present() const;
-  /// Repaints the face texture; renderers upload it before their next frame.
+  /// Repaints the face texture and recolours the head's skin and hair; renderers upload it before
+  /// their next frame. Resets the face conditions to neutral.
   void SetFaceAppearance(const FaceAppearance& face);
+  /// Poses the seated user's head, repaints the expression and raises or lowers the hand and cup
+  /// in front of the face. These change only what the face camera sees (the desk camera's view of
+  /// the desk is untouched), so revision() does not move; face_texture_revision() does when the
+  /// texture changes. The occluders stay away while the seat is empty.
+  void SetFaceConditions(const FaceConditions& conditions);
+  const FaceConditions& face_conditions() const;
+  /// The face last painted by SetFaceAppearance.
+  const FaceAppearance& face_appearance() const;
+  /// Ground truth for training and scoring face detectors: the image box (u0, v0, u1, v1, pixels)
+  /// of the face's outline in `camera`, clipped to the image; std::nullopt when the seat is empty or
+  /// the face is not in front of the camera. InputError for an unknown camera.
+  std::optional<std::array<double, 4>> FaceBoxPx(std::string_view camera) const;
   /// Increments whenever the face texture changes (renderers compare it to re-upload).
   uint64_t face_texture_revision() const;
 
@@ -296,6 +344,10 @@ class World {
   explicit World(std::unique_ptr<State> state);
   /// The index of a named object; InputError for an unknown name.
   size_t IndexOf(std::string_view name) const;
+  /// Moves the head and the occluders to the current face conditions.
+  void PoseFace();
+  /// Paints the current face with the current expression into the model's texture.
+  void PaintFaceTexture();
   /// Puts object `i`'s free body at rest at `position_m` with a yaw about world z.
   void SetAtRest(size_t i, const Eigen::Vector3d& position_m, double yaw_rad);
   std::unique_ptr<State> state_;

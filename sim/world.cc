@@ -264,6 +264,20 @@ SceneIds SceneIds::FromModel(const mjModel* m, const SceneManifest& manifest,
   if (m->tex_type[ids.face_texture] != mjTEXTURE_2D) {
     throw InputError(manifest.mjcf_path.string(), "user_face", "the face texture must be type=\"2d\"");
   }
+  // the head, the occluders in front of the face and the materials a face recolours
+  auto mocap_of = [&](const char* body_name) {
+    const int body = RequireId(m, mjOBJ_BODY, body_name, manifest);
+    if (m->body_mocapid[body] < 0) throw InputError(manifest.mjcf_path.string(), body_name, "must be a mocap=\"true\" body");
+    return m->body_mocapid[body];
+  };
+  ids.head_mocap = mocap_of("user_head");
+  ids.hand_mocap = mocap_of("user_hand");
+  ids.cup_mocap = mocap_of("user_cup");
+  const int head_body = RequireId(m, mjOBJ_BODY, "user_head", manifest);
+  for (int k = 0; k < 3; ++k) ids.head_offset_m[k] = m->body_pos[3 * head_body + k] - m->body_pos[3 * ids.user_body + k];
+  ids.face_geom = RequireId(m, mjOBJ_GEOM, "user_face", manifest);
+  ids.skin_material = RequireId(m, mjOBJ_MATERIAL, "skin", manifest);
+  ids.hair_material = RequireId(m, mjOBJ_MATERIAL, "hair", manifest);
   ids.desk_top_geom = RequireId(m, mjOBJ_GEOM, "desk_top", manifest);
   for (const auto& [name, size] : manifest.camera_sizes) {
     ids.cameras[name] = RequireId(m, mjOBJ_CAMERA, name, manifest);
@@ -380,7 +394,7 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
     if (geom_name && std::string(geom_name) == "floor") label = 1;
     else if (bn == "desk") label = 2;
     else if (bn.rfind("arm/", 0) == 0) label = 3;
-    else if (bn == "user") label = 4;
+    else if (bn.rfind("user", 0) == 0) label = 4;  // user, user_head, user_hand, user_cup
     for (size_t i = 0; i < st->ids.object_bodies.size(); ++i) {
       if (st->ids.object_bodies[i] == body) label = int(6 + i);
     }
@@ -606,18 +620,108 @@ void World::SetUserPresent(bool present) {
   mjData* d = state_->data.get();
   for (int k = 0; k < 3; ++k) d->mocap_pos[3 * state_->ids.user_mocap + k] = p[k];
   state_->user_present = present;
+  PoseFace();
+}
+
+void World::PoseFace() {
+  const SceneIds& ids = state_->ids;
+  const FaceConditions& c = state_->face_conditions;
+  mjData* d = state_->data.get();
+  const Eigen::Vector3d body(d->mocap_pos[3 * ids.user_mocap], d->mocap_pos[3 * ids.user_mocap + 1], d->mocap_pos[3 * ids.user_mocap + 2]);
+  const Eigen::Vector3d head = body + ids.head_offset_m;
+  const Eigen::Quaterniond q = Eigen::AngleAxisd(c.yaw_deg * kDeg, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(-c.pitch_deg * kDeg, Eigen::Vector3d::UnitX());
+  auto place = [&](int mocap, const Eigen::Vector3d& pos, const Eigen::Quaterniond& rot) {
+    for (int k = 0; k < 3; ++k) d->mocap_pos[3 * mocap + k] = pos[k];
+    const double wxyz[4] = {rot.w(), rot.x(), rot.y(), rot.z()};
+    for (int k = 0; k < 4; ++k) d->mocap_quat[4 * mocap + k] = wxyz[k];
+  };
+  place(ids.head_mocap, head, q);
+  // the occluders: parked beside the user's storage spot unless raised; raised, 15 cm in front of
+  // the face with their top edge from the chin (occlusion 0) to the brows (occlusion 1)
+  const Eigen::Vector3d away = state_->manifest.user_away_xyz_m;
+  place(ids.hand_mocap, away + Eigen::Vector3d(0, 0.3, 0), Eigen::Quaterniond::Identity());
+  place(ids.cup_mocap, away + Eigen::Vector3d(0, 0.6, 0), Eigen::Quaterniond::Identity());
+  if (state_->user_present && c.occluder != FaceOccluder::kNone) {
+    const double top_z = head.z() - 0.10 + 0.17 * std::clamp(c.occlusion, 0.0, 1.0);
+    const Eigen::Vector3d front = head + Eigen::Vector3d(c.occluder_dx_m, -0.23, 0);
+    if (c.occluder == FaceOccluder::kHand) {
+      place(ids.hand_mocap, Eigen::Vector3d(front.x(), front.y(), top_z - 0.04),
+            Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY())));
+    } else {
+      place(ids.cup_mocap, Eigen::Vector3d(front.x(), front.y(), top_z - 0.055), Eigen::Quaterniond::Identity());
+    }
+  }
   mj_kinematics(state_->model.get(), d);
   mj_camlight(state_->model.get(), d);
+}
+
+void World::SetFaceConditions(const FaceConditions& conditions) {
+  const FaceConditions before = state_->face_conditions;
+  state_->face_conditions = conditions;
+  const bool repaint = before.smile != conditions.smile || before.mouth_open != conditions.mouth_open ||
+                       before.eyes_closed != conditions.eyes_closed || before.glasses_off != conditions.glasses_off;
+  if (repaint) PaintFaceTexture();
+  PoseFace();
+}
+
+const FaceConditions& World::face_conditions() const { return state_->face_conditions; }
+
+const FaceAppearance& World::face_appearance() const { return state_->face; }
+
+std::optional<std::array<double, 4>> World::FaceBoxPx(std::string_view camera) const {
+  const CameraModel cam = Camera(camera);
+  if (!state_->user_present) return std::nullopt;
+  const mjModel* m = state_->model.get();
+  const mjData* d = state_->data.get();
+  const int g = state_->ids.face_geom;
+  Eigen::Matrix3d r;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) r(a, b) = d->geom_xmat[9 * g + 3 * a + b];
+  }
+  const Eigen::Vector3d centre(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+  const double ax = m->geom_size[3 * g], ay = m->geom_size[3 * g + 1], az = m->geom_size[3 * g + 2];
+  // the outline: the ellipsoid's rim and its front, seen from the camera
+  const Eigen::Isometry3d cam_from_world = cam.T_world_cam.inverse();
+  double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+  for (int k = 0; k < 48; ++k) {
+    const double t = 2 * M_PI * k / 48;
+    for (double zf : {0.0, 0.7}) {
+      const double rim = std::sqrt(1 - zf * zf);
+      const Eigen::Vector3d local(ax * rim * std::cos(t), ay * rim * std::sin(t), az * zf);
+      const Eigen::Vector3d p = cam_from_world * (centre + r * local);
+      if (p.z() <= 0.01) return std::nullopt;
+      const Eigen::Vector2d uv = Project(cam.intrinsics, p);
+      u0 = std::min(u0, uv.x()), u1 = std::max(u1, uv.x()), v0 = std::min(v0, uv.y()), v1 = std::max(v1, uv.y());
+    }
+  }
+  const double w = cam.intrinsics.width, h = cam.intrinsics.height;
+  u0 = std::clamp(u0, 0.0, w), u1 = std::clamp(u1, 0.0, w), v0 = std::clamp(v0, 0.0, h), v1 = std::clamp(v1, 0.0, h);
+  if (u1 - u0 < 1 || v1 - v0 < 1) return std::nullopt;
+  return std::array<double, 4>{u0, v0, u1, v1};
 }
 
 bool World::user_present() const { return state_->user_present; }
 
 void World::SetFaceAppearance(const FaceAppearance& face) {
   ++state_->revision;
+  state_->face = face;
+  state_->face_conditions = {};
+  mjModel* m = state_->model.get();
+  // the head's skin and hair take the face's colours
+  for (int k = 0; k < 3; ++k) {
+    m->mat_rgba[4 * state_->ids.skin_material + k] = face.skin[size_t(k)];
+    m->mat_rgba[4 * state_->ids.hair_material + k] = face.hair_color[size_t(k)];
+  }
+  PaintFaceTexture();
+  PoseFace();
+}
+
+void World::PaintFaceTexture() {
   mjModel* m = state_->model.get();
   const int t = state_->ids.face_texture;
   const int w = m->tex_width[t], h = m->tex_height[t];
-  cv::Mat img = PaintFace(face, std::min(w, h));
+  cv::Mat img = PaintFace(state_->face, std::min(w, h), state_->face_conditions);
   if (img.cols != w || img.rows != h) cv::resize(img, img, cv::Size(w, h));
   // texture row 0 is the top of the face (the geom's local +y is up)
   std::memcpy(m->tex_rgb + m->tex_adr[t], img.data, size_t(w) * h * 3);

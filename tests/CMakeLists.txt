@@ -50,12 +50,15 @@ target_link_libraries(hitf_geometry_tests PRIVATE hitf_geometry)
 hitf_test(hitf_perception_tests perception/onnx_perception_test.cc perception/desk_vision_test.cc perception/perception_contract_test.cc)
 target_link_libraries(hitf_perception_tests PRIVATE hitf_perception hitf_sim hitf_harness opencv_dnn opencv_imgproc)
 
+hitf_test(hitf_identity_tests identity/vote_test.cc identity/sface_test.cc)
+target_link_libraries(hitf_identity_tests PRIVATE hitf_identity opencv_objdetect opencv_dnn opencv_imgproc)
+
 hitf_test(hitf_pipeline_tests pipeline/pipeline_test.cc)
 target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory hitf_sim)
 
 hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/text_benchmark_test.cc
-  harness/perception_study_test.cc)
-target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception opencv_imgcodecs)
+  harness/perception_study_test.cc harness/identity_study_test.cc)
+target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception hitf_memory opencv_imgcodecs)
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_harness_tests hitf)
 

@@ -30,6 +30,7 @@
     <!-- the face texture is painted per user at run time (World::SetFaceAppearance) -->
     <texture name="user_face" type="2d" builtin="flat" rgb1="0.87 0.72 0.60" width="256" height="256"/>
     <material name="user_face" texture="user_face" specular="0.1" shininess="0.2"/>
+    <material name="user_cup" rgba="0.92 0.92 0.90 1" specular="0.3"/>
     <!-- hitf:assets -->
   </asset>
 
@@ -62,11 +63,24 @@
       <geom name="user_arm_l" type="capsule" fromto="0.2 0.06 0.98 0.22 -0.12 0.80" size="0.04" material="shirt" contype="0" conaffinity="0"/>
       <geom name="user_arm_r" type="capsule" fromto="-0.2 0.06 0.98 -0.22 -0.12 0.80" size="0.04" material="shirt" contype="0" conaffinity="0"/>
       <geom name="user_neck" type="cylinder" size="0.045 0.05" pos="0 0.06 1.06" material="skin" contype="0" conaffinity="0"/>
-      <geom name="user_head" type="ellipsoid" size="0.085 0.095 0.11" pos="0 0.06 1.2" material="skin" contype="0" conaffinity="0"/>
-      <geom name="user_hair" type="ellipsoid" size="0.09 0.1 0.06" pos="0 0.075 1.275" material="hair" contype="0" conaffinity="0"/>
+    </body>
+    <!-- the user's head: a mocap body of its own, at the head's centre, so that it turns and nods
+         (World::SetFaceConditions); World::SetUserPresent moves it with the body -->
+    <body name="user_head" mocap="true" pos="0 0.84 1.2">
+      <geom name="user_head" type="ellipsoid" size="0.085 0.095 0.11" material="skin" contype="0" conaffinity="0"/>
+      <geom name="user_hair" type="ellipsoid" size="0.09 0.1 0.06" pos="0 0.015 0.075" material="hair" contype="0" conaffinity="0"/>
       <!-- the face: a flattened ellipsoid on the front of the head whose local z axis points at the
            robot (-y); MuJoCo projects 2-D textures along local z, so the painted face lands on it -->
-      <geom name="user_face" type="ellipsoid" size="0.075 0.095 0.03" pos="0 -0.012 1.19" euler="90 0 0" material="user_face" contype="0" conaffinity="0"/>
+      <geom name="user_face" type="ellipsoid" size="0.075 0.095 0.03" pos="0 -0.072 -0.01" euler="90 0 0" material="user_face" contype="0" conaffinity="0"/>
+    </body>
+
+    <!-- what may pass in front of the face: the user's hand and a raised cup, parked out of every
+         camera's view until World::SetFaceConditions raises one -->
+    <body name="user_hand" mocap="true" pos="3 3.3 0">
+      <geom name="user_hand" type="capsule" fromto="-0.05 0 0 0.05 0 0" size="0.04" material="skin" contype="0" conaffinity="0"/>
+    </body>
+    <body name="user_cup" mocap="true" pos="3 3.6 0">
+      <geom name="user_cup" type="cylinder" size="0.042 0.055" material="user_cup" contype="0" conaffinity="0"/>
     </body>
 
     <!-- RealSense-like RGB-D camera above the robot's side of the desk, looking down at the desk -->

@@ -15,6 +15,9 @@ struct SceneIds {
   std::array<int, 6> arm_joints{}, arm_actuators{};
   int gripper_actuator = -1, finger_left_joint = -1, finger_right_joint = -1;
   int user_body = -1, user_mocap = -1, face_texture = -1, desk_top_geom = -1;
+  int head_mocap = -1, hand_mocap = -1, cup_mocap = -1, face_geom = -1;
+  int skin_material = -1, hair_material = -1;
+  Eigen::Vector3d head_offset_m = Eigen::Vector3d::Zero();  // the head body's origin relative to the user body's
   std::map<std::string, int> cameras;  // manifest camera name -> camera id
   std::vector<int> object_bodies;      // in build order
   std::vector<int> object_qpos;        // qpos address of each object's free joint
@@ -37,6 +40,8 @@ struct World::State {
   LightingPreset lighting;
   bool user_present = true;
   uint64_t face_revision = 0;
+  FaceAppearance face;         // who sits (as last painted)
+  FaceConditions face_conditions;
   uint64_t revision = 0;  // see World::revision()
   std::map<int, std::array<double, 7>> camera_home;  // camera id -> the model's cam_pos, cam_quat before any offset
   std::array<float, 4> desk_rgba_home{};             // the desk top material's rgba as built

@@ -6,6 +6,7 @@
 #include "app/internal/args.h"
 #include "app/internal/reasoner_args.h"
 #include "app/internal/commands.h"
+#include "app/internal/identity_args.h"
 #include "app/internal/perception_args.h"
 #include "harness/harness.h"
 
@@ -24,7 +25,8 @@ int AblationCommand(int argc, char** argv, int first) {
       {"episodes", "DIR|FILE", "tidy protocol: episode scripts (default: the shipped scenes/episodes)", ""},
       {"seeds", "N", "seeds per episode (0..N-1)", "1"},
       {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
-      {"identity", "NAME", "identity backend", "oracle"},
+      {"no-identity-reference", "", "skip the second S3 run with the oracle identity (S3_oracle_identity) beside S3's own", ""},
+      {"handover-share", "X", "paper protocol: the share of trials whose user takes the seat from another user unannounced", "0.5"},
       {"executor", "NAME", "executor backend", "kinematic"},
       {"out", "DIR", "results folder", "out/ablation"},
       {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; sessions: 2 sessions; tidy: the first 3 episodes", ""},
@@ -32,6 +34,7 @@ int AblationCommand(int argc, char** argv, int first) {
   };
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
   for (auto& s : PerceptionOptionSpecs()) specs.push_back(std::move(s));
+  for (auto& s : IdentityOptionSpecs()) specs.push_back(std::move(s));
   specs.push_back(MaxInputOption());
   Args args(specs, argc, argv, first);
   if (args.help()) {
@@ -66,7 +69,22 @@ int AblationCommand(int argc, char** argv, int first) {
   o.perception_models = perception.models_dir;
   o.onnx_files = perception.onnx;
   o.depth_noise = perception.depth_noise;
-  o.identity = args.Require("identity");
+  const IdentityArgs identity = IdentityArgsFrom(args);
+  o.identity = identity.backend;
+  o.identity_setup = identity.setup;
+  o.identity_reference = !args.Flag("no-identity-reference");
+  {
+    const std::string v = args.Require("handover-share");
+    size_t used = 0;
+    double x = -1;
+    try {
+      x = std::stod(v, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != v.size() || !(x >= 0 && x <= 1)) throw UsageError("--handover-share must be a number in [0, 1], not '" + v + "'");
+    o.paper.handover_share = x;
+  }
   o.executor = args.Require("executor");
   o.out = args.Require("out");
   o.quick = args.Flag("quick");

@@ -27,6 +27,9 @@ constexpr Subcommand kSubcommands[] = {
     {"dataset", "render randomized desks with YOLO / COCO labels and the embedded CNN's training crops", DatasetCommand},
     {"perceive", "one look at a desk: what the perception backend detects, beside the ground truth", PerceiveCommand},
     {"perception-eval", "the recognition study: precision, recall, attributes, position error, bright vs dim", PerceptionEvalCommand},
+    {"enroll", "enroll a person's face templates in a store (only with their biometric consent)", EnrollCommand},
+    {"face-dataset", "render faces of synthetic identities: the embedded identity models' training data", FaceDatasetCommand},
+    {"identity-eval", "the identity study: FAR, FRR, switch delay and ROC per lighting, through the vote", IdentityEvalCommand},
     {"textbench", "score a reasoner on the text benchmark (per split and kind, beside majority and random)", TextBenchCommand},
 };
 

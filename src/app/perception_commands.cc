@@ -1,18 +1,13 @@
 // hitf dataset | perceive | perception-eval
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <iostream>
 #include <limits>
 
 #include "app/internal/args.h"
 #include "app/internal/commands.h"
 #include "app/internal/perception_args.h"
+#include "app/internal/study_args.h"
 #include "harness/harness.h"
 #include "sim/sim.h"
-
-extern char** environ;
 
 namespace hitf::app {
 namespace {
@@ -34,31 +29,6 @@ harness::RandomDeskOptions RandomDeskFrom(const Args& args) {
   if (o.max_objects < o.min_objects) throw UsageError("--max-objects must be at least --min-objects");
   o.depth_noise = !args.Flag("no-depth-noise");
   return o;
-}
-
-harness::ProgressFn Progress(const char* command) {
-  const bool tty = isatty(STDERR_FILENO);
-  return [tty, command](int done, int total, const std::string& what) {
-    if (tty) std::cerr << "\r" << command << ": [" << done << "/" << total << "] " << what << "\x1b[K" << (done == total ? "\n" : "") << std::flush;
-    else if (done == total || done % 100 == 0) std::cerr << command << ": [" << done << "/" << total << "] " << what << "\n";
-  };
-}
-
-// runs tools/plot_perception on the eval folder (matplotlib); a missing Python or plotting library
-// only costs the PNGs
-void PlotEval(const std::filesystem::path& out) {
-  const auto script = DataRoot() / "tools/plot_perception";
-  if (!std::filesystem::exists(script)) return;
-  const std::string script_s = script.string(), out_s = out.string();
-  char* argv[] = {const_cast<char*>("/usr/bin/python3"), const_cast<char*>(script_s.c_str()), const_cast<char*>(out_s.c_str()), nullptr};
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv, environ) != 0) {
-    std::cerr << "hitf perception-eval: no plots (cannot run /usr/bin/python3)\n";
-    return;
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) std::cerr << "hitf perception-eval: no plots (tools/plot_perception failed; the tables are written)\n";
 }
 
 }  // namespace
@@ -212,7 +182,7 @@ int PerceptionEvalCommand(int argc, char** argv, int first) {
   } catch (const std::exception&) {
     RethrowKeepingOutput(o.out.string());
   }
-  PlotEval(o.out);
+  RunPlotTool("plot_perception", o.out, "hitf perception-eval");
   std::cout << harness::PerceptionEvalMarkdown(eval) << "\nresults: " << o.out.string() << "\n";
   return 0;
 }

@@ -216,14 +216,23 @@ nlohmann::json AblationOptions::ToJson() const {
   return {{"protocol", ProtocolName(protocol)}, {"commit_policy", pipeline::CommitPolicyName(commit_policy)},
           {"paper", {{"trials_per_user", paper.trials_per_user}, {"desk_objects", paper.desk_objects}, {"new_objects", paper.new_objects},
                      {"history_sessions", paper.history_sessions}, {"history_pool", paper.history_pool}, {"history_objects", paper.history_objects},
-                     {"inferable_share", paper.inferable_share}}},
+                     {"inferable_share", paper.inferable_share}, {"handover_share", paper.handover_share}}},
           {"sessions", {{"sessions", sessions.sessions}, {"pool_objects", sessions.pool_objects}, {"desk_objects", sessions.desk_objects},
                         {"new_objects", sessions.new_objects}}},
           {"configs", c}, {"users", users.string()}, {"episodes", episodes.string()}, {"seeds", seeds}, {"lighting", lighting},
           {"reasoner", reasoner.ToJson()}, {"perception", perception}, {"perception_models", perception_models.string()},
           {"onnx_files", {{"detector", onnx_files.detector.string()}, {"detector_classes", onnx_files.detector_classes.string()},
                           {"clip_image", onnx_files.clip_image.string()}, {"clip_text", onnx_files.clip_text.string()}}},
-          {"depth_noise", depth_noise}, {"identity", identity}, {"executor", executor},
+          {"depth_noise", depth_noise}, {"identity", identity}, {"identity_reference", identity_reference},
+          {"identity_vote", {{"window", identity_setup.vote.window}, {"threshold", identity_setup.vote.threshold},
+                             {"min_mean_confidence", identity_setup.vote.min_mean_confidence}}},
+          {"identity_match", identity_setup.match ? nlohmann::json{{"metric", identity::MetricName(identity_setup.match->metric)},
+                                                                    {"threshold", identity_setup.match->threshold}}
+                                                  : nlohmann::json("the backend's")},
+          {"identity_best_of", identity_setup.best_of ? nlohmann::json(*identity_setup.best_of) : nlohmann::json("the backend's")},
+          {"identity_models", identity_setup.models_dir.string()},
+          {"sface_files", {{"detector", identity_setup.sface.detector.string()}, {"recognizer", identity_setup.sface.recognizer.string()}}},
+          {"executor", executor},
           {"out", out.string()}, {"quick", quick}, {"pictures", pictures}};
 }
 
@@ -240,6 +249,28 @@ bool IsInside(const std::filesystem::path& path, const std::filesystem::path& fo
     if (pi == p.end() || *pi != *fi) return false;
   }
   return true;
+}
+
+}  // namespace
+
+namespace {
+
+// one config as run: its name in the results, the ablation config and the identity backend
+struct Variant {
+  reasoning::AblationConfig config;
+  std::string name, identity;
+};
+
+std::vector<Variant> Variants(const AblationOptions& options) {
+  std::vector<Variant> out;
+  for (auto config : options.configs) {
+    const std::string name(reasoning::AblationConfigName(config));
+    out.push_back({config, name, config == reasoning::AblationConfig::kS3 ? options.identity : "oracle"});
+    if (config == reasoning::AblationConfig::kS3 && options.identity_reference && options.identity != "oracle") {
+      out.push_back({config, name + "_oracle_identity", "oracle"});
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -297,7 +328,13 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     setup.onnx = options.onnx_files;
     perception::MakePerception(options.perception, setup);
   }
-  identity::MakeIdentifier(options.identity);
+  // identity matters where β is (S3): its backend, and the model its templates are made by
+  std::string identity_model = "none (no S3)";
+  if (std::find(options.configs.begin(), options.configs.end(), reasoning::AblationConfig::kS3) != options.configs.end()) {
+    identity::IdentitySetup setup = options.identity_setup;
+    setup.truth = [] { return std::optional<std::string>(); };
+    identity_model = identity::MakeIdentifier(options.identity, setup)->model_id();
+  }
   planning::MakeExecutor(options.executor);
   // everything is written into a staging sibling and swapped in at the end: a run that fails
   // leaves the previous results folder as it was
@@ -311,9 +348,14 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   nlohmann::json runs = nlohmann::json::array();
   std::map<std::string, int> phantoms;  // config -> decisions on perceived objects the desk did not hold
   std::map<std::string, int> extras;    // config -> decisions on an object already decided, or wrongly taken for new
-  const int total = int(options.configs.size() * size_t(options.seeds) * lightings.size() * episodes.size());
+  // the configs as run: S3 with the identity under test and, beside it, S3 with the oracle's
+  const auto variants = Variants(options);
+  const int total = int(variants.size() * size_t(options.seeds) * lightings.size() * episodes.size());
   int done = 0;
-  for (auto config : options.configs) {
+  std::map<std::string, int> face_frames;  // config -> face frames the identifier looked at
+  for (const auto& variant : variants) {
+    const auto config = variant.config;
+    const std::string& config_name = variant.name;
     for (int seed = 0; seed < options.seeds; ++seed) {
       const auto seed_episodes = seed == 0 ? episodes : episodes_for_seed(seed);
       for (const auto& lighting : lightings) {
@@ -326,7 +368,9 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           ro.perception_models = options.perception_models;
           ro.onnx_files = options.onnx_files;
           ro.depth_noise = options.depth_noise;
-          ro.identity = options.identity;
+          ro.identity = variant.identity;
+          ro.identity_setup = options.identity_setup;
+          ro.config_label = config_name;
           ro.executor = options.executor;
           ro.commit_policy = options.commit_policy;
           if (options.protocol != Protocol::kTidy) {
@@ -336,21 +380,22 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
             ro.human_move_s = 0.25;
             ro.after_tidy_s = 1.0;
           }
-          ro.store_dir = out / "stores" / std::string(reasoning::AblationConfigName(config));
-          if (options.pictures) ro.pictures_dir = out / "pictures" / std::string(reasoning::AblationConfigName(config));
+          ro.store_dir = out / "stores" / config_name;
+          if (options.pictures) ro.pictures_dir = out / "pictures" / config_name;
           reasoner = reasoning::MakeReasoner(options.reasoner);
           auto result = RunEpisode(e, users, ro, *reasoner, library);
-          runs.push_back({{"episode", e.name}, {"config", reasoning::AblationConfigName(config)}, {"seed", seed},
+          runs.push_back({{"episode", e.name}, {"config", config_name}, {"seed", seed},
                           {"lighting", lighting.value_or(e.lighting)}, {"decisions", result.decisions.size()},
                           {"sim_time_s", result.sim_time_s}, {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed},
                           {"phantom_decisions", result.phantom_decisions}, {"extra_decisions", result.extra_decisions},
-                          {"reused_looks", result.reused_looks}});
-          phantoms[std::string(reasoning::AblationConfigName(config))] += result.phantom_decisions;
-          extras[std::string(reasoning::AblationConfigName(config))] += result.extra_decisions;
+                          {"reused_looks", result.reused_looks}, {"face_frames", result.face_frames}});
+          phantoms[config_name] += result.phantom_decisions;
+          extras[config_name] += result.extra_decisions;
+          face_frames[config_name] += result.face_frames;
           rows.insert(rows.end(), result.decisions.begin(), result.decisions.end());
           renderer = result.renderer;
           ++done;
-          if (progress) progress(done, total, std::string(reasoning::AblationConfigName(config)) + " " + e.name);
+          if (progress) progress(done, total, config_name + " " + e.name);
         }
       }
     }
@@ -360,8 +405,8 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   nlohmann::json summary = {{"protocol", ProtocolName(options.protocol)}, {"configs", nlohmann::json::object()}};
   Rows all_rows;
   for (const auto& r : rows) all_rows.push_back(&r);
-  for (auto config : options.configs) {
-    const std::string name(reasoning::AblationConfigName(config));
+  for (const auto& variant : variants) {
+    const std::string& name = variant.name;
     const Rows mine = Where(all_rows, [&](const DecisionRow& r) { return r.config == name; });
     const Rows policy = Where(mine, [](const DecisionRow& r) { return r.policy == "policy"; });
     const Rows fresh = Where(policy, [](const DecisionRow& r) { return r.is_new; });
@@ -404,6 +449,14 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     // what perception cost: objects it never saw (rated 1) and decisions on things that were not there (not rated)
     c["perception"] = {{"backend", options.perception}, {"not_perceived", statuses.value("not_perceived", 0)},
                        {"phantom_decisions", phantoms[name]}, {"extra_decisions", extras[name]}};
+    // who the decisions were made for: the seated user, someone else (the wrong user's history), or nobody confirmed
+    int wrong_user = 0, unknown_user = 0;
+    for (const auto* r : policy) {
+      if (r->believed_user.empty()) ++unknown_user;
+      else if (r->believed_user != r->user) ++wrong_user;
+    }
+    c["identity"] = {{"backend", variant.identity}, {"wrong_user_decisions", wrong_user}, {"unknown_user_decisions", unknown_user},
+                     {"decisions", policy.size()}, {"face_frames", face_frames[name]}};
     c["latency_all"] = Latency(policy);
     c["latency_reasoner"] = Latency(reasoned);
     c["latency_new"] = Latency(fresh);
@@ -438,6 +491,14 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     }
     summary["gaps"][b + "-" + a] = g;
   }
+  // S3 with its identity against S3 with the oracle's, paired by decision point: what identity costs
+  for (const auto& v : variants) {
+    if (v.name == "S3" || v.config != reasoning::AblationConfig::kS3) continue;
+    auto fresh_of = [&](const std::string& config) {
+      return Where(all_rows, [&](const DecisionRow& r) { return r.config == config && r.policy == "policy" && r.is_new; });
+    };
+    summary["gaps"][v.name + "-S3"] = {{"all", PairedGap(fresh_of("S3"), fresh_of(v.name))}};
+  }
   // the baselines of the first config's decision points (their strata are that config's)
   if (!options.configs.empty()) {
     summary["baselines"] = summary["configs"][std::string(reasoning::AblationConfigName(options.configs.front()))]["baselines"];
@@ -466,7 +527,8 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                               {"mujoco_version", sim::MujocoVersion()}, {"cpu", CpuModel()}, {"host", host},
                               {"seeds", seeds}, {"episode_seeds", episode_seeds},
                               {"backends", {{"reasoner", options.reasoner.backend}, {"perception", options.perception},
-                                            {"identity", options.identity}, {"executor", options.executor},
+                                            {"identity", options.identity}, {"identity_model", identity_model},
+                                            {"executor", options.executor},
                                             {"gl", renderer}}},
                               {"config", options.ToJson()}, {"started", started}, {"finished", NowIso()}, {"wall_s", wall_s},
                               {"runs", runs}};

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "identity/identity.h"
 #include "perception/perception.h"
 #include "pipeline/pipeline.h"
 #include "reasoning/reasoning.h"
@@ -36,6 +37,8 @@ struct UserProfile {
   sim::FaceAppearance face;
   std::vector<PlacementRule> rules;  // first match wins; the last rule matches anything
   double arrange_jitter_m = 0.02;    // spread of where the user puts things inside a region
+  bool consent_history = true;       // "consent": {"history": ..., "biometric": ...}: what the person agrees to
+  bool consent_biometric = true;     // ... when asked at enrollment (without it no face template is stored)
   std::string source;                // the file it came from
   std::string split;                 // "dev" or "test": the folder it came from (scenes/users/dev/...); "" elsewhere
 
@@ -55,7 +58,8 @@ std::map<std::string, UserProfile> LoadUsers(const std::filesystem::path& file_o
 // ---------------------------------------------------------------------------------------------
 // Episode scripts
 
-/// One step of a script. Kinds: arrive (user), leave, arrange (optionally `objects`: brought from
+/// One step of a script. Kinds: arrive (user: sits down and starts a task), swap (user: takes the
+/// seat from the seated user with no new task, an unannounced change of user), leave, arrange (optionally `objects`: brought from
 /// off the desk and arranged), clear (the user packs everything away), scatter (fraction), add
 /// (object), remove (object), lighting (preset), wait (seconds), tidy, correct (after a tidy, the
 /// seated user moves what they rate 2 or less to where they want it).
@@ -130,6 +134,7 @@ struct PaperTrialOptions {
   int history_pool = 10;         // the objects the earlier sessions draw from (none on the trial desk or new)
   int history_objects = 6;       // objects per earlier session, drawn from the pool
   double inferable_share = 0.7;  // the share of new objects built to have same-rule evidence on the desk
+  double handover_share = 0.5;   // the share of trials whose user takes the seat from another user unannounced (a swap)
 };
 
 /// The paper protocol's trials for each user, as episode scripts ("paper_<user>_t<k>"), from
@@ -159,9 +164,13 @@ constexpr int kRandomDraws = 16;
 /// How an episode run is set up.
 struct RunOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
-  std::string perception = "embedded", identity = "oracle", executor = "kinematic";
+  std::string config_label;  // the config's name in the results (empty: the config's own, "S3")
+  std::string perception = "embedded", identity = "embedded", executor = "kinematic";  // identity: S3's (S1 and S2 use the oracle)
   std::filesystem::path perception_models;  // the embedded perception's model folder (empty: assets/models/perception)
   perception::OnnxModelFiles onnx_files;    // the onnx perception's user files
+  identity::IdentitySetup identity_setup;   // the identifier's model files, vote and matcher (its truth is the run's)
+  double face_rate_hz = 5;                  // face-camera frames per simulated second (every config keeps this cadence)
+  int enroll_frames = 10;                   // S3: each person the script seats is enrolled with this many frames (if they consent)
   bool depth_noise = true;              // the desk camera's depth has a structured-light camera's errors
   uint64_t seed = 0;                    // the run's seed, combined with the script's
   std::optional<std::string> lighting;  // a fixed lighting for the whole run (the script's own switches are skipped)
@@ -210,6 +219,7 @@ struct EpisodeResult {
   int phantom_decisions = 0;        // decisions on a label whose detection, in the look the decision used, lies on no object (not rated)
   int extra_decisions = 0;          // decisions on an object already decided in the same tidy, or taken for new when it is not (not rated)
   int reused_looks = 0;             // looks answered by the last look at the resting desk (RunOptions::reuse_resting_looks)
+  int face_frames = 0;              // face-camera frames the identifier looked at
   std::string renderer;             // the GL backend and renderer the perception used
 };
 
@@ -240,7 +250,9 @@ struct AblationOptions {
   int seeds = 1;
   std::vector<std::string> lighting;       // empty: each script's own; else every episode under each, held fixed
   reasoning::ReasonerOptions reasoner;
-  std::string perception = "embedded", identity = "oracle", executor = "kinematic";
+  std::string perception = "embedded", identity = "embedded", executor = "kinematic";  // identity: S3's
+  bool identity_reference = true;          // also run S3 with the oracle identity ("S3_oracle_identity"), for comparison
+  identity::IdentitySetup identity_setup;  // the identifier's model files, vote and matcher
   std::filesystem::path perception_models;  // the embedded perception's model folder (empty: the shipped one)
   perception::OnnxModelFiles onnx_files;    // the onnx perception's user files
   bool depth_noise = true;                 // structured-light depth errors on the desk camera
@@ -309,6 +321,97 @@ struct PerceptionEvalOptions {
 nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const ProgressFn& progress = {});
 /// The eval's tables as markdown.
 std::string PerceptionEvalMarkdown(const nlohmann::json& eval);
+
+// ---------------------------------------------------------------------------------------------
+// Identity: synthetic faces, enrollment, training data for the embedded identifier, the study
+
+/// Someone whose face the face camera sees: a profile's user or a synthetic identity.
+struct FaceSubject {
+  std::string user_id;
+  std::string split;            // "train" | "dev" | "test" for synthetic identities; the profile's split otherwise
+  sim::FaceAppearance face;
+  std::string looks_like;       // a synthetic look-alike: the identity whose skin, hair and glasses it shares
+  bool consent_biometric = true;
+};
+
+/// `count` synthetic identities of a split ("train": for training the embedder; "dev": for choosing
+/// thresholds; "test": for reporting), drawn from disjoint seed ranges. Every fourth one looks like
+/// the one before it (same skin, hair and glasses; its own features). Deterministic.
+std::vector<FaceSubject> SyntheticIdentities(std::string_view split, int count);
+/// The face subjects of user profiles.
+std::vector<FaceSubject> FaceSubjectsOf(const std::map<std::string, UserProfile>& users);
+
+/// The spread of enrollment frames: the person looks at the camera (small turns), no occluder, eyes open.
+sim::FaceVariation EnrollmentVariation();
+
+/// The face camera's frame (RGB, with the world's current face conditions) as the identifier takes it.
+identity::FaceFrame FaceFrameOf(sim::World& world, sim::Renderer& renderer);
+
+/// Renders `frames` enrollment frames of `face` in `world` (seating the user, then restoring the
+/// seat and the face as they were) and embeds them; frames with no face found are skipped.
+std::vector<std::vector<float>> EnrollmentEmbeddings(sim::World& world, sim::Renderer& renderer, identity::Identifier& identifier,
+                                                     const sim::FaceAppearance& face, int frames, uint64_t seed);
+
+/// `hitf enroll`: enrollment into a store.
+struct EnrollOptions {
+  std::filesystem::path db;
+  std::string user;                 // the user id (a profile's user_id must agree when the profile names one)
+  std::filesystem::path profile;    // the person: their face and their consent
+  int frames = 10;
+  std::string identity = "embedded";
+  identity::IdentitySetup setup;    // the backend's model files
+  uint64_t seed = 1;
+};
+/// What enrollment did.
+struct EnrollResult {
+  std::string user, model;
+  bool consent_biometric = false;
+  int frames = 0, faces_found = 0, templates_stored = 0, templates_total = 0;
+};
+/// Adds the user if absent, records the profile's consent and, only with biometric consent, stores
+/// one template per frame whose face was found. Without consent nothing is rendered or stored
+/// (and templates stored earlier are deleted, as withdrawing consent does).
+EnrollResult Enroll(const EnrollOptions& options);
+
+/// `hitf face-dataset`: face-camera frames of synthetic "train" identities for training the
+/// embedded detector and embedder.
+struct FaceDatasetOptions {
+  int identities = 300;
+  int frames_per_identity = 30;
+  double empty_share = 0.08;          // frames with the seat empty (the detector's negatives)
+  uint64_t seed = 7;
+  sim::FaceVariation variation;
+  std::filesystem::path out;
+};
+/// Writes into options.out (staged; replaced whole): detector/frames.npy (uint8 [N, 96, 128, 3],
+/// the frame shrunk as the detector sees it), detector/targets.npy (float32 [N, 5]: presence and the
+/// true face box's cx, cy, w, h over the frame's size), crops/crops.npy (uint8 [M, 64, 64, 3]:
+/// FaceCrop around the true box, jittered as a detector errs), crops/labels.json (each crop's
+/// identity index), samples/*.png (frames to look at) and dataset.json. Returns dataset.json's content.
+nlohmann::json WriteFaceDataset(const FaceDatasetOptions& options, const ProgressFn& progress = {});
+
+/// `hitf identity-eval`: enroll a gallery, probe with fresh frames, score frames and vote windows.
+struct IdentityEvalOptions {
+  std::vector<FaceSubject> subjects;  // every one is probed; those enrolled are the gallery (see EvaluateIdentity)
+  int frames = 40;                    // probe frames per subject and lighting
+  int enroll_frames = 10;
+  int switch_frames = 30;             // frames after a change of user, for the switch delay
+  std::vector<std::string> lighting = {"bright", "dim"};
+  std::string identity = "embedded";
+  identity::IdentitySetup setup;
+  uint64_t seed = 5000011;            // probe frames never drawn in training
+  std::filesystem::path out;          // eval.json, summary.md, roc.csv (+ roc.png by tools/plot_identity)
+};
+/// Enrolls the gallery in bright light (five subjects in eight: index % 4 != 1 and index % 8 != 7;
+/// the others are impostors, and those at index % 8 == 7 look like a gallery member), then per
+/// lighting probes each subject with `frames` frames through the vote. Per frame and per vote window:
+/// FAR (an impostor's frames or windows naming an enrolled person, over the impostors'), FRR (a
+/// gallery member's frames or windows not naming them, over theirs) and misidentification; the
+/// switch delay (frames from a real change of user to the vote confirming the new one); the
+/// verification ROC and EER; time per frame. Returns eval.json.
+nlohmann::json EvaluateIdentity(const IdentityEvalOptions& options, const ProgressFn& progress = {});
+/// The eval's tables as markdown.
+std::string IdentityEvalMarkdown(const nlohmann::json& eval);
 
 // ---------------------------------------------------------------------------------------------
 // The text benchmark: placement queries with their expected location, for any reasoner

@@ -11,9 +11,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include "harness/harness.h"
+#include "harness/internal/study_util.h"
 #include "perception/perception.h"
 
 namespace hitf::harness {
+using internal::Median;
+using internal::NpyU8Writer;
+using internal::Quantile;
 namespace {
 
 constexpr int kMinVisiblePixels = 25;  // an object showing fewer pixels is not expected to be found
@@ -173,44 +177,6 @@ struct Vocab {
   }
 };
 
-// a uint8 NumPy array [N, C, H, W] written as rows come in; the header is rewritten with N at the end
-class NpyU8Writer {
- public:
-  NpyU8Writer(const std::filesystem::path& path, std::array<int, 3> row_shape) : path_(path), row_shape_(row_shape), out_(path, std::ios::binary) {
-    if (!out_) throw std::runtime_error("cannot write " + path.string());
-    WriteHeader();
-  }
-  void Append(const std::vector<float>& values) {
-    std::vector<uint8_t> bytes(values.size());
-    for (size_t i = 0; i < values.size(); ++i) bytes[i] = uint8_t(std::lround(std::clamp(values[i], 0.f, 1.f) * 255.f));
-    out_.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    ++rows_;
-  }
-  void Close() {
-    out_.seekp(0);
-    WriteHeader();
-    out_.close();
-    if (!out_) throw std::runtime_error("cannot write " + path_.string());
-  }
-  int rows() const { return rows_; }
-
- private:
-  void WriteHeader() {
-    std::string header = "{'descr': '|u1', 'fortran_order': False, 'shape': (" + std::to_string(rows_) + ", " + std::to_string(row_shape_[0]) +
-                         ", " + std::to_string(row_shape_[1]) + ", " + std::to_string(row_shape_[2]) + "), }";
-    header.resize(117, ' ');  // a fixed length (10 + 117 + 1 = 128), so the final count fits in place
-    header.push_back('\n');
-    out_.write("\x93NUMPY\x01\x00", 8);
-    const char len[2] = {char(header.size() & 0xFF), char(header.size() >> 8)};
-    out_.write(len, 2);
-    out_.write(header.data(), std::streamsize(header.size()));
-  }
-  std::filesystem::path path_;
-  std::array<int, 3> row_shape_;
-  std::ofstream out_;
-  int rows_ = 0;
-};
-
 std::vector<std::string> Presets(const std::vector<std::string>& wanted, const sim::World& world) {
   const auto& presets = world.manifest().lighting_presets;
   if (wanted.empty()) return KeysOf(presets);
@@ -348,16 +314,6 @@ struct Scored {
   double position_error_m = -1;
 };
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5))];
-}
 double Round4(double x) { return std::round(x * 1e4) / 1e4; }
 
 nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<double>& times_ms, const std::vector<std::string>& classes,

@@ -61,7 +61,6 @@ class EpisodeRun {
     result_.renderer = renderer_->description();
     perception_ = perception::MakePerception(options_.perception, PerceptionSetup());
     depth_noise_.emplace(sim::DepthNoiseOptions{.enabled = options_.depth_noise}, SubSeed(wo.seed, "harness.depth_noise"));
-    identity_ = identity::MakeIdentifier(options_.identity);
     executor_ = planning::MakeExecutor(options_.executor);
     if (HasStore()) {
       std::filesystem::create_directories(options_.store_dir);
@@ -71,6 +70,7 @@ class EpisodeRun {
       for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
       store_.emplace(memory::Store::Open(path));
     }
+    StartIdentity();
     pipeline::PipelineOptions po;
     po.config = options_.config;
     po.scope = options_.new_only ? pipeline::DecideScope::kNewOnly : pipeline::DecideScope::kAll;
@@ -94,8 +94,72 @@ class EpisodeRun {
   bool HasStore() const { return options_.config == reasoning::AblationConfig::kS3; }
 
   std::optional<std::string> Believed() {
-    identity::IdentityInput in{&*world_, renderer_.get(), seated_};
-    return identity_->ActiveUser(in);
+    if (!identity_sees_faces_) identity_->Observe({});  // the oracle answers at once
+    return identity_->active_user();
+  }
+
+  // the identifier of this run: the configured backend where β is (S3), the oracle elsewhere (S1
+  // and S2 keep no per-user history, so who sits changes nothing they decide); then enrollment of
+  // everyone the script seats, as far as they consent
+  void StartIdentity() {
+    const std::string backend = HasStore() ? options_.identity : "oracle";
+    if (!(options_.face_rate_hz > 0 && options_.face_rate_hz <= 1000)) throw InputError("face_rate_hz", "", "must lie in (0, 1000]");
+    identity::IdentitySetup setup = options_.identity_setup;
+    if (backend == "oracle") {  // ground truth reaches the oracle alone
+      setup.truth = [this]() -> std::optional<std::string> {
+        if (!seated_ || !users_.at(*seated_).consent_biometric) return std::nullopt;  // unknown without consent
+        return seated_;
+      };
+    }
+    identity_ = identity::MakeIdentifier(backend, setup);
+    identity_sees_faces_ = backend != "oracle";
+    face_rng_.seed(SubSeed(base_seed_, "harness.faces"));
+    if (!store_) return;
+    std::set<std::string> people;
+    for (const auto& st : script_.steps) {
+      if (st.kind == "arrive" || st.kind == "swap") people.insert(st.user);
+    }
+    // people enroll once, in good light: the scene's bright preset where it has one
+    const sim::LightingPreset lighting = world_->lighting();
+    if (world_->manifest().lighting_presets.count("bright")) world_->SetLighting("bright");
+    identity::Gallery gallery;
+    for (const auto& id : people) {
+      const UserProfile& u = users_.at(id);
+      store_->EnsureUser(id, u.display_name);
+      store_->SetConsent(id, u.consent_history, u.consent_biometric);
+      if (!identity_sees_faces_ || !u.consent_biometric) continue;
+      for (const auto& e : EnrollmentEmbeddings(*world_, *renderer_, *identity_, u.face, options_.enroll_frames, SubSeed(base_seed_, "enroll." + id))) {
+        store_->AddTemplate(id, e, identity_->model_id());
+      }
+      for (const auto& t : store_->Templates(id)) {
+        if (t.model == identity_->model_id()) gallery[id].push_back(t.embedding);
+      }
+    }
+    world_->SetLighting(lighting);
+    identity_->SetGallery(std::move(gallery));
+  }
+
+  // one face-camera frame at the face rate: the seated person (or the empty seat) under this
+  // frame's conditions, into the identifier's vote
+  void WatchFace() {
+    if (!identity_sees_faces_) return;
+    world_->SetFaceConditions(sim::SampleFaceConditions(face_rng_));
+    identity_->Observe(FaceFrameOf(*world_, *renderer_));
+    ++result_.face_frames;
+  }
+
+  // steps physics, with a face frame every 1 / face_rate_hz of simulated time
+  void StepWatchingFaces(int steps) {
+    const int steps_per_face = std::max(1, int(std::lround(1.0 / (options_.face_rate_hz * world_->timestep_s()))));
+    while (steps > 0) {
+      if (face_countdown_ <= 0) face_countdown_ = steps_per_face;
+      const int k = std::min(steps, face_countdown_);
+      if (options_.skip_idle_physics) world_->StepUnlessAtRest(k);
+      else world_->Step(k);
+      steps -= k;
+      face_countdown_ -= k;
+      if (face_countdown_ == 0) WatchFace();
+    }
   }
 
   // what perception is built with: the desk, the model folder, and for the oracle alone the
@@ -180,9 +244,7 @@ class EpisodeRun {
     const int steps_per_look = std::max(1, int(std::lround(options_.observe_period_s / world_->timestep_s())));
     const int total = std::max(1, int(std::lround(seconds / world_->timestep_s())));
     for (int done = 0; done < total; done += steps_per_look) {
-      const int n = std::min(steps_per_look, total - done);
-      if (options_.skip_idle_physics) world_->StepUnlessAtRest(n);
-      else world_->Step(n);
+      StepWatchingFaces(std::min(steps_per_look, total - done));
       Look();
     }
   }
@@ -269,6 +331,14 @@ class EpisodeRun {
       world_->SetFaceAppearance(u.face);
       world_->SetUserPresent(true);
       pipeline_->StartTask(world_->time_s());
+      Wait(1.0);
+    } else if (step.kind == "swap") {
+      // another person takes the seat: no new task, nothing tells the pipeline but identity
+      const UserProfile& u = users_.at(step.user);
+      rng_.seed(SubSeed(base_seed_, "harness.users.step" + std::to_string(index)));
+      result_.events.push_back(Clock(world_->time_s()) + " " + seated_.value_or("?") + " gives the seat to " + u.user_id);
+      seated_ = u.user_id;
+      world_->SetFaceAppearance(u.face);
       Wait(1.0);
     } else if (step.kind == "leave") {
       seated_.reset();
@@ -434,7 +504,7 @@ class EpisodeRun {
   DecisionRow RowAt(int index, const UserProfile& rater, const std::string& object) const {
     DecisionRow row;
     row.episode = script_.name;
-    row.config = std::string(reasoning::AblationConfigName(options_.config));
+    row.config = options_.config_label.empty() ? std::string(reasoning::AblationConfigName(options_.config)) : options_.config_label;
     row.seed = options_.seed;
     row.step = index;
     row.session = script_.steps[size_t(index)].session;
@@ -564,6 +634,9 @@ class EpisodeRun {
   std::map<std::string, std::string> ever_truth_of_label_;  // ... in any look of this run (for β's labels)
   std::set<std::string> added_this_task_;                   // objects an `add` step put on the desk in this task
   std::unique_ptr<identity::Identifier> identity_;
+  bool identity_sees_faces_ = false;  // false: the oracle (no face frames rendered)
+  std::mt19937_64 face_rng_;          // the face conditions of each face frame
+  int face_countdown_ = 0;            // physics steps to the next face frame
   std::unique_ptr<planning::Executor> executor_;
   std::optional<memory::Store> store_;
   std::optional<pipeline::DecisionPipeline> pipeline_;

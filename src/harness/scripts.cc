@@ -11,7 +11,7 @@ namespace hitf::harness {
 namespace {
 
 const std::vector<std::string> kRuleAttributes = {"category", "color", "shape", "material", "function", "name"};
-const std::vector<std::string> kStepKinds = {"arrive", "leave", "arrange", "clear", "scatter", "add", "remove", "lighting", "wait", "tidy", "correct"};
+const std::vector<std::string> kStepKinds = {"arrive", "swap", "leave", "arrange", "clear", "scatter", "add", "remove", "lighting", "wait", "tidy", "correct"};
 
 std::string AttributeOf(const sim::ObjectInfo& o, const std::string& key) {
   if (key == "name") return o.name;
@@ -52,7 +52,7 @@ UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path, const J
   const std::string file = path.string();
   JsonReader r(json, file);
   if (!json.is_object()) r.Fail("", "a user profile must be a JSON object");
-  r.RejectUnknownKeys({"_doc", "user_id", "display_name", "face", "rules", "arrange_jitter_m"});
+  r.RejectUnknownKeys({"_doc", "user_id", "display_name", "face", "consent", "rules", "arrange_jitter_m"});
   UserProfile u;
   u.source = file;
   u.user_id = r.String("user_id");
@@ -67,6 +67,12 @@ UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path, const J
     if (u.face.hair != "short" && u.face.hair != "long" && u.face.hair != "bald") f.Fail("hair", "must be short, long or bald");
     u.face.hair_color = ReadRgb(f, "hair_color", u.face.hair_color);
     u.face.glasses = f.Bool("glasses", false);
+  }
+  if (r.Has("consent")) {
+    const auto c = r.Child("consent");
+    c.RejectUnknownKeys({"history", "biometric"});
+    u.consent_history = c.Bool("history", true);
+    u.consent_biometric = c.Bool("biometric", true);
   }
   u.arrange_jitter_m = r.Number("arrange_jitter_m", u.arrange_jitter_m);
   if (u.arrange_jitter_m < 0 || u.arrange_jitter_m > 0.1) r.Fail("arrange_jitter_m", "must lie in [0, 0.1] metres");
@@ -192,7 +198,7 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
     if (std::find(kStepKinds.begin(), kStepKinds.end(), step.kind) == kStepKinds.end()) {
       fail("unknown step '" + step.kind + "' (valid: " + JoinNames(kStepKinds) + ")");
     }
-    if (step.kind == "arrive") {
+    if (step.kind == "arrive" || step.kind == "swap") {
       s.RejectUnknownKeys({"do", "user"});
       step.user = s.String("user");
       if (!users.count(step.user)) fail("unknown user '" + step.user + "' (valid: " + JoinNames(KeysOf(users)) + ")");
@@ -202,7 +208,9 @@ EpisodeScript EpisodeScript::FromJsonFile(const std::filesystem::path& path, con
                ", which scene '" + e.scene + "' does not have");
         }
       }
-      if (seated) fail("'" + step.user + "' arrives while '" + *seated + "' is still seated (add a leave step)");
+      if (step.kind == "arrive" && seated) fail("'" + step.user + "' arrives while '" + *seated + "' is still seated (add a leave step, or swap)");
+      if (step.kind == "swap" && !seated) fail("'" + step.user + "' swaps in while nobody is seated (use arrive)");
+      if (step.kind == "swap" && *seated == step.user) fail("'" + step.user + "' swaps in for themselves");
       seated = step.user;
     } else if (step.kind == "leave") {
       s.RejectUnknownKeys({"do"});
@@ -372,9 +380,9 @@ std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfi
 std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
                                        const PaperTrialOptions& o, uint64_t seed) {
   if (o.trials_per_user < 1 || o.desk_objects < 1 || o.new_objects < 1 || o.history_sessions < 0 || o.history_objects < 1 ||
-      o.history_pool < o.history_objects || o.inferable_share < 0 || o.inferable_share > 1) {
+      o.history_pool < o.history_objects || o.inferable_share < 0 || o.inferable_share > 1 || o.handover_share < 0 || o.handover_share > 1) {
     throw InputError("paper protocol", "options", "trials, desk, new and history object counts must be positive, the history pool "
-                                                  "at least a session's objects, and the inferable share in [0, 1]");
+                                                  "at least a session's objects, and the inferable and handover shares in [0, 1]");
   }
   const size_t needed = size_t(o.desk_objects + o.new_objects + o.history_pool);
   if (library.objects().size() < needed) {
@@ -434,6 +442,26 @@ std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>&
       // the trial: the user arranges the desk and steps away; sitting down again starts the task at
       // their own arrangement (O_initial); after the grace, each new object is decided and taken away
       SitDownToOwnDesk(e.steps, step("arrive"), desk);
+      // an unannounced change of user (its own stream, so the trials' draws stay as they are):
+      // someone else of the same split sits down first, and the user takes the seat from them with
+      // no new task; only identity can tell the pipeline who sits now
+      std::mt19937_64 handover_rng(SubSeed(seed, "paper.handover." + e.name));
+      std::vector<std::string> others;
+      for (const auto& [other_id, other] : users) {
+        if (other_id != id && other.split == user.split) others.push_back(other_id);
+      }
+      if (!others.empty() && std::bernoulli_distribution(o.handover_share)(handover_rng)) {
+        const std::string other = others[std::uniform_int_distribution<size_t>(0, others.size() - 1)(handover_rng)];
+        // SitDownToOwnDesk ended with the user sitting down (arrive) and the grace (wait): the
+        // other person sits down instead, and the user takes the seat from them
+        const EpisodeStep grace = e.steps.back();
+        e.steps.pop_back();
+        if (e.steps.back().kind != "arrive" || grace.kind != "wait") throw std::logic_error("PaperTrials: unexpected set-up steps");
+        e.steps.back().user = other;
+        e.steps.push_back(grace);
+        e.steps.push_back(step("swap"));
+        e.steps.push_back(grace);
+      }
       for (const auto& name : fresh) {
         auto add = step("add");
         add.object = name;

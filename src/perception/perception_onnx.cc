@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/common.h"
+#include "dnn/dnn.h"
 #include "perception/internal/backends.h"
 #include "perception/internal/desk_vision.h"
 #include "perception/internal/onnx_decode.h"
@@ -32,37 +33,14 @@ constexpr int kMaxInputSize = 4096;
 constexpr size_t kMaxClasses = 10000;
 constexpr size_t kMaxClassNameBytes = 200;
 
+using dnn::CvReason;
+
 void RequireFile(const fs::path& path, const char* option, const std::string& what) {
   if (path.empty()) throw InputError(option, "", "the onnx perception backend needs " + what);
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path.string(), option, "no such file (" + what + ")");
-  if (fs::is_directory(path, ec)) throw InputError(path.string(), option, "is a folder, not " + what);
-  if (fs::file_size(path, ec) == 0 && !ec) throw InputError(path.string(), option, "is empty, not " + what);
+  dnn::RequireModelFile(path, option, what);
 }
 
-// OpenCV's message on one line, without the "> " quoting its importer wraps around nested errors.
-std::string CvReason(const cv::Exception& e) {
-  std::string text = OneLine(e.err.empty() ? e.what() : e.err);
-  const auto first = text.find_first_not_of(" >");
-  text = first == std::string::npos ? std::string() : text.substr(first, text.find_last_not_of(" >") - first + 1);
-  if (e.code == cv::Error::StsAssert) return "OpenCV's check '" + text + "' failed";
-  return text;
-}
-
-cv::dnn::Net LoadNet(const fs::path& path, const char* option) {
-  cv::dnn::Net net;
-  try {
-    net = cv::dnn::readNetFromONNX(path.string());
-  } catch (const cv::Exception& e) {
-    throw InputError(path.string(), option, "OpenCV cannot load it as an ONNX model: " + CvReason(e));
-  } catch (const std::exception& e) {  // the protobuf parser on some malformed files
-    throw InputError(path.string(), option, "OpenCV cannot load it as an ONNX model: " + OneLine(e.what()));
-  }
-  if (net.empty()) throw InputError(path.string(), option, "OpenCV loaded no network from it");
-  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-  net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-  return net;
-}
+cv::dnn::Net LoadNet(const fs::path& path, const char* option) { return dnn::LoadOnnx(path, option); }
 
 // The side S of the model's declared 1x3xSxS input, or `fallback` when it is symbolic or unknown.
 int SquareInputSize(const fs::path& path, const char* option, int fallback) {

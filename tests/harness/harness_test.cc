@@ -234,7 +234,17 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
   }
   const auto summary = ReadJsonFile(out / "summary.json");
   EXPECT_EQ(summary["protocol"], "paper");
-  EXPECT_EQ(summary["runs"], 4);  // 2 users x 1 trial x 2 configs
+  EXPECT_EQ(summary["runs"], 6);  // 2 users x 1 trial x 3 configs: S1, S3 (embedded identity), S3_oracle_identity
+  // S3 with its own identity beside S3 with the oracle's: who each decision was made for, and the paired gap
+  for (const char* c : {"S3", "S3_oracle_identity"}) {
+    const auto& id = summary["configs"][c]["identity"];
+    EXPECT_EQ(id["backend"], std::string(c) == "S3" ? "embedded" : "oracle") << c;
+    EXPECT_GE(id["wrong_user_decisions"].get<int>(), 0);
+    EXPECT_LE(id["wrong_user_decisions"].get<int>() + id["unknown_user_decisions"].get<int>(), id["decisions"].get<int>());
+  }
+  EXPECT_EQ(summary["configs"]["S3_oracle_identity"]["identity"]["wrong_user_decisions"], 0) << "the oracle knows who sits";
+  EXPECT_GT(summary["configs"]["S3"]["identity"]["face_frames"].get<int>(), 100);
+  EXPECT_TRUE(summary["gaps"].contains("S3_oracle_identity-S3")) << JsonText(summary["gaps"]);
   for (const char* c : {"S1", "S3"}) {
     const auto& cfg = summary["configs"][c];
     const auto& fresh = cfg["new_objects"];
@@ -279,7 +289,7 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
     ++rows;
   }
   EXPECT_EQ(rows, summary["decisions"].get<int>());
-  EXPECT_EQ(policy_rows, 12);
+  EXPECT_EQ(policy_rows, 18);
 }
 
 TEST(Ablation, QuickTidyRunRatesDecisionAndExecutionApart) {

@@ -53,20 +53,24 @@ TEST(PaperTrials, HoldNewObjectsOutOfTheDeskAndTheEarlierSessions) {
   o.trials_per_user = 4;
   const auto trials = PaperTrials(users, library, o, 3);
   ASSERT_EQ(trials.size(), users.size() * 4);
-  int inferable = 0, fresh_total = 0;
+  int inferable = 0, fresh_total = 0, handovers = 0;
   for (const auto& t : trials) {
     EXPECT_TRUE(t.objects.empty()) << t.name;  // everything is brought in by a step
     std::set<std::string> history, desk, fresh;
     std::string user;
-    int sessions = 0, arrivals = 0;
+    int sessions = 0, arrivals = 0, swaps = 0;
     for (const auto& s : t.steps) {
       if (s.kind == "arrive") user = s.user, ++arrivals;
+      if (s.kind == "swap") user = s.user, ++swaps;  // the trial's user takes the seat from someone else
       if (s.kind == "arrange" && s.earlier_session) ++sessions, history.insert(s.objects.begin(), s.objects.end());
       if (s.kind == "arrange" && !s.earlier_session) desk.insert(s.objects.begin(), s.objects.end());
       if (s.kind == "add") fresh.insert(s.object);
     }
     EXPECT_EQ(sessions, o.history_sessions) << t.name;
-    EXPECT_EQ(arrivals, o.history_sessions + 2) << t.name;  // each earlier session, the set-up, the trial
+    EXPECT_EQ(arrivals, o.history_sessions + 2) << t.name;  // each earlier session, the set-up, the trial (or the one before a swap)
+    EXPECT_LE(swaps, 1) << t.name;
+    handovers += swaps;
+    EXPECT_EQ(t.name.rfind("paper_" + user + "_t", 0), 0u) << t.name << ": the trial ends with " << user << " seated";
     EXPECT_EQ(desk.size(), size_t(o.desk_objects)) << t.name;
     EXPECT_EQ(fresh.size(), size_t(o.new_objects)) << t.name;
     EXPECT_LE(history.size(), size_t(o.history_pool)) << t.name;
@@ -81,6 +85,8 @@ TEST(PaperTrials, HoldNewObjectsOutOfTheDeskAndTheEarlierSessions) {
     }
     for (const auto& d : desk) EXPECT_FALSE(history.count(d)) << t.name << " " << d;
   }
+  // about half the trials begin with an unannounced change of user
+  EXPECT_NEAR(double(handovers) / trials.size(), o.handover_share, 0.15);
   // about 70 % by construction (some users have too few objects of the other kind)
   const double share = double(inferable) / fresh_total;
   EXPECT_GT(share, 0.6) << share;

@@ -243,3 +243,72 @@ TEST(GlBackend, ParsesNamesAndRejectsOthers) {
 
 }  // namespace
 }  // namespace hitf::sim
+
+namespace hitf::sim {
+namespace {
+
+TEST(Renderer, FaceConditionsTurnTheHeadAndRaiseOccludersOnlyForTheFaceCamera) {
+  World world = World::Build(DefaultManifest(), Library());
+  auto renderer = MakeRenderer(world);
+  world.SetFaceAppearance(SyntheticFace(5));
+  const auto front = world.FaceBoxPx("face");
+  ASSERT_TRUE(front.has_value());
+  const Frame face0 = renderer->Render(world, "face", {true, false, false});
+  const Frame desk0 = renderer->Render(world, "desk_rgbd", {true, false, false});
+  const uint64_t revision = world.revision();
+
+  FaceConditions c;
+  c.yaw_deg = 30;
+  c.pitch_deg = 10;
+  c.smile = 1;
+  c.occluder = FaceOccluder::kHand;
+  c.occlusion = 0.5;
+  world.SetFaceConditions(c);
+  const auto turned = world.FaceBoxPx("face");
+  ASSERT_TRUE(turned.has_value());
+  EXPECT_GT(std::abs((turned->at(0) + turned->at(2)) - (front->at(0) + front->at(2))) / 2, 3.0) << "the face box did not move with the yaw";
+  const Frame face1 = renderer->Render(world, "face", {true, false, false});
+  const Frame desk1 = renderer->Render(world, "desk_rgbd", {true, false, false});
+  cv::Mat diff;
+  cv::absdiff(face0.rgb, face1.rgb, diff);
+  EXPECT_GT(cv::mean(diff)[0], 2.0) << "the face camera did not see the change";
+  cv::absdiff(desk0.rgb, desk1.rgb, diff);
+  EXPECT_LT(cv::mean(diff)[0], 0.05) << "the desk camera saw the head or the hand";
+  EXPECT_EQ(world.revision(), revision) << "face-only changes must leave the desk's revision alone";
+
+  world.SetUserPresent(false);
+  EXPECT_FALSE(world.FaceBoxPx("face").has_value());
+  const Frame empty = renderer->Render(world, "face", {false, false, true});
+  EXPECT_EQ(cv::countNonZero(empty.labels == 4), 0) << "the occluder stayed in view with the seat empty";
+}
+
+TEST(Faces, SyntheticFacesDifferAndLookAlikesShareTheirLook) {
+  const FaceAppearance a = SyntheticFace(1), b = SyntheticFace(2), like = LookAlikeFace(a, 99);
+  EXPECT_EQ(SyntheticFace(1).skin, a.skin);
+  EXPECT_EQ(like.skin, a.skin);
+  EXPECT_EQ(like.hair, a.hair);
+  cv::Mat diff;
+  cv::absdiff(PaintFace(a, 128), PaintFace(like, 128), diff);
+  EXPECT_GT(cv::mean(diff)[0], 1.0) << "a look-alike must still have its own features";
+  cv::absdiff(PaintFace(a, 128), PaintFace(b, 128), diff);
+  EXPECT_GT(cv::mean(diff)[0], 1.0);
+  FaceConditions smile;
+  smile.smile = 1;
+  smile.mouth_open = 0.5;
+  cv::absdiff(PaintFace(a, 128), PaintFace(a, 128, smile), diff);
+  EXPECT_GT(cv::countNonZero(diff.reshape(1) > 30), 20) << "the expression did not change the texture";
+  std::mt19937_64 rng(3);
+  int occluded = 0, turned = 0;
+  for (int i = 0; i < 400; ++i) {
+    const auto c = SampleFaceConditions(rng);
+    EXPECT_LE(std::abs(c.yaw_deg), 30.0);
+    EXPECT_LE(std::abs(c.pitch_deg), 15.0);
+    occluded += c.occluder != FaceOccluder::kNone;
+    turned += std::abs(c.yaw_deg) > 15;
+  }
+  EXPECT_NEAR(occluded / 400.0, 0.15, 0.06);
+  EXPECT_NEAR(turned / 400.0, 0.5, 0.1);
+}
+
+}  // namespace
+}  // namespace hitf::sim

@@ -13,5 +13,8 @@ int TextBenchCommand(int argc, char** argv, int first);
 int DatasetCommand(int argc, char** argv, int first);
 int PerceiveCommand(int argc, char** argv, int first);
 int PerceptionEvalCommand(int argc, char** argv, int first);
+int FaceDatasetCommand(int argc, char** argv, int first);
+int IdentityEvalCommand(int argc, char** argv, int first);
+int EnrollCommand(int argc, char** argv, int first);
 
 }  // namespace hitf::app

@@ -1,0 +1,131 @@
+// The embedded identifier: the project's own face detector and embedder (two small CNNs trained by
+// tools/train_identity on faces the simulator renders, run through OpenCV DNN). The detector looks
+// at the whole frame, shrunk to 128 x 96, and gives whether a face is there and its box; the
+// embedder turns a 64 x 64 crop around that box into a 128-D vector. Matching is by cosine
+// similarity, with the threshold chosen on dev identities (the model folder's manifest.json).
+#include <chrono>
+#include <cmath>
+
+#include <opencv2/dnn.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "dnn/dnn.h"
+#include "identity/internal/backends.h"
+
+namespace hitf::identity::internal {
+namespace {
+
+namespace fs = std::filesystem;
+
+class EmbeddedIdentifier : public Identifier {
+ public:
+  EmbeddedIdentifier(const IdentitySetup& setup, const fs::path& dir, const nlohmann::json& manifest, MatchOptions match)
+      : Identifier(match, setup) {
+    const auto manifest_path = dir / "manifest.json";
+    JsonReader m(manifest, manifest_path.string());
+    const auto file = [&](const char* key) {
+      const std::string name = m.String(key);
+      if (!IsSafeFileName(name)) throw InputError(manifest_path.string(), key, std::string(kSafeFileNameRule));
+      const fs::path path = dir / name;
+      dnn::RequireModelFile(path, manifest_path.string() + ": " + key, "a model file (train one with tools/train_identity)");
+      return path;
+    };
+    standardize_ = m.String("embedder_input") == "standardized";
+    const fs::path detector_path = file("detector"), embedder_path = file("embedder");
+    detector_ = dnn::LoadOnnx(detector_path, "identity detector");
+    embedder_ = dnn::LoadOnnx(embedder_path, "identity embedder");
+    model_id_ = "embedded:" + dnn::FileFingerprint(embedder_path, "identity embedder");
+    // one dry run each: a model OpenCV cannot run on the inputs this backend gives fails here
+    try {
+      const cv::Mat out = RunDetector(cv::Mat(kDetectorInputHeight, kDetectorInputWidth, CV_8UC3, cv::Scalar(0)));
+      if (out.total() != 5) throw InputError(detector_path.string(), "", "gives " + std::to_string(out.total()) + " outputs; expected 5 (presence, cx, cy, w, h)");
+    } catch (const cv::Exception& e) {
+      throw InputError(detector_path.string(), "", "OpenCV DNN cannot run it on a 1x3x96x128 input: " + dnn::CvReason(e));
+    }
+    try {
+      dim_ = RunEmbedder(cv::Mat(kFaceCropSize, kFaceCropSize, CV_8UC3, cv::Scalar(0))).size();
+    } catch (const cv::Exception& e) {
+      throw InputError(embedder_path.string(), "", "OpenCV DNN cannot run it on a 1x3x64x64 input: " + dnn::CvReason(e));
+    }
+  }
+
+  std::string_view name() const override { return "embedded"; }
+  std::string model_id() const override { return model_id_; }
+  size_t embedding_size() const override { return dim_; }
+
+  std::optional<FaceEmbedding> Embed(const FaceFrame& frame) override {
+    if (frame.rgb.empty() || frame.rgb.type() != CV_8UC3) throw std::invalid_argument("identity: a face frame must be 8-bit RGB");
+    cv::Mat small;
+    cv::resize(frame.rgb, small, cv::Size(kDetectorInputWidth, kDetectorInputHeight), 0, 0, cv::INTER_AREA);
+    const cv::Mat out = RunDetector(small);
+    const float* o = out.ptr<float>();
+    const double presence = 1.0 / (1.0 + std::exp(-double(o[0])));
+    if (presence < 0.5) return std::nullopt;
+    const double w = frame.rgb.cols, h = frame.rgb.rows;
+    const double cx = o[1] * w, cy = o[2] * h, bw = std::max(2.0, o[3] * w), bh = std::max(2.0, o[4] * h);
+    FaceEmbedding e;
+    e.face.score = presence;
+    e.face.box_px = {std::clamp(cx - bw / 2, 0.0, w), std::clamp(cy - bh / 2, 0.0, h), std::clamp(cx + bw / 2, 0.0, w),
+                     std::clamp(cy + bh / 2, 0.0, h)};
+    e.vector = RunEmbedder(FaceCrop(frame.rgb, {cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2}));
+    return e;
+  }
+
+ private:
+  cv::Mat RunDetector(const cv::Mat& small_rgb) {
+    detector_.setInput(cv::dnn::blobFromImage(small_rgb, 1.0 / 255.0));
+    return detector_.forward().clone();
+  }
+
+  // the crop's channels to zero mean and unit spread (the light's intensity and tint mostly
+  // cancel), as tools/train_identity trains the embedder
+  std::vector<float> RunEmbedder(const cv::Mat& crop_rgb) {
+    if (!standardize_) {
+      embedder_.setInput(cv::dnn::blobFromImage(crop_rgb, 1.0 / 255.0));
+      const cv::Mat out = embedder_.forward();
+      return std::vector<float>(out.ptr<float>(), out.ptr<float>() + out.total());
+    }
+    cv::Mat crop;
+    crop_rgb.convertTo(crop, CV_32FC3, 1.0 / 255.0);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(crop, mean, stddev);
+    std::vector<cv::Mat> channels;
+    cv::split(crop, channels);
+    for (int c = 0; c < 3; ++c) channels[size_t(c)] = (channels[size_t(c)] - mean[c]) / std::max(stddev[c], 2.0 / 255.0);
+    cv::merge(channels, crop);
+    embedder_.setInput(cv::dnn::blobFromImage(crop));
+    const cv::Mat out = embedder_.forward();
+    const float* p = out.ptr<float>();
+    return std::vector<float>(p, p + out.total());
+  }
+
+  bool standardize_ = true;  // the manifest's embedder_input
+  cv::dnn::Net detector_, embedder_;
+  std::string model_id_;
+  size_t dim_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Identifier> MakeEmbeddedIdentifier(const IdentitySetup& setup) {
+  const fs::path dir = setup.models_dir.empty() ? DataRoot() / "assets" / "models" / "identity" : setup.models_dir;
+  const auto manifest_path = dir / "manifest.json";
+  if (!fs::is_regular_file(manifest_path)) {
+    throw InputError(manifest_path.string(), "", "no embedded identity model here (make one with hitf face-dataset and tools/train_identity)");
+  }
+  const nlohmann::json manifest = ReadJsonFile(manifest_path);
+  JsonReader m(manifest, manifest_path.string());
+  if (m.String("kind") != "hitf embedded identity") m.Fail("kind", "must be \"hitf embedded identity\"");
+  if (m.String("metric", "cosine") != "cosine") m.Fail("metric", "the embedded identity matches by cosine");
+  const std::string input = m.String("embedder_input");
+  if (input != "standardized" && input != "raw") {
+    m.Fail("embedder_input", "must be \"standardized\" (each channel of the crop at zero mean and unit spread) or \"raw\" (RGB / 255)");
+  }
+  // the threshold was chosen on dev identities; a setup's match overrides it
+  MatchOptions match{Metric::kCosine, m.Number("threshold"), int(m.Integer("best_of", 1))};
+  if (match.best_of < 1 || match.best_of > 1000) m.Fail("best_of", "must be between 1 and 1000");
+  if (match.threshold <= -1 || match.threshold >= 1) m.Fail("threshold", "a cosine threshold must lie in (-1, 1)");
+  return std::make_unique<EmbeddedIdentifier>(setup, dir, manifest, match);
+}
+
+}  // namespace hitf::identity::internal
