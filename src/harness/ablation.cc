@@ -668,6 +668,16 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
                        std::to_string(p.value("extra_decisions", 0)) + " extra decisions (not rated);";
   }
   if (!perception_line.empty()) md << "\nPerception:" << perception_line << "\n";
+  std::string identity_line;
+  for (const auto& [config, c] : summary["configs"].items()) {
+    if (!c.contains("identity")) continue;
+    const auto& id = c["identity"];
+    identity_line += " " + config + " (" + id.value("backend", std::string()) + "): " + std::to_string(id.value("wrong_user_decisions", 0)) +
+                     " of " + std::to_string(id.value("decisions", 0)) + " decisions for the wrong user's history, " +
+                     std::to_string(id.value("unknown_user_decisions", 0)) + " for nobody confirmed, " +
+                     std::to_string(id.value("face_frames", 0)) + " face frames;";
+  }
+  if (!identity_line.empty()) md << "\nIdentity:" << identity_line << "\n";
   md << "\n" << summary.value("runs", 0) << " episode runs, " << summary.value("decisions", 0) << " decisions (baselines included), "
      << "reasoner backend " << summary.value("backend", "") << ", " << Fixed(summary.value("wall_s", 0.0), 1) << " s wall clock.\n";
   return md.str();

@@ -11,16 +11,12 @@
 #include "harness/harness.h"
 #include "tests/harness/run_command.h"
 
+#include "tests/test_files.h"
+
 namespace hitf::harness {
 namespace {
 
-std::filesystem::path TempDir() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = std::filesystem::temp_directory_path() / ("hitf_harness_" + std::string(info->name()) + "_" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+std::filesystem::path TempDir() { return testing_files::TestTempDir("harness"); }
 
 std::string ErrorOf(const std::function<void()>& f) {
   try {

@@ -11,18 +11,14 @@
 #include "memory/memory.h"
 #include "tests/harness/run_command.h"
 
+#include "tests/test_files.h"
+
 namespace hitf::harness {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TempDir() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = fs::temp_directory_path() / ("hitf_identity_study_" + std::string(info->name()) + "_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+std::filesystem::path TempDir() { return testing_files::TestTempDir("identity_study"); }
 
 // a profile file for one person, with or without biometric consent
 fs::path WriteProfile(const fs::path& dir, const std::string& id, uint64_t face_seed, bool biometric) {

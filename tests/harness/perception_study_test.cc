@@ -11,18 +11,14 @@
 #include "harness/harness.h"
 #include "tests/harness/run_command.h"
 
+#include "tests/test_files.h"
+
 namespace hitf::harness {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TempDir() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = fs::temp_directory_path() / ("hitf_perception_study_" + std::string(info->name()) + "_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+std::filesystem::path TempDir() { return testing_files::TestTempDir("perception_study"); }
 
 size_t LinesOf(const fs::path& path) {
   std::ifstream in(path);

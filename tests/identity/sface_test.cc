@@ -16,6 +16,8 @@
 #include "common/common.h"
 #include "identity/identity.h"
 
+#include "tests/test_files.h"
+
 namespace hitf::identity {
 namespace {
 
@@ -25,18 +27,9 @@ const fs::path kFixtures = fs::path(HITF_SOURCE_ROOT) / "tests" / "data" / "iden
 const fs::path kYunet = kFixtures / "tiny_yunet.onnx";
 const fs::path kSface = kFixtures / "tiny_sface.onnx";
 
-fs::path TempDir() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = fs::temp_directory_path() / ("hitf_sface_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+std::filesystem::path TempDir() { return testing_files::TestTempDir("sface"); }
 
-fs::path WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
+using testing_files::WriteTestFile;
 
 // A `size` frame (RGB) of one background colour with white 32x32 squares at these top-left corners.
 cv::Mat Frame(cv::Scalar background_rgb, std::vector<cv::Point> squares = {{128, 96}}, cv::Size size = {320, 240},
@@ -300,8 +293,8 @@ void ExpectNames(const InputError& e, const fs::path& file, const std::string& o
 TEST(SfaceIdentifier, MissingEmptyOrMalformedFilesAreInputErrorsNamingThem) {
   const auto dir = TempDir();
   const fs::path missing = dir / "no_such.onnx";
-  const fs::path empty = WriteFile(dir / "empty.onnx", "");
-  const fs::path garbage = WriteFile(dir / "garbage.onnx", "this is not an ONNX model\n");
+  const fs::path empty = WriteTestFile(dir / "empty.onnx", "");
+  const fs::path garbage = WriteTestFile(dir / "garbage.onnx", "this is not an ONNX model\n");
   for (const char* option : {"--yunet", "--sface"}) {
     SCOPED_TRACE(option);
     const bool detector = std::string(option) == "--yunet";

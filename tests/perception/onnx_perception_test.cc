@@ -15,6 +15,8 @@
 #include "perception/internal/onnx_decode.h"
 #include "perception/perception.h"
 
+#include "tests/test_files.h"
+
 namespace hitf::perception {
 namespace {
 
@@ -24,18 +26,9 @@ using internal::YoloBox;
 
 const fs::path kFixtures = fs::path(HITF_SOURCE_ROOT) / "tests" / "data" / "onnx";
 
-fs::path TempDir() {
-  const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = fs::temp_directory_path() / ("hitf_onnx_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+std::filesystem::path TempDir() { return testing_files::TestTempDir("onnx"); }
 
-fs::path WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
+using testing_files::WriteTestFile;
 
 // A 1 x N x 8 YOLOv5 output (3 classes) from its rows.
 cv::Mat YoloOutput(const std::vector<std::array<float, 8>>& rows) {
@@ -206,7 +199,7 @@ TEST(OnnxClip, ReadsTheTextEmbeddingsFixture) {
 TEST(OnnxClip, TextEmbeddingErrorsNameTheField) {
   const auto dir = TempDir();
   const auto error = [&](const std::string& json) {
-    const auto path = WriteFile(dir / "text.json", json);
+    const auto path = WriteTestFile(dir / "text.json", json);
     try {
       internal::ReadClipTextEmbeddings(path);
     } catch (const InputError& e) {
@@ -404,28 +397,28 @@ TEST(OnnxPerception, MissingOrMalformedFilesAreInputErrorsNamingThem) {
   EXPECT_EQ(BuildError(setup).file(), "--clip-text");
 
   setup = FixtureSetup();
-  setup.onnx.detector = WriteFile(dir / "garbage.onnx", "this is not an ONNX model\n");
+  setup.onnx.detector = WriteTestFile(dir / "garbage.onnx", "this is not an ONNX model\n");
   e = BuildError(setup);
   EXPECT_EQ(e.file(), setup.onnx.detector.string());
   EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
   EXPECT_NE(e.reason().find("OpenCV cannot load it"), std::string::npos) << e.what();
 
   setup = FixtureSetup();
-  setup.onnx.clip_image = WriteFile(dir / "empty.onnx", "");
+  setup.onnx.clip_image = WriteTestFile(dir / "empty.onnx", "");
   EXPECT_EQ(BuildError(setup).file(), setup.onnx.clip_image.string());
 
   // the class names must match the detector's classes
   setup = FixtureSetup();
-  setup.onnx.detector_classes = WriteFile(dir / "two.txt", "cup\nbook\n");
+  setup.onnx.detector_classes = WriteTestFile(dir / "two.txt", "cup\nbook\n");
   e = BuildError(setup);
   EXPECT_EQ(e.file(), setup.onnx.detector_classes.string());
   EXPECT_NE(e.reason().find("scores 3 classes"), std::string::npos) << e.what();
-  setup.onnx.detector_classes = WriteFile(dir / "gap.txt", "cup\n\nbook\npen\n");
+  setup.onnx.detector_classes = WriteTestFile(dir / "gap.txt", "cup\n\nbook\npen\n");
   EXPECT_EQ(BuildError(setup).field(), "line 2");
 
   // the text embeddings must have the image encoder's dimension
   setup = FixtureSetup();
-  setup.onnx.clip_text = WriteFile(dir / "three.json", R"({"color": {"red": [1, 0, 0]}, "shape": {"box": [1, 0, 0]},
+  setup.onnx.clip_text = WriteTestFile(dir / "three.json", R"({"color": {"red": [1, 0, 0]}, "shape": {"box": [1, 0, 0]},
                                                         "material": {"paper": [0, 1, 0]}})");
   e = BuildError(setup);
   EXPECT_EQ(e.file(), setup.onnx.clip_text.string());
