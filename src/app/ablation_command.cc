@@ -73,18 +73,7 @@ int AblationCommand(int argc, char** argv, int first) {
   o.identity = identity.backend;
   o.identity_setup = identity.setup;
   o.identity_reference = !args.Flag("no-identity-reference");
-  {
-    const std::string v = args.Require("handover-share");
-    size_t used = 0;
-    double x = -1;
-    try {
-      x = std::stod(v, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != v.size() || !(x >= 0 && x <= 1)) throw UsageError("--handover-share must be a number in [0, 1], not '" + v + "'");
-    o.paper.handover_share = x;
-  }
+  o.paper.handover_share = args.Number("handover-share", 0, 1);
   o.executor = args.Require("executor");
   o.out = args.Require("out");
   o.quick = args.Flag("quick");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <sstream>
 
 namespace hitf::app {
@@ -73,6 +74,20 @@ long long Args::Integer(const std::string& name, long long lo, long long hi) con
     throw UsageError("option --" + name + " expects an integer in " + range + ", got '" + v + "'");
   }
   if (out < lo || out > hi) throw UsageError("option --" + name + " must lie in " + range + ", got " + v);
+  return out;
+}
+
+double Args::Number(const std::string& name, double lo, double hi) const {
+  const std::string v = Require(name);
+  double out = 0;
+  const char* end = v.data() + v.size();
+  const auto [ptr, ec] = std::from_chars(v.data(), end, out);  // no spaces, no '+'
+  std::ostringstream range;
+  range << "[" << lo << ", " << hi << "]";
+  if (v.empty() || ec != std::errc() || ptr != end || !std::isfinite(out)) {
+    throw UsageError("option --" + name + " expects a number in " + range.str() + ", got '" + v + "'");
+  }
+  if (out < lo || out > hi) throw UsageError("option --" + name + " must lie in " + range.str() + ", got " + v);
   return out;
 }
 

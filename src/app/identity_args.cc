@@ -1,25 +1,6 @@
 #include "app/internal/identity_args.h"
 
-#include <cmath>
-
 namespace hitf::app {
-namespace {
-
-double Number(const Args& args, const std::string& name, double lo, double hi) {
-  const std::string v = args.Require(name);
-  size_t used = 0;
-  double x = 0;
-  try {
-    x = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || !std::isfinite(x)) throw UsageError("--" + name + " must be a number, not '" + v + "'");
-  if (x < lo || x > hi) throw UsageError("--" + name + " must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return x;
-}
-
-}  // namespace
 
 std::vector<OptionSpec> IdentityOptionSpecs() {
   return {
@@ -53,13 +34,13 @@ IdentityArgs IdentityArgsFrom(const Args& args) {
   const bool metric = args.Get("identity-metric").has_value(), threshold = args.Get("identity-threshold").has_value();
   if (metric != threshold) throw UsageError("--identity-metric and --identity-threshold go together");
   if (metric) {
-    a.setup.match = identity::MatchOptions{identity::ParseMetric(args.Require("identity-metric")), Number(args, "identity-threshold", -1, 1e6)};
+    a.setup.match = identity::MatchOptions{identity::ParseMetric(args.Require("identity-metric")), args.Number("identity-threshold", -1, 1e6)};
   }
   if (args.Get("identity-best-of")) a.setup.best_of = int(args.Integer("identity-best-of", 1, 1000));
   a.setup.vote.window = int(args.Integer("vote-window", 1, 1000));
   a.setup.vote.threshold = int(args.Integer("vote-threshold", 1, 1000));
   if (a.setup.vote.threshold > a.setup.vote.window) throw UsageError("--vote-threshold must be at most --vote-window");
-  a.setup.vote.min_mean_confidence = Number(args, "vote-floor", 0, 1);
+  a.setup.vote.min_mean_confidence = args.Number("vote-floor", 0, 1);
   return a;
 }
 

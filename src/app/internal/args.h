@@ -41,6 +41,9 @@ class Args {
   /// Integer value (or default) in [lo, hi]: plain decimal digits with an optional '-', nothing
   /// around them; throws UsageError naming the option when malformed or out of range.
   long long Integer(const std::string& name, long long lo, long long hi) const;
+  /// Decimal number value (or default) in [lo, hi], nothing around it; throws UsageError naming
+  /// the option when malformed, not finite or out of range.
+  double Number(const std::string& name, double lo, double hi) const;
   /// A comma-separated list value ("a,b,c"); throws UsageError naming the option for an empty
   /// list, an empty item ("a,,b", ",,,") or an item named twice.
   std::vector<std::string> List(const std::string& name) const;
