@@ -77,22 +77,19 @@ class EmbeddedIdentifier : public Identifier {
     return detector_.forward().clone();
   }
 
-  // the crop's channels to zero mean and unit spread (the light's intensity and tint mostly
-  // cancel), as tools/train_identity trains the embedder
+  // the crop as RGB / 255; for a "standardized" model each channel at zero mean and unit spread
+  // (the light's intensity and tint mostly cancel), as tools/train_identity trains it
   std::vector<float> RunEmbedder(const cv::Mat& crop_rgb) {
-    if (!standardize_) {
-      embedder_.setInput(cv::dnn::blobFromImage(crop_rgb, 1.0 / 255.0));
-      const cv::Mat out = embedder_.forward();
-      return std::vector<float>(out.ptr<float>(), out.ptr<float>() + out.total());
-    }
     cv::Mat crop;
     crop_rgb.convertTo(crop, CV_32FC3, 1.0 / 255.0);
-    cv::Scalar mean, stddev;
-    cv::meanStdDev(crop, mean, stddev);
-    std::vector<cv::Mat> channels;
-    cv::split(crop, channels);
-    for (int c = 0; c < 3; ++c) channels[size_t(c)] = (channels[size_t(c)] - mean[c]) / std::max(stddev[c], 2.0 / 255.0);
-    cv::merge(channels, crop);
+    if (standardize_) {
+      cv::Scalar mean, stddev;
+      cv::meanStdDev(crop, mean, stddev);
+      std::vector<cv::Mat> channels;
+      cv::split(crop, channels);
+      for (int c = 0; c < 3; ++c) channels[size_t(c)] = (channels[size_t(c)] - mean[c]) / std::max(stddev[c], 2.0 / 255.0);
+      cv::merge(channels, crop);
+    }
     embedder_.setInput(cv::dnn::blobFromImage(crop));
     const cv::Mat out = embedder_.forward();
     const float* p = out.ptr<float>();
