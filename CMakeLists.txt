@@ -27,11 +27,20 @@ option(HITF_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 
 find_package(mujoco 2.2 REQUIRED CONFIG)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs dnn)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs dnn videoio)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SQLite3 3.40 REQUIRED)
 find_package(CURL 7.88 REQUIRED)
+# planning: FCL's CMake config is clean; OMPL's hard-codes its dependencies' libraries (ode among
+# them), so only its own library is taken and Boost is found here
+find_package(fcl 0.7 REQUIRED CONFIG)
+find_package(ompl 1.5 REQUIRED CONFIG)
+find_package(Boost 1.74 REQUIRED COMPONENTS serialization filesystem system)
+list(GET OMPL_LIBRARIES 0 HITF_OMPL_LIBRARY)
+add_library(hitf_ompl INTERFACE)
+target_include_directories(hitf_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIR})
+target_link_libraries(hitf_ompl INTERFACE ${HITF_OMPL_LIBRARY} Boost::serialization Boost::filesystem Boost::system)
 
 # Paths the binaries use to find shipped data when run from the build tree.
 set(HITF_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})

@@ -215,6 +215,43 @@ FaceAppearance LookAlikeFace(const FaceAppearance& like, uint64_t seed);
 cv::Mat PaintFace(const FaceAppearance& face, int size_px, const FaceConditions& conditions = {});
 
 // ---------------------------------------------------------------------------------------------
+// The arm's data
+
+/// A configuration (or velocity) of the arm's six joints, pan first: radians (rad/s).
+using ArmJoints = Eigen::Matrix<double, 6, 1>;
+
+/// A convex collision primitive, MuJoCo's conventions: `half_size_m` holds a box's half extents,
+/// a sphere's radius (x), or a cylinder's or capsule's radius (x) and half-length (y) about the
+/// shape's own z axis.
+struct CollisionShape {
+  enum class Type { kBox, kSphere, kCylinder, kCapsule };
+  Type type = Type::kBox;
+  Eigen::Vector3d half_size_m = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d pose_world = Eigen::Isometry3d::Identity();
+  std::string name;  // the MuJoCo geom's name
+};
+
+/// What the MJCF says about the arm, read once when the world is built.
+struct ArmDescription {
+  ArmJoints lower_rad = ArmJoints::Zero(), upper_rad = ArmJoints::Zero();  // joint limits
+  ArmJoints home_rad = ArmJoints::Zero();  // the manifest's home pose
+  double gripper_max_gap_m = 0.1;          // fingers fully open
+  double gripper_open_gap_m = 0.08;        // the manifest's open gap
+  double gripper_max_force_n = 20;         // the finger servo's force limit
+  double suction_force_n = 30;             // the vacuum's pull at full power
+  double suction_reach_m = 0.008;          // how far the relaxed cup reaches past the fingertips
+  double suction_travel_m = 0.08;          // how far the plunger can be pushed in
+  Eigen::Isometry3d base_world = Eigen::Isometry3d::Identity();  // the robot's base frame in the world
+};
+
+/// One contact in the world: what touches what (names as in World::SegmentationLabels, "arm"
+/// for every arm part) and the contact's normal force.
+struct ContactReport {
+  std::string a, b;
+  double normal_force_n = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
 // The world
 
 /// What to build: a manifest's objects (or a chosen subset/superset) at given or sampled poses.
@@ -339,9 +376,43 @@ class World {
   /// The label index of a MuJoCo geom id (0 when unlabelled).
   int LabelOfGeom(int geom_id) const;
 
+  // --- the arm. Its joints follow position servos with gravity and damping feedforward (applied
+  // at every step, as a robot's joint controller does); the fingers are one coupled servo; the
+  // suction cup's vacuum is an adhesion actuator.
+
+  /// Limits, home pose, gripper and base frame, as the MJCF gives them.
+  const ArmDescription& arm() const;
+  /// The joint encoders: positions (rad) and velocities (rad/s).
+  ArmJoints ArmJointPositions() const;
+  ArmJoints ArmJointVelocities() const;
+  /// Sets the joint servos' targets (clamped to the limits), with the velocity the trajectory has
+  /// there (for the damping feedforward). Takes effect at the next Step.
+  void SetArmTargets(const ArmJoints& q_rad, const ArmJoints& qd_rad_s = ArmJoints::Zero());
+  const ArmJoints& arm_targets() const;
+  /// Puts the arm at `q_rad` at rest with the servos holding it there (resets, tests).
+  void SetArmPose(const ArmJoints& q_rad);
+  /// Drives the fingers toward a pad gap (metres, clamped to 0 .. gripper_max_gap_m) with at most
+  /// `max_force_n` (clamped to the servo's limit).
+  void SetGripperTarget(double gap_m, double max_force_n);
+  /// The gap between the finger pads now (metres).
+  double GripperGap() const;
+  /// Switches the suction cup's vacuum on or off.
+  void SetSuction(bool on);
+  bool suction_on() const;
+  /// How far the suction cup's plunger is pushed in (metres; 0 relaxed).
+  double SuctionCompression() const;
+  /// True when the cup touches something (a vacuum sensor reads a seal).
+  bool SuctionSealed() const;
+  /// Every active contact with a normal force above `min_force_n`.
+  std::vector<ContactReport> Contacts(double min_force_n = 0) const;
+
  private:
   struct State;
   explicit World(std::unique_ptr<State> state);
+  /// Writes the arm servos' feedforward controls for the current state (between mj_step1 and 2).
+  void ApplyArmServos();
+  /// One physics step with the servos applied.
+  void StepOnce();
   /// The index of a named object; InputError for an unknown name.
   size_t IndexOf(std::string_view name) const;
   /// Moves the head and the occluders to the current face conditions.
@@ -352,6 +423,39 @@ class World {
   void SetAtRest(size_t i, const Eigen::Vector3d& position_m, double yaw_rad);
   std::unique_ptr<State> state_;
   friend class Renderer;
+  friend class ArmKinematics;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Arm kinematics
+
+/// Forward kinematics, Jacobians and collision shapes of a world's arm at any configuration,
+/// computed on a private copy of the model's state: the world itself is never touched. The world
+/// must outlive this object; one thread at a time.
+class ArmKinematics {
+ public:
+  explicit ArmKinematics(const World& world);
+  ~ArmKinematics();
+  ArmKinematics(ArmKinematics&&) noexcept;
+  ArmKinematics& operator=(ArmKinematics&&) noexcept;
+
+  const ArmDescription& arm() const;
+  /// The tool frame (the fingertips' centre, world frame) at `q`: z along the fingers (out of the
+  /// palm), x the direction the fingers close along.
+  Eigen::Isometry3d ToolPose(const ArmJoints& q) const;
+  /// The tool frame's Jacobian at `q`: rows 0..2 the tool point's linear velocity, rows 3..5 the
+  /// angular velocity (world frame), per unit joint velocity.
+  Eigen::Matrix<double, 6, 6> ToolJacobian(const ArmJoints& q) const;
+  /// The calibration marker's centre (world frame) at `q`, and its radius.
+  Eigen::Vector3d MarkerPosition(const ArmJoints& q) const;
+  double marker_radius_m() const;
+  /// The collision primitives of the arm's links, fingers (`gripper_gap_m` apart) and relaxed
+  /// suction cup at `q`, world frame.
+  std::vector<CollisionShape> LinkShapes(const ArmJoints& q, double gripper_gap_m) const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -257,6 +257,13 @@ SceneIds SceneIds::FromModel(const mjModel* m, const SceneManifest& manifest,
   ids.gripper_actuator = RequireId(m, mjOBJ_ACTUATOR, "arm/gripper", manifest);
   ids.finger_left_joint = RequireId(m, mjOBJ_JOINT, "arm/finger_left", manifest);
   ids.finger_right_joint = RequireId(m, mjOBJ_JOINT, "arm/finger_right", manifest);
+  ids.tcp_site = RequireId(m, mjOBJ_SITE, "arm/tcp", manifest);
+  ids.marker_site = RequireId(m, mjOBJ_SITE, "arm/marker", manifest);
+  ids.marker_geom = RequireId(m, mjOBJ_GEOM, "arm/marker", manifest);
+  ids.arm_base_body = RequireId(m, mjOBJ_BODY, "arm/base", manifest);
+  ids.suction_joint = RequireId(m, mjOBJ_JOINT, "arm/suction", manifest);
+  ids.suction_actuator = RequireId(m, mjOBJ_ACTUATOR, "arm/suction", manifest);
+  ids.suction_cup_geom = RequireId(m, mjOBJ_GEOM, "arm/suction_cup", manifest);
   ids.user_body = RequireId(m, mjOBJ_BODY, "user", manifest);
   ids.user_mocap = m->body_mocapid[ids.user_body];
   if (ids.user_mocap < 0) throw InputError(manifest.mjcf_path.string(), "user", "the user body must be mocap=\"true\"");
@@ -404,14 +411,12 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
   World world(std::move(st));
   world.SetLighting(options.lighting.empty() ? manifest.default_lighting : options.lighting);
   mjData* d = world.data();
-  for (int i = 0; i < 6; ++i) {
-    const double q = manifest.arm_home_deg[i] * kDeg;
-    d->qpos[m->jnt_qposadr[world.state_->ids.arm_joints[i]]] = q;
-    d->ctrl[world.state_->ids.arm_actuators[i]] = q;
-  }
   d->qpos[m->jnt_qposadr[world.state_->ids.finger_left_joint]] = manifest.gripper_open_m;
   d->qpos[m->jnt_qposadr[world.state_->ids.finger_right_joint]] = manifest.gripper_open_m;
   d->ctrl[world.state_->ids.gripper_actuator] = manifest.gripper_open_m;
+  mj_forward(m, d);
+  world.state_->arm = ReadArmDescription(m, d, world.state_->ids, manifest);
+  world.SetArmPose(world.state_->arm.home_rad);
   world.SetUserPresent(options.user_present);
   world.SetFaceAppearance(FaceAppearance{});
   mj_forward(m, d);
@@ -444,11 +449,10 @@ uint64_t World::revision() const { return state_->revision; }
 
 bool World::Step(int steps) {
   const bool rest_before = AtRest();
-  const mjModel* m = state_->model.get();
   mjData* d = state_->data.get();
   int warnings_before = 0;
   for (int w = 0; w < mjNWARNING; ++w) warnings_before += d->warning[w].number;
-  for (int i = 0; i < steps; ++i) mj_step(m, d);
+  for (int i = 0; i < steps; ++i) StepOnce();
   int warnings_after = 0;
   for (int w = 0; w < mjNWARNING; ++w) warnings_after += d->warning[w].number;
   if (!rest_before || !AtRest()) ++state_->revision;
@@ -471,7 +475,7 @@ bool World::StepUnlessAtRest(int steps, double rest_speed, double rest_accel) {
   int warnings_before = 0;
   for (int w = 0; w < mjNWARNING; ++w) warnings_before += d->warning[w].number;
   for (int i = 0; i < steps; ++i) {
-    mj_step(m, d);
+    StepOnce();
     bool at_rest = true;
     for (int k = 0; k < m->nv && at_rest; ++k) at_rest = std::abs(d->qvel[k]) < rest_speed && std::abs(d->qacc[k]) < rest_accel;
     if (at_rest) {

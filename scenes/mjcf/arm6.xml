@@ -1,7 +1,11 @@
 <!-- HITF-Sim 6-DoF arm with a two-finger parallel gripper.
      Layout: pan (z) - shoulder (x) - elbow (x) - wrist pitch (x) - wrist roll (z) - wrist pitch 2 (x),
      then a palm with two fingers on slide joints coupled by an equality constraint; the gap
-     between the finger pads is twice the finger joint position, 0 (closed) to 10 cm.
+     between the finger pads is twice the finger joint position, 0 (closed) to 10 cm. Between the
+     fingers a spring-loaded suction pad (a square cup) on a plunger (a slide joint pushed in by whatever the
+     cup presses on) reaches 8 mm past the fingertips; an adhesion actuator is its vacuum, for
+     objects too flat or too wide to pinch. A self-lit magenta sphere on the palm's side is the
+     marker that camera-to-robot calibration observes.
      In the zero configuration the arm points straight up. Lengths: upper arm 0.45 m, forearm 0.40 m,
      wrist 0.06 + 0.06 m, palm to fingertip 0.13 m. Position actuators with force limits; joint
      limits via autolimits. Arm geoms collide with the desk and objects but not with each other
@@ -23,6 +27,8 @@
     <material name="arm_grey" rgba="0.78 0.80 0.83 1" specular="0.6" shininess="0.6" reflectance="0.05"/>
     <material name="arm_blue" rgba="0.15 0.35 0.65 1" specular="0.5" shininess="0.5"/>
     <material name="arm_dark" rgba="0.12 0.12 0.14 1" specular="0.3" shininess="0.3"/>
+    <material name="arm_marker" rgba="1 0 1 1" emission="1" specular="0" shininess="0"/>
+    <material name="arm_suction" rgba="0.85 0.45 0.10 1" specular="0.2" shininess="0.2"/>
   </asset>
 
   <worldbody>
@@ -53,6 +59,13 @@
                     <body name="arm/palm" pos="0 0 0.05">
                       <geom name="arm/palm" type="box" size="0.055 0.025 0.02" material="arm_dark" mass="0.3"/>
                       <site name="arm/tcp" pos="0 0 0.11" size="0.008" group="4"/>
+                      <geom name="arm/marker" type="sphere" size="0.012" pos="0 0.05 0" material="arm_marker" contype="0" conaffinity="0" mass="0.005"/>
+                      <site name="arm/marker" pos="0 0.05 0" size="0.004" group="4"/>
+                      <body name="arm/suction" pos="0 0 0.03">
+                        <joint name="arm/suction" type="slide" axis="0 0 -1" range="0 0.08" stiffness="12" springref="0" damping="1" armature="0.005" frictionloss="0"/>
+                        <geom name="arm/suction_rod" type="cylinder" size="0.005 0.04" pos="0 0 0.04" material="arm_dark" mass="0.01"/>
+                        <geom name="arm/suction_cup" type="box" size="0.014 0.014 0.004" pos="0 0 0.084" material="arm_suction" mass="0.01" friction="1.2 0.01 0.0002" condim="4"/>
+                      </body>
                       <body name="arm/finger_left" pos="0.003 0 0.02" childclass="arm_finger">
                         <joint name="arm/finger_left" axis="1 0 0" range="0 0.05"/>
                         <geom name="arm/finger_left" type="box" size="0.007 0.012 0.045" pos="0.004 0 0.045" mass="0.05"/>
@@ -84,5 +97,6 @@
     <position name="arm/j5_wrist_roll" class="arm" joint="arm/j5_wrist_roll" kp="300" ctrlrange="-3.05 3.05" forcerange="-28 28"/>
     <position name="arm/j6_wrist_pitch2" class="arm" joint="arm/j6_wrist_pitch2" kp="300" ctrlrange="-2.96 2.96" forcerange="-28 28"/>
     <position name="arm/gripper" class="arm" joint="arm/finger_left" kp="200" ctrlrange="0 0.05" forcerange="-20 20"/>
+    <adhesion name="arm/suction" body="arm/suction" ctrlrange="0 1" gain="30"/>
   </actuator>
 </mujoco>

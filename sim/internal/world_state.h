@@ -14,6 +14,8 @@ namespace hitf::sim {
 struct SceneIds {
   std::array<int, 6> arm_joints{}, arm_actuators{};
   int gripper_actuator = -1, finger_left_joint = -1, finger_right_joint = -1;
+  int tcp_site = -1, marker_site = -1, marker_geom = -1, arm_base_body = -1;
+  int suction_joint = -1, suction_actuator = -1, suction_cup_geom = -1;
   int user_body = -1, user_mocap = -1, face_texture = -1, desk_top_geom = -1;
   int head_mocap = -1, hand_mocap = -1, cup_mocap = -1, face_geom = -1;
   int skin_material = -1, hair_material = -1;
@@ -25,6 +27,10 @@ struct SceneIds {
   static SceneIds FromModel(const mjModel* m, const SceneManifest& manifest,
                             const std::vector<std::string>& object_names);
 };
+
+/// Reads the arm's limits, home pose, gripper, suction and base frame from a built model (`d` after
+/// mj_forward at the home pose's finger opening).
+ArmDescription ReadArmDescription(const mjModel* m, const mjData* d, const SceneIds& ids, const SceneManifest& manifest);
 
 struct World::State {
   SceneManifest manifest;
@@ -46,6 +52,10 @@ struct World::State {
   std::map<int, std::array<double, 7>> camera_home;  // camera id -> the model's cam_pos, cam_quat before any offset
   std::array<float, 4> desk_rgba_home{};             // the desk top material's rgba as built
   std::array<float, 2> desk_texrepeat_home{};
+  ArmDescription arm;                              // read from the model at build
+  ArmJoints arm_target_q = ArmJoints::Zero();      // the joint servos' targets ...
+  ArmJoints arm_target_qd = ArmJoints::Zero();     // ... and the trajectory's velocity there
+  bool suction_on = false;
 };
 
 }  // namespace hitf::sim

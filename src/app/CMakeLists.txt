@@ -1,9 +1,9 @@
 # hitf_app: the command line (library, so tests can call RunCli) and the `hitf` binary.
 add_library(hitf_app cli.cc args.cc world_commands.cc db_command.cc place_command.cc ablation_command.cc
   textbench_command.cc reasoner_args.cc perception_args.cc perception_commands.cc
-  study_args.cc identity_args.cc identity_commands.cc)
+  study_args.cc identity_args.cc identity_commands.cc arm_commands.cc)
 target_include_directories(hitf_app PUBLIC ${HITF_SOURCE_ROOT}/src)
-target_link_libraries(hitf_app PUBLIC hitf_common PRIVATE hitf_sim hitf_memory hitf_reasoning hitf_perception hitf_identity hitf_harness)
+target_link_libraries(hitf_app PUBLIC hitf_common PRIVATE hitf_sim hitf_memory hitf_reasoning hitf_perception hitf_identity hitf_planning hitf_harness opencv_videoio opencv_imgproc)
 
 add_executable(hitf main.cc)
 target_link_libraries(hitf PRIVATE hitf_app hitf_sim)

@@ -414,6 +414,35 @@ nlohmann::json EvaluateIdentity(const IdentityEvalOptions& options, const Progre
 std::string IdentityEvalMarkdown(const nlohmann::json& eval);
 
 // ---------------------------------------------------------------------------------------------
+// The arm study
+
+/// `hitf arm-eval`: every chosen library object picked and placed at random reachable targets, on
+/// a clear desk and among other objects, with the object poses from ground truth (this isolates
+/// the arm from perception).
+struct ArmEvalOptions {
+  std::string scene = "desk_default";
+  std::vector<std::string> objects;   // empty: the whole library
+  int targets = 10;                   // targets per object and clutter level
+  std::vector<int> clutter = {0, 10}; // other objects on the desk
+  std::string executor = "arm";
+  std::string planner = "RRTConnect";
+  uint64_t seed = 1;
+  std::filesystem::path out;          // eval.json, summary.md, trials.csv
+};
+/// Runs the trials: per object and clutter level one desk (the object and `clutter` others drawn
+/// from the library by the seed, at seeded poses), then `targets` placements, each from the
+/// object's starting pose with the arm at home, to a target drawn uniformly over the desk among
+/// those that are free (footprint 1 cm clear of the others, inside the workspace margin) and
+/// reachable top-down (the draws that were not are counted). Per clutter level: success, per
+/// category and per grasp, every outcome's count, plan time, simulated and wall time (real-time
+/// factor), final position and yaw error, and the largest force the arm or the moved object put
+/// on another object. Returns eval.json (also written with summary.md and trials.csv when `out`
+/// is set).
+nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& progress = {});
+/// The study's tables as markdown.
+std::string ArmEvalMarkdown(const nlohmann::json& eval);
+
+// ---------------------------------------------------------------------------------------------
 // The text benchmark: placement queries with their expected location, for any reasoner
 
 /// One query of a text benchmark (tests/data/placement_benchmark.jsonl): a `hitf place` query,

@@ -1,10 +1,11 @@
 // The kinematic executor: checks the target honestly (on the desk, inside the workspace, free),
 // then puts the object there and lets physics settle.
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
 
-#include "planning/planning.h"
+#include "planning/internal/placement.h"
 
 namespace hitf::planning {
 namespace {
@@ -25,8 +26,6 @@ class KinematicExecutor : public Executor {
       return out;
     }
     out.final_state = world.ObjectStateOf(request.object);
-    const sim::Desk& desk = world.manifest().desk;
-    const Eigen::Vector2d t = request.target_xy_m;
     // the object's yaw that lays its long side along the requested footprint's long side
     double yaw = request.yaw_rad;
     if (request.half_extents_m) {
@@ -35,37 +34,18 @@ class KinematicExecutor : public Executor {
       if (long_x != want_long_x) yaw += M_PI / 2;
     }
     // the object's origin for its footprint centre at the target
-    const Eigen::Vector2d origin = t - Eigen::Rotation2Dd(yaw) * Eigen::Vector2d(info->bbox_center_m[0], info->bbox_center_m[1]);
+    const Eigen::Vector2d origin =
+        request.target_xy_m - Eigen::Rotation2Dd(yaw) * Eigen::Vector2d(info->bbox_center_m[0], info->bbox_center_m[1]);
     const sim::Footprint footprint = info->FootprintAt(origin, yaw);
-    if (!desk.Contains(t.x(), t.y())) {
-      out.status = ExecutionStatus::kOffDesk;
-      out.detail = "target is off the desk";
+    if (auto refusal = internal::RefuseTarget(world.manifest().desk, footprint, world.FootprintsOnDesk(request.object), config_)) {
+      out.status = refusal->first;
+      out.detail = refusal->second;
       return out;
-    }
-    if (!desk.Contains(footprint, config_.workspace_margin_m)) {
-      out.status = ExecutionStatus::kOutsideWorkspace;
-      out.detail = "the object would reach within " + std::to_string(int(std::lround(1000 * config_.workspace_margin_m))) +
-                   " mm of the desk edge";
-      return out;
-    }
-    for (const auto& [other, theirs] : world.FootprintsOnDesk(request.object)) {
-      if (footprint.Overlaps(theirs, config_.clearance_m)) {
-        out.status = ExecutionStatus::kTargetOccupied;
-        out.detail = "target is taken by " + other;
-        return out;
-      }
     }
     world.SetObjectPose(request.object, origin, yaw);
-    world.Step(std::max(1, int(std::lround(config_.settle_s / world.timestep_s()))));
-    out.final_state = world.ObjectStateOf(request.object);
+    StepObserved(world, std::max(1, int(std::lround(config_.settle_s / world.timestep_s()))));
     out.sim_time_s = world.time_s() - start;
-    if (!out.final_state.on_desk || !out.final_state.upright) {
-      out.status = ExecutionStatus::kFellOver;
-      out.detail = out.final_state.on_desk ? "not upright after settling" : "left the desk";
-    } else if ((out.final_state.position_world_m.head<2>() - origin).norm() > config_.max_target_error_m) {
-      out.status = ExecutionStatus::kMissedTarget;
-      out.detail = "came to rest away from the target";
-    }
+    internal::JudgeRest(world, request.object, footprint.center_xy_m, footprint.yaw_rad, config_, &out);
     return out;
   }
 
@@ -75,24 +55,8 @@ class KinematicExecutor : public Executor {
 
 }  // namespace
 
-std::string_view ExecutionStatusName(ExecutionStatus status) {
-  switch (status) {
-    case ExecutionStatus::kPlaced: return "placed";
-    case ExecutionStatus::kTargetOccupied: return "target_occupied";
-    case ExecutionStatus::kOffDesk: return "off_desk";
-    case ExecutionStatus::kOutsideWorkspace: return "outside_workspace";
-    case ExecutionStatus::kFellOver: return "fell_over";
-    case ExecutionStatus::kMissedTarget: return "missed_target";
-    case ExecutionStatus::kUnknownObject: return "unknown_object";
-  }
-  return "unknown";
-}
-
-std::vector<std::string> ExecutorBackendNames() { return {"kinematic"}; }
-
-std::unique_ptr<Executor> MakeExecutor(std::string_view name, const ExecutorConfig& config) {
-  if (name == "kinematic") return std::make_unique<KinematicExecutor>(config);
-  throw InputError("--executor", "", "unknown executor backend '" + std::string(name) + "' (valid: " + JoinNames(ExecutorBackendNames()) + ")");
+std::unique_ptr<Executor> MakeKinematicExecutor(const ExecutorConfig& config) {
+  return std::make_unique<KinematicExecutor>(config);
 }
 
 }  // namespace hitf::planning

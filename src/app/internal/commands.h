@@ -16,5 +16,8 @@ int PerceptionEvalCommand(int argc, char** argv, int first);
 int FaceDatasetCommand(int argc, char** argv, int first);
 int IdentityEvalCommand(int argc, char** argv, int first);
 int EnrollCommand(int argc, char** argv, int first);
+int PickPlaceCommand(int argc, char** argv, int first);
+int CalibrateCommand(int argc, char** argv, int first);
+int ArmEvalCommand(int argc, char** argv, int first);
 
 }  // namespace hitf::app

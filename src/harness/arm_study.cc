@@ -1,0 +1,255 @@
+// The arm study: pick-and-place of library objects at random reachable targets, clear and
+// cluttered, with the outcomes tabulated per category and grasp.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "harness/harness.h"
+#include "harness/internal/study_util.h"
+#include "planning/planning.h"
+
+namespace hitf::harness {
+namespace {
+
+struct Trial {
+  std::string object, category;
+  int clutter = 0, index = 0;
+  Eigen::Vector2d target = Eigen::Vector2d::Zero();
+  double yaw = 0;
+  planning::ExecutionOutcome outcome;
+};
+
+// a top-down tool pose at (x, y) is reachable low and high, for either gripper yaw
+bool Reachable(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& xy, double yaw) {
+  const double top = world.manifest().desk.top_z_m;
+  const Eigen::Vector3d base = world.arm().base_world.translation();
+  sim::ArmJoints ready;
+  ready << std::atan2(-(xy.x() - base.x()), xy.y() - base.y()), -0.5, -1.6, -1.04, 0, 0;
+  for (double flip : {0.0, M_PI}) {
+    const auto low = planning::SolveIk(kin, planning::TopDownTool({xy.x(), xy.y(), top + 0.02}, yaw + flip), ready, ready);
+    if (!low.ok()) continue;
+    if (planning::SolveIk(kin, planning::TopDownTool({xy.x(), xy.y(), top + 0.25}, yaw + flip), low.q, ready).ok()) return true;
+  }
+  return false;
+}
+
+nlohmann::json Summarize(const std::vector<Trial>& trials, double force_limit_n) {
+  nlohmann::json j;
+  int placed = 0;
+  std::map<std::string, std::pair<int, int>> by_category, by_grasp;  // placed, total
+  std::map<std::string, int> statuses;
+  std::vector<double> plan_ms, sim_s, wall_s, rtf, err_mm, yaw_deg, force;
+  int over_force = 0;
+  for (const Trial& t : trials) {
+    const auto& o = t.outcome;
+    const bool ok = o.ok();
+    placed += ok;
+    by_category[t.category].first += ok, ++by_category[t.category].second;
+    by_grasp[o.grasp.empty() ? "none" : o.grasp].first += ok, ++by_grasp[o.grasp.empty() ? "none" : o.grasp].second;
+    ++statuses[std::string(planning::ExecutionStatusName(o.status))];
+    plan_ms.push_back(1000 * o.plan_time_s);
+    sim_s.push_back(o.sim_time_s);
+    wall_s.push_back(o.wall_s);
+    if (o.wall_s > 0) rtf.push_back(o.sim_time_s / o.wall_s);
+    if (ok) err_mm.push_back(1000 * o.position_error_m), yaw_deg.push_back(o.yaw_error_deg);
+    force.push_back(o.max_contact_force_n);
+    over_force += o.max_contact_force_n > force_limit_n;
+  }
+  const double n = double(trials.size());
+  j["trials"] = trials.size();
+  j["placed"] = placed;
+  j["success_pct"] = n > 0 ? 100.0 * placed / n : 0.0;
+  for (const auto& [c, v] : by_category) j["by_category"][c] = {{"placed", v.first}, {"trials", v.second}, {"success_pct", 100.0 * v.first / v.second}};
+  for (const auto& [g, v] : by_grasp) j["by_grasp"][g] = {{"placed", v.first}, {"trials", v.second}, {"success_pct", 100.0 * v.first / v.second}};
+  j["statuses"] = statuses;
+  using internal::Median;
+  using internal::Quantile;
+  j["plan_ms_median"] = Median(plan_ms);
+  j["plan_ms_p95"] = Quantile(plan_ms, 0.95);
+  j["sim_s_median"] = Median(sim_s);
+  j["wall_s_median"] = Median(wall_s);
+  j["real_time_factor_median"] = Median(rtf);
+  j["position_error_mm_median"] = Median(err_mm);
+  j["position_error_mm_p95"] = Quantile(err_mm, 0.95);
+  j["yaw_error_deg_median"] = Median(yaw_deg);
+  j["contact_force_n_median"] = Median(force);
+  j["contact_force_n_p95"] = Quantile(force, 0.95);
+  j["contact_force_n_max"] = force.empty() ? 0.0 : *std::max_element(force.begin(), force.end());
+  j["trials_over_force_limit"] = over_force;
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& progress) {
+  const sim::SceneManifest manifest = sim::SceneManifest::Resolve(options.scene);
+  const sim::ObjectLibrary library = sim::ObjectLibrary::LoadDefault();
+  std::vector<std::string> objects = options.objects;
+  if (objects.empty()) {
+    for (const auto& o : library.objects()) objects.push_back(o.name);
+  }
+  for (const auto& o : objects) library.Get(o);  // names an unknown object
+  if (options.targets < 1) throw InputError("arm-eval", "targets", "must be at least 1");
+  planning::ExecutorConfig config;
+  config.planner.planner = options.planner;
+  std::vector<Trial> trials;
+  int unreachable = 0, occupied = 0;
+  const int total = int(objects.size() * options.clutter.size()) * options.targets;
+  int done = 0;
+  for (size_t oi = 0; oi < objects.size(); ++oi) {
+    for (int clutter : options.clutter) {
+      const uint64_t seed = options.seed * 1000003 + oi * 101 + uint64_t(clutter);
+      std::mt19937_64 rng(seed);
+      // the object and `clutter` others, distinct, drawn from the library
+      std::vector<std::string> others;
+      for (const auto& o : library.objects()) {
+        if (o.name != objects[oi]) others.push_back(o.name);
+      }
+      std::shuffle(others.begin(), others.end(), rng);
+      sim::WorldOptions wo;
+      wo.seed = seed;
+      wo.user_present = false;
+      wo.objects.push_back({objects[oi], std::nullopt, std::nullopt});
+      for (int k = 0; k < clutter && k < int(others.size()); ++k) wo.objects.push_back({others[size_t(k)], std::nullopt, std::nullopt});
+      sim::World world = sim::World::Build(manifest, library, wo);
+      sim::ArmKinematics kin(world);
+      const sim::ObjectInfo& info = library.Get(objects[oi]);
+      const sim::ObjectState start = world.ObjectStateOf(objects[oi]);
+      config.seed = seed;
+      auto executor = planning::MakeExecutor(options.executor, config);
+      const geometry::Desk& desk = manifest.desk;
+      std::uniform_real_distribution<double> ux(-desk.size_xy_m.x() / 2, desk.size_xy_m.x() / 2),
+          uy(-desk.size_xy_m.y() / 2, desk.size_xy_m.y() / 2), uyaw(-M_PI, M_PI);
+      for (int t = 0; t < options.targets; ++t) {
+        // each trial starts from the object's starting pose with the arm at home
+        world.SetObjectPose(objects[oi], start.position_world_m.head<2>(), start.yaw_rad);
+        world.SetArmPose(world.arm().home_rad);
+        world.SetGripperTarget(world.arm().gripper_open_gap_m, world.arm().gripper_max_force_n);
+        world.SetSuction(false);
+        world.Step(int(0.3 / world.timestep_s()));
+        const planning::SeenObject seen = planning::SeenFromTruth(world, objects[oi]);
+        const auto obstacles = planning::SeenOthersFromTruth(world, objects[oi]);
+        // a free, reachable target
+        std::optional<std::pair<Eigen::Vector2d, double>> target;
+        for (int draw = 0; draw < 500 && !target; ++draw) {
+          const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
+          const double yaw = uyaw(rng);
+          geometry::Footprint at = seen.footprint;
+          at.center_xy_m = xy;
+          at.yaw_rad = yaw;
+          if (!desk.Contains(at, config.workspace_margin_m)) continue;
+          bool free = !at.Overlaps(seen.footprint, 0.01);
+          for (const auto& o : obstacles) free = free && !at.Overlaps(o.footprint, 0.01);
+          if (!free) {
+            ++occupied;
+            continue;
+          }
+          if (!Reachable(kin, world, xy, yaw)) {
+            ++unreachable;
+            continue;
+          }
+          target = std::make_pair(xy, yaw);
+        }
+        if (!target) continue;
+        planning::PlaceRequest request;
+        request.object = objects[oi];
+        request.target_xy_m = target->first;
+        request.yaw_rad = target->second;
+        request.seen = seen;
+        request.obstacles = obstacles;
+        Trial trial;
+        trial.object = objects[oi];
+        trial.category = info.category;
+        trial.clutter = clutter;
+        trial.index = t;
+        trial.target = target->first;
+        trial.yaw = target->second;
+        trial.outcome = executor->Place(world, request);
+        trials.push_back(std::move(trial));
+        if (progress) progress(++done, total, objects[oi]);
+      }
+    }
+  }
+  nlohmann::json eval;
+  eval["scene"] = options.scene;
+  eval["executor"] = options.executor;
+  eval["planner"] = options.planner;
+  eval["seed"] = options.seed;
+  eval["objects"] = objects.size();
+  eval["targets_per_object"] = options.targets;
+  eval["pose_source"] = "ground_truth";
+  eval["contact_force_limit_n"] = config.contact_force_limit_n;
+  eval["target_draws_unreachable"] = unreachable;
+  eval["target_draws_occupied"] = occupied;
+  for (int clutter : options.clutter) {
+    std::vector<Trial> subset;
+    for (const Trial& t : trials) {
+      if (t.clutter == clutter) subset.push_back(t);
+    }
+    eval["by_clutter"][std::to_string(clutter)] = Summarize(subset, config.contact_force_limit_n);
+  }
+  if (!options.out.empty()) {
+    std::filesystem::create_directories(options.out);
+    sim::WriteTextFile(options.out / "eval.json", eval.dump(2) + "\n");
+    sim::WriteTextFile(options.out / "summary.md", ArmEvalMarkdown(eval));
+    std::ostringstream csv;
+    csv << "object,category,clutter,trial,target_x_m,target_y_m,target_yaw_deg,status,grasp,attempts,plans,plan_ms,sim_s,wall_s,"
+           "position_error_mm,yaw_error_deg,max_contact_force_n,contact_object,detail\n";
+    for (const Trial& t : trials) {
+      const auto& o = t.outcome;
+      std::string detail = o.detail;
+      std::replace(detail.begin(), detail.end(), ',', ';');
+      csv << t.object << "," << t.category << "," << t.clutter << "," << t.index << "," << t.target.x() << "," << t.target.y() << ","
+          << t.yaw * 180 / M_PI << "," << planning::ExecutionStatusName(o.status) << "," << o.grasp << "," << o.attempts << ","
+          << o.plans << "," << 1000 * o.plan_time_s << "," << o.sim_time_s << "," << o.wall_s << "," << 1000 * o.position_error_m
+          << "," << o.yaw_error_deg << "," << o.max_contact_force_n << "," << o.contact_object << "," << detail << "\n";
+    }
+    sim::WriteTextFile(options.out / "trials.csv", csv.str());
+  }
+  return eval;
+}
+
+std::string ArmEvalMarkdown(const nlohmann::json& eval) {
+  std::ostringstream md;
+  md << std::fixed;
+  md.precision(1);
+  md << "# Arm study\n\n" << eval["objects"].get<int>() << " objects x " << eval["targets_per_object"].get<int>()
+     << " random reachable targets, executor `" << eval["executor"].get<std::string>() << "`, planner `"
+     << eval["planner"].get<std::string>() << "`, object poses from ground truth. Target draws rejected: "
+     << eval["target_draws_unreachable"].get<int>() << " unreachable, " << eval["target_draws_occupied"].get<int>()
+     << " taken.\n\n";
+  md << "| other objects | trials | success | plan ms (median / p95) | sim s | wall s | real time x | error mm (median / p95) | yaw err deg | force N (p95 / max) | over " 
+     << eval["contact_force_limit_n"].get<double>() << " N |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [clutter, s] : eval["by_clutter"].items()) {
+    md << "| " << clutter << " | " << s["trials"].get<int>() << " | " << s["success_pct"].get<double>() << " % | "
+       << s["plan_ms_median"].get<double>() << " / " << s["plan_ms_p95"].get<double>() << " | " << s["sim_s_median"].get<double>()
+       << " | " << s["wall_s_median"].get<double>() << " | " << s["real_time_factor_median"].get<double>() << " | "
+       << s["position_error_mm_median"].get<double>() << " / " << s["position_error_mm_p95"].get<double>() << " | "
+       << s["yaw_error_deg_median"].get<double>() << " | " << s["contact_force_n_p95"].get<double>() << " / "
+       << s["contact_force_n_max"].get<double>() << " | " << s["trials_over_force_limit"].get<int>() << " |\n";
+  }
+  for (const auto& [clutter, s] : eval["by_clutter"].items()) {
+    md << "\n## " << clutter << " other objects\n\nOutcomes: ";
+    bool first = true;
+    for (const auto& [status, count] : s["statuses"].items()) {
+      md << (first ? "" : ", ") << status << " " << count.get<int>();
+      first = false;
+    }
+    md << ".\n\n| grasp | trials | success |\n|---|---|---|\n";
+    for (const auto& [g, v] : s["by_grasp"].items()) {
+      md << "| " << g << " | " << v["trials"].get<int>() << " | " << v["success_pct"].get<double>() << " % |\n";
+    }
+    md << "\n| category | trials | success |\n|---|---|---|\n";
+    for (const auto& [c, v] : s["by_category"].items()) {
+      md << "| " << c << " | " << v["trials"].get<int>() << " | " << v["success_pct"].get<double>() << " % |\n";
+    }
+  }
+  return md.str();
+}
+
+}  // namespace hitf::harness

@@ -1,0 +1,333 @@
+// The arm executor: a top-down pick-and-place through MuJoCo dynamics. IK for every key pose,
+// collision-checked plans for the free moves, straight descents and lifts, a pinch (friction
+// between the fingers) or the suction cup, and the outcome as a value.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "planning/internal/motion.h"
+#include "planning/internal/placement.h"
+
+namespace hitf::planning {
+namespace {
+
+constexpr double kRelease = 0.003;   // the object's bottom above the desk when it is let go
+constexpr double kSuctionPress = 0.005;  // how far the cup is pressed past the object's top
+constexpr double kMinPinchGap = 0.004;   // fingers closer than this hold nothing
+
+struct KeyPoses {
+  sim::ArmJoints pregrasp, grasp, lift, preplace, place;
+  double closing_yaw = 0, place_yaw = 0;
+};
+
+// what the arm is doing, for the contact monitor
+struct Monitor {
+  std::string target;
+  double limit_n = 5;
+  double max_force_n = 0;
+  std::string max_object;
+  void Watch(const sim::World& world, const std::vector<std::string>& objects) {
+    for (const auto& c : world.Contacts(0.5)) {
+      // a force on another object from the arm or from the object being moved
+      const bool a_other = c.a != target && std::find(objects.begin(), objects.end(), c.a) != objects.end();
+      const bool b_other = c.b != target && std::find(objects.begin(), objects.end(), c.b) != objects.end();
+      const bool a_mover = c.a == "arm" || c.a == target, b_mover = c.b == "arm" || c.b == target;
+      if ((a_other && b_mover) || (b_other && a_mover)) {
+        if (c.normal_force_n > max_force_n) max_force_n = c.normal_force_n, max_object = a_other ? c.a : c.b;
+      }
+    }
+  }
+};
+
+class ArmExecutor : public Executor {
+ public:
+  explicit ArmExecutor(ExecutorConfig config) : config_(std::move(config)) {}
+  std::string_view name() const override { return "arm"; }
+
+  ExecutionOutcome Place(sim::World& world, const PlaceRequest& request) override {
+    const auto wall0 = std::chrono::steady_clock::now();
+    const double sim0 = world.time_s();
+    ExecutionOutcome out = Attempt(world, request);
+    out.sim_time_s = world.time_s() - sim0;
+    out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    return out;
+  }
+
+ private:
+  ExecutionOutcome Attempt(sim::World& world, const PlaceRequest& request) {
+    ExecutionOutcome out;
+    const auto names = world.ObjectNames();
+    if (std::find(names.begin(), names.end(), request.object) == names.end()) {
+      out.status = ExecutionStatus::kUnknownObject;
+      out.detail = "no object '" + request.object + "' in the scene";
+      return out;
+    }
+    out.final_state = world.ObjectStateOf(request.object);
+    if (!request.seen) {
+      out.status = ExecutionStatus::kNotSeen;
+      out.detail = "the arm needs to know where '" + request.object + "' is";
+      return out;
+    }
+    const SeenObject& seen = *request.seen;
+    const geometry::Desk& desk = world.manifest().desk;
+    const geometry::Footprint& from = seen.footprint;
+    // the footprint at the target: the requested yaw, long side along the requested long side
+    geometry::Footprint to = from;
+    to.center_xy_m = request.target_xy_m;
+    to.yaw_rad = request.yaw_rad;
+    if (request.half_extents_m) {
+      const bool long_x = from.half_extents_m.x() >= from.half_extents_m.y();
+      const bool want_long_x = request.half_extents_m->x() >= request.half_extents_m->y();
+      if (long_x != want_long_x) to.yaw_rad += M_PI / 2;
+    }
+    std::vector<std::pair<std::string, geometry::Footprint>> others;
+    double tallest = 0;
+    for (const auto& o : request.obstacles) {
+      if (o.name == request.object) continue;
+      others.emplace_back(o.name, o.footprint);
+      tallest = std::max(tallest, o.height_m);
+    }
+    if (auto refusal = internal::RefuseTarget(desk, to, others, config_)) {
+      out.status = refusal->first;
+      out.detail = refusal->second;
+      return out;
+    }
+
+    // the grasp: pinch across the narrow side, or suction on the top
+    const double narrow = 2 * from.half_extents_m.minCoeff();
+    const double h = std::max(seen.height_m, 0.002);
+    const bool pinch = narrow <= config_.max_pinch_width_m && h >= config_.min_pinch_height_m;
+    out.grasp = pinch ? "pinch" : "suction";
+    const double closing = from.half_extents_m.x() <= from.half_extents_m.y() ? from.yaw_rad : from.yaw_rad + M_PI / 2;
+    const sim::ArmDescription& arm = world.arm();
+    const double grasp_z = pinch ? desk.top_z_m + std::max(0.008, h - 0.06) : desk.top_z_m + h + arm.suction_reach_m - kSuctionPress;
+    const double rise = std::max(config_.approach_height_m, tallest + config_.lift_clearance_m + kRelease);
+    const double turn = internal::HalfTurnDifference(to.yaw_rad, from.yaw_rad);
+    const double open_gap = pinch ? std::min(arm.gripper_max_gap_m, narrow + 0.03) : arm.gripper_open_gap_m;
+
+    sim::ArmKinematics kin(world);
+    CollisionChecker checker(kin, desk);
+    std::vector<SeenObject> scene = request.obstacles;
+    scene.erase(std::remove_if(scene.begin(), scene.end(), [&](const SeenObject& o) { return o.name == request.object; }), scene.end());
+    std::vector<SeenObject> with_target = scene;
+    with_target.push_back(seen);
+
+    // IK for every key pose, for either of the gripper's two symmetric yaws
+    const auto t_ik = std::chrono::steady_clock::now();
+    std::optional<KeyPoses> keys;
+    for (double flip : {0.0, M_PI}) {
+      keys = SolveKeys(kin, world, from.center_xy_m, to.center_xy_m, grasp_z, rise, closing + flip, closing + flip + turn);
+      if (keys) break;
+    }
+    out.plan_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ik).count();
+    if (!keys) {
+      out.status = ExecutionStatus::kNoIk;
+      out.detail = "no joint solution for a top-down grasp at the object or at the target";
+      return out;
+    }
+    // the held object's box in the tool frame, fixed by the grasp
+    HeldObject held;
+    held.name = request.object;
+    held.half_extents_m = {from.half_extents_m.x(), from.half_extents_m.y(), h / 2};
+    const Eigen::Isometry3d tool_at_grasp = TopDownTool({from.center_xy_m.x(), from.center_xy_m.y(), grasp_z}, keys->closing_yaw);
+    Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+    box.linear() = Eigen::AngleAxisd(from.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    box.translation() = Eigen::Vector3d(from.center_xy_m.x(), from.center_xy_m.y(), desk.top_z_m + h / 2);
+    held.box_in_tool = tool_at_grasp.inverse() * box;
+
+    Monitor monitor;
+    monitor.target = request.object;
+    monitor.limit_n = config_.contact_force_limit_n;
+    names_ = names;
+    monitor_ = &monitor;
+    const sim::ArmJoints home = arm.home_rad;
+    auto finish = [&](ExecutionStatus status, std::string detail) {
+      out.status = status;
+      out.detail = std::move(detail);
+      out.max_contact_force_n = monitor.max_force_n;
+      out.contact_object = monitor.max_object;
+      monitor_ = nullptr;
+      return out;
+    };
+    auto plan_and_move = [&](const sim::ArmJoints& goal, const char* what) -> bool {
+      const PlanResult plan = PlanJointPath(checker, world.ArmJointPositions(), goal, config_.planner, config_.seed + uint64_t(out.plans));
+      ++out.plans;
+      out.plan_time_s += plan.plan_time_s;
+      if (!plan.ok()) {
+        out.detail = std::string("no collision-free path ") + what + " (" + std::string(PlanStatusName(plan.status)) + ")";
+        return false;
+      }
+      Move(world, plan.path, 1.0);
+      return true;
+    };
+
+    // 1. open, plan to the pre-grasp pose with the target as an obstacle
+    world.SetSuction(false);
+    world.SetGripperTarget(open_gap, arm.gripper_max_force_n);
+    checker.SetGripperGap(open_gap);
+    checker.SetObstacles(with_target);
+    if (!plan_and_move(keys->pregrasp, "to the pre-grasp pose")) return finish(ExecutionStatus::kNoPlan, out.detail);
+    bool holding = false;
+    for (out.attempts = 1; out.attempts <= config_.max_attempts && !holding; ++out.attempts) {
+      // 2. straight down to the grasp, touching the target (and near the desk) allowed
+      checker.SetAllowed({request.object, "desk"});
+      if (!MoveStraight(world, checker, kin, keys->pregrasp, keys->grasp, 0.35)) return finish(ExecutionStatus::kNoPlan, "the descent to the grasp is blocked");
+      // 3. close or seal
+      if (pinch) {
+        world.SetGripperTarget(0, config_.grip_force_n);
+        Hold(world, 0.5);
+        holding = world.GripperGap() > kMinPinchGap;
+      } else {
+        world.SetSuction(true);
+        Hold(world, 0.3);
+        holding = world.SuctionSealed();
+      }
+      // 4. lift and check the hold
+      checker.SetHeld(held);
+      MoveStraight(world, checker, kin, keys->grasp, keys->lift, 0.5, /*check=*/false);
+      holding = holding && Holding(world, pinch);
+      if (!holding) {
+        Release(world, pinch, open_gap);
+        checker.SetHeld(std::nullopt);
+        MoveStraight(world, checker, kin, world.ArmJointPositions(), keys->pregrasp, 0.5, false);
+      }
+    }
+    --out.attempts;
+    if (!holding) {
+      checker.SetAllowed({});
+      plan_and_move(home, "home");
+      internal::JudgeRest(world, request.object, to.center_xy_m, to.yaw_rad, config_, &out);
+      return finish(ExecutionStatus::kGraspFailed, pinch ? "the fingers closed on nothing" : "the suction cup did not seal");
+    }
+    // 5. carry: plan to the pre-place pose with the object held
+    checker.SetAllowed({});
+    checker.SetObstacles(scene);
+    if (!plan_and_move(keys->preplace, "to the pre-place pose")) {
+      // put it back where it was taken from
+      MoveStraight(world, checker, kin, world.ArmJointPositions(), keys->grasp, 0.35, false);
+      Release(world, pinch, open_gap);
+      MoveStraight(world, checker, kin, keys->grasp, keys->lift, 0.5, false);
+      checker.SetHeld(std::nullopt);
+      plan_and_move(home, "home");
+      return finish(ExecutionStatus::kNoPlan, out.detail);
+    }
+    if (!Holding(world, pinch)) {
+      Release(world, pinch, open_gap);
+      checker.SetHeld(std::nullopt);
+      plan_and_move(home, "home");
+      internal::JudgeRest(world, request.object, to.center_xy_m, to.yaw_rad, config_, &out);
+      return finish(ExecutionStatus::kDropped, "lost the object while carrying it");
+    }
+    // 6. down, let go, back up and home
+    checker.SetAllowed({"desk"});
+    MoveStraight(world, checker, kin, keys->preplace, keys->place, 0.35, false);
+    Release(world, pinch, open_gap);
+    checker.SetHeld(std::nullopt);
+    MoveStraight(world, checker, kin, keys->place, keys->preplace, 0.5, false);
+    SeenObject placed = seen;
+    placed.footprint = to;
+    std::vector<SeenObject> after = scene;
+    after.push_back(placed);
+    checker.SetObstacles(after);
+    checker.SetAllowed({});
+    plan_and_move(home, "home");
+    Hold(world, config_.settle_s);
+    out.status = ExecutionStatus::kPlaced;
+    internal::JudgeRest(world, request.object, to.center_xy_m, to.yaw_rad, config_, &out);
+    if (out.ok() && monitor.max_force_n > config_.contact_force_limit_n) {
+      return finish(ExecutionStatus::kCollision, "pushed " + monitor.max_object + " with " +
+                                                      std::to_string(int(std::lround(monitor.max_force_n))) + " N");
+    }
+    return finish(out.status, out.detail);
+  }
+
+  // IK for the five key poses with the fingers closing along `grasp_yaw` at the object and
+  // `place_yaw` at the target; std::nullopt if any has no solution
+  std::optional<KeyPoses> SolveKeys(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& from,
+                                    const Eigen::Vector2d& to, double grasp_z, double rise, double grasp_yaw, double place_yaw) {
+    KeyPoses k;
+    k.closing_yaw = grasp_yaw;
+    k.place_yaw = place_yaw;
+    const sim::ArmJoints current = world.ArmJointPositions();
+    auto solve = [&](const Eigen::Vector2d& xy, double z, double yaw, const sim::ArmJoints& seed, sim::ArmJoints* q) {
+      const IkResult r = SolveIk(kin, TopDownTool({xy.x(), xy.y(), z}, yaw), seed, internal::ReadyPosture(world, xy), config_.ik);
+      if (r.ok()) *q = r.q;
+      return r.ok();
+    };
+    return solve(from, grasp_z + rise, grasp_yaw, current, &k.pregrasp) && solve(from, grasp_z, grasp_yaw, k.pregrasp, &k.grasp) &&
+                   solve(from, grasp_z + rise, grasp_yaw, k.grasp, &k.lift) &&
+                   solve(to, grasp_z + kRelease + rise, place_yaw, k.lift, &k.preplace) &&
+                   solve(to, grasp_z + kRelease, place_yaw, k.preplace, &k.place)
+               ? std::optional<KeyPoses>(k)
+               : std::nullopt;
+  }
+
+  // follows a joint path in time, then lets the servos converge
+  void Move(sim::World& world, const std::vector<sim::ArmJoints>& path, double speed,
+            Trajectory::Timing timing = Trajectory::Timing::kStopAtWaypoints) {
+    MotionLimits limits = config_.limits;
+    limits.max_velocity *= speed;
+    limits.max_acceleration *= speed;
+    internal::FollowPath(world, path, limits, [&] { StepWatched(world); }, timing);
+  }
+
+  // a straight tool-space line from a to b (IK every centimetre, seeded along the way); false if
+  // a waypoint has no solution or (when checking) collides
+  bool MoveStraight(sim::World& world, const CollisionChecker& checker, const sim::ArmKinematics& kin, const sim::ArmJoints& a,
+                    const sim::ArmJoints& b, double speed, bool check = true) {
+    const Eigen::Isometry3d ta = kin.ToolPose(a), tb = kin.ToolPose(b);
+    const double length = (tb.translation() - ta.translation()).norm();
+    const int n = std::max(1, int(std::ceil(length / 0.01)));
+    std::vector<sim::ArmJoints> path = {a};
+    IkOptions step = config_.ik;
+    step.restarts = 0;
+    const Eigen::Quaterniond qa(ta.linear()), qb(tb.linear());
+    for (int i = 1; i < n; ++i) {
+      const double s = double(i) / n;
+      Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+      t.linear() = qa.slerp(s, qb).toRotationMatrix();
+      t.translation() = ta.translation() + s * (tb.translation() - ta.translation());
+      const IkResult r = SolveIk(kin, t, path.back(), path.back(), step);
+      if (!r.ok()) break;  // the end pose is known good: go straight to it
+      path.push_back(r.q);
+    }
+    path.push_back(b);
+    if (check) {
+      for (size_t i = 1; i < path.size(); ++i) {
+        if (!checker.SegmentValid(path[i - 1], path[i], config_.planner.check_step_rad)) return false;
+      }
+    }
+    Move(world, path, speed, Trajectory::Timing::kThroughWaypoints);
+    return true;
+  }
+
+  void Release(sim::World& world, bool pinch, double open_gap) {
+    if (pinch) world.SetGripperTarget(open_gap, world.arm().gripper_max_force_n);
+    world.SetSuction(false);
+    Hold(world, 0.3);
+  }
+
+  static bool Holding(const sim::World& world, bool pinch) {
+    return pinch ? world.GripperGap() > kMinPinchGap : world.SuctionSealed();
+  }
+
+  void Hold(sim::World& world, double seconds) {
+    const int n = std::max(1, int(std::lround(seconds / world.timestep_s())));
+    for (int i = 0; i < n; ++i) StepWatched(world);
+  }
+
+  void StepWatched(sim::World& world) {
+    StepObserved(world, 1);
+    if (monitor_) monitor_->Watch(world, names_);
+  }
+
+  ExecutorConfig config_;
+  Monitor* monitor_ = nullptr;
+  std::vector<std::string> names_;
+};
+
+}  // namespace
+
+std::unique_ptr<Executor> MakeArmExecutor(const ExecutorConfig& config) { return std::make_unique<ArmExecutor>(config); }
+
+}  // namespace hitf::planning

@@ -1,0 +1,19 @@
+// Shared by the arm executor and calibration: following a joint path through dynamics.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "planning/planning.h"
+
+namespace hitf::planning::internal {
+
+/// Times `path` within `limits`, feeds it to the joint servos step by step (calling `step`, which
+/// must advance the world by one timestep), then lets the servos converge at the end (at most 1 s).
+void FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, const MotionLimits& limits,
+                const std::function<void()>& step, Trajectory::Timing timing = Trajectory::Timing::kStopAtWaypoints);
+
+/// A reaching posture turned toward `xy_m` (world frame): the preferred posture for IK there.
+sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m);
+
+}  // namespace hitf::planning::internal

@@ -1,0 +1,200 @@
+// What every executor shares: outcome names, the refusals, judging where an object came to rest,
+// the ground-truth view for isolating the arm, the observer, and the backend table.
+#include <chrono>
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "planning/internal/motion.h"
+#include "planning/internal/placement.h"
+
+namespace hitf::planning {
+
+std::string_view ExecutionStatusName(ExecutionStatus status) {
+  switch (status) {
+    case ExecutionStatus::kPlaced: return "placed";
+    case ExecutionStatus::kTargetOccupied: return "target_occupied";
+    case ExecutionStatus::kOffDesk: return "off_desk";
+    case ExecutionStatus::kOutsideWorkspace: return "outside_workspace";
+    case ExecutionStatus::kFellOver: return "fell_over";
+    case ExecutionStatus::kMissedTarget: return "missed_target";
+    case ExecutionStatus::kUnknownObject: return "unknown_object";
+    case ExecutionStatus::kNotSeen: return "not_seen";
+    case ExecutionStatus::kNoIk: return "no_ik";
+    case ExecutionStatus::kNoPlan: return "no_plan";
+    case ExecutionStatus::kGraspFailed: return "grasp_failed";
+    case ExecutionStatus::kDropped: return "dropped";
+    case ExecutionStatus::kCollision: return "collision";
+  }
+  return "unknown";
+}
+
+std::vector<ExecutionStatus> AllExecutionStatuses() {
+  std::vector<ExecutionStatus> out;
+  for (int s = 0; s <= int(ExecutionStatus::kCollision); ++s) out.push_back(ExecutionStatus(s));
+  return out;
+}
+
+bool ObjectMayHaveMoved(ExecutionStatus status) {
+  switch (status) {
+    case ExecutionStatus::kPlaced:
+    case ExecutionStatus::kMissedTarget:
+    case ExecutionStatus::kFellOver:
+    case ExecutionStatus::kDropped:
+    case ExecutionStatus::kCollision:
+    case ExecutionStatus::kGraspFailed: return true;
+    default: return false;
+  }
+}
+
+nlohmann::json ExecutionOutcome::ToJson() const {
+  return {{"status", ExecutionStatusName(status)},
+          {"detail", detail},
+          {"grasp", grasp},
+          {"attempts", attempts},
+          {"plans", plans},
+          {"plan_time_ms", 1000 * plan_time_s},
+          {"sim_time_s", sim_time_s},
+          {"wall_s", wall_s},
+          {"real_time_factor", wall_s > 0 ? sim_time_s / wall_s : 0.0},
+          {"position_error_mm", 1000 * position_error_m},
+          {"yaw_error_deg", yaw_error_deg},
+          {"max_contact_force_n", max_contact_force_n},
+          {"contact_object", contact_object},
+          {"final_pose", {{"x_m", final_state.position_world_m.x()},
+                          {"y_m", final_state.position_world_m.y()},
+                          {"z_m", final_state.position_world_m.z()},
+                          {"yaw_deg", final_state.yaw_rad * 180 / M_PI},
+                          {"upright", final_state.upright},
+                          {"on_desk", final_state.on_desk}}}};
+}
+
+SeenObject SeenFromTruth(const sim::World& world, std::string_view object) {
+  const sim::ObjectState s = world.ObjectStateOf(object);
+  const sim::ObjectInfo& info = world.library().Get(object);
+  SeenObject seen;
+  seen.name = s.name;
+  seen.footprint = info.FootprintAt(s.position_world_m.head<2>(), s.yaw_rad);
+  seen.height_m = s.position_world_m.z() + info.bbox_center_m[2] + info.size_m[2] / 2 - world.manifest().desk.top_z_m;
+  return seen;
+}
+
+std::vector<SeenObject> SeenOthersFromTruth(const sim::World& world, std::string_view except) {
+  std::vector<SeenObject> out;
+  for (const auto& s : world.ObjectStates()) {
+    if (s.name != except && s.on_desk) out.push_back(SeenFromTruth(world, s.name));
+  }
+  return out;
+}
+
+void Executor::SetObserver(std::function<void(const sim::World&)> observer, double period_s) {
+  observer_ = std::move(observer);
+  observer_period_s_ = period_s;
+  next_observation_s_ = -1;
+}
+
+void Executor::StepObserved(sim::World& world, int steps) {
+  if (!observer_) {
+    world.Step(steps);
+    return;
+  }
+  for (int i = 0; i < steps; ++i) {
+    if (world.time_s() >= next_observation_s_) {
+      observer_(world);
+      next_observation_s_ = world.time_s() + observer_period_s_;
+    }
+    world.Step(1);
+  }
+}
+
+namespace internal {
+
+std::optional<std::pair<ExecutionStatus, std::string>> RefuseTarget(const geometry::Desk& desk,
+                                                                    const geometry::Footprint& at_target,
+                                                                    const std::vector<std::pair<std::string, geometry::Footprint>>& others,
+                                                                    const ExecutorConfig& config) {
+  const Eigen::Vector2d t = at_target.center_xy_m;
+  if (!desk.Contains(t.x(), t.y())) return std::make_pair(ExecutionStatus::kOffDesk, std::string("target is off the desk"));
+  if (!desk.Contains(at_target, config.workspace_margin_m)) {
+    return std::make_pair(ExecutionStatus::kOutsideWorkspace,
+                          "the object would reach within " + std::to_string(int(std::lround(1000 * config.workspace_margin_m))) +
+                              " mm of the desk edge");
+  }
+  for (const auto& [other, theirs] : others) {
+    if (at_target.Overlaps(theirs, config.clearance_m)) {
+      return std::make_pair(ExecutionStatus::kTargetOccupied, "target is taken by " + other);
+    }
+  }
+  return std::nullopt;
+}
+
+double HalfTurnDifference(double to_rad, double from_rad) {
+  double d = std::fmod(to_rad - from_rad, M_PI);
+  if (d < -M_PI / 2) d += M_PI;
+  if (d >= M_PI / 2) d -= M_PI;
+  return d;
+}
+
+void JudgeRest(const sim::World& world, const std::string& object, const Eigen::Vector2d& target_xy_m, double target_yaw_rad,
+               const ExecutorConfig& config, ExecutionOutcome* out) {
+  out->final_state = world.ObjectStateOf(object);
+  const sim::ObjectInfo& info = world.library().Get(object);
+  const geometry::Footprint rest = info.FootprintAt(out->final_state.position_world_m.head<2>(), out->final_state.yaw_rad);
+  out->position_error_m = (rest.center_xy_m - target_xy_m).norm();
+  out->yaw_error_deg = std::abs(HalfTurnDifference(rest.yaw_rad, target_yaw_rad)) * 180 / M_PI;
+  if (out->status != ExecutionStatus::kPlaced) return;
+  if (!out->final_state.on_desk || !out->final_state.upright) {
+    out->status = ExecutionStatus::kFellOver;
+    out->detail = out->final_state.on_desk ? "not upright after settling" : "left the desk";
+  } else if (out->position_error_m > config.max_target_error_m) {
+    out->status = ExecutionStatus::kMissedTarget;
+    out->detail = "came to rest " + std::to_string(int(std::lround(1000 * out->position_error_m))) + " mm from the target";
+  }
+}
+
+}  // namespace internal
+
+std::unique_ptr<Executor> MakeKinematicExecutor(const ExecutorConfig& config);
+std::unique_ptr<Executor> MakeArmExecutor(const ExecutorConfig& config);
+
+std::vector<std::string> ExecutorBackendNames() { return {"arm", "kinematic"}; }
+std::string DefaultExecutorBackend() { return ExecutorBackendNames().front(); }
+
+std::unique_ptr<Executor> MakeExecutor(std::string_view name, const ExecutorConfig& config) {
+  if (name == "arm") return MakeArmExecutor(config);
+  if (name == "kinematic") return MakeKinematicExecutor(config);
+  throw InputError("--executor", "", "unknown executor backend '" + std::string(name) + "' (valid: " + JoinNames(ExecutorBackendNames()) + ")");
+}
+
+}  // namespace hitf::planning
+
+namespace hitf::planning::internal {
+
+void FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, const MotionLimits& limits,
+                const std::function<void()>& step, Trajectory::Timing timing) {
+  const Trajectory trajectory = Trajectory::FromPath(path, limits, timing);
+  const double dt = world.timestep_s();
+  sim::ArmJoints q, qd;
+  for (double t = 0; t < trajectory.duration_s(); t += dt) {
+    trajectory.Sample(t + dt, &q, &qd);
+    world.SetArmTargets(q, qd);
+    step();
+  }
+  world.SetArmTargets(path.back());
+  for (int i = 0; i < int(1.0 / dt); ++i) {
+    if ((world.ArmJointPositions() - path.back()).cwiseAbs().maxCoeff() < 2e-3 &&
+        world.ArmJointVelocities().cwiseAbs().maxCoeff() < 0.02) {
+      break;
+    }
+    step();
+  }
+}
+
+sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m) {
+  const Eigen::Vector3d base = world.arm().base_world.translation();
+  sim::ArmJoints q;
+  q << std::atan2(-(xy_m.x() - base.x()), xy_m.y() - base.y()), -0.5, -1.6, -1.04, 0, 0;
+  return q;
+}
+
+}  // namespace hitf::planning::internal
