@@ -63,8 +63,8 @@
                       <site name="arm/marker" pos="0 0.05 0" size="0.004" group="4"/>
                       <body name="arm/suction" pos="0 0 0.03">
                         <joint name="arm/suction" type="slide" axis="0 0 -1" range="0 0.08" stiffness="12" springref="0" damping="1" armature="0.005" frictionloss="0"/>
-                        <geom name="arm/suction_rod" type="cylinder" size="0.005 0.04" pos="0 0 0.04" material="arm_dark" mass="0.01"/>
-                        <geom name="arm/suction_cup" type="box" size="0.014 0.014 0.004" pos="0 0 0.084" material="arm_suction" mass="0.01" friction="1.2 0.01 0.0002" condim="4"/>
+                        <geom name="arm/suction_rod" type="cylinder" size="0.005 0.04" pos="0 0 0.04" material="arm_dark" mass="0.01" contype="0" conaffinity="0"/>
+                        <geom name="arm/suction_cup" type="box" size="0.014 0.014 0.004" pos="0 0 0.084" material="arm_suction" mass="0.01" friction="1.2 0.01 0.0002" condim="4" solref="0.008 1" solimp="0.95 0.99 0.001"/>
                       </body>
                       <body name="arm/finger_left" pos="0.003 0 0.02" childclass="arm_finger">
                         <joint name="arm/finger_left" axis="1 0 0" range="0 0.05"/>
@@ -97,6 +97,6 @@
     <position name="arm/j5_wrist_roll" class="arm" joint="arm/j5_wrist_roll" kp="300" ctrlrange="-3.05 3.05" forcerange="-28 28"/>
     <position name="arm/j6_wrist_pitch2" class="arm" joint="arm/j6_wrist_pitch2" kp="300" ctrlrange="-2.96 2.96" forcerange="-28 28"/>
     <position name="arm/gripper" class="arm" joint="arm/finger_left" kp="200" ctrlrange="0 0.05" forcerange="-20 20"/>
-    <adhesion name="arm/suction" body="arm/suction" ctrlrange="0 1" gain="30"/>
+    <adhesion name="arm/suction" body="arm/suction" ctrlrange="0 1" gain="12"/>
   </actuator>
 </mujoco>

@@ -27,7 +27,7 @@ int AblationCommand(int argc, char** argv, int first) {
       {"lighting", "LIST", "run every episode under each starting preset (default: each script's own)", ""},
       {"no-identity-reference", "", "skip the second S3 run with the oracle identity (S3_oracle_identity) beside S3's own", ""},
       {"handover-share", "X", "paper protocol: the share of trials whose user takes the seat from another user unannounced", "0.5"},
-      {"executor", "NAME", "executor backend", "kinematic"},
+      {"executor", "NAME", "executor backend (arm | kinematic)", "arm"},
       {"out", "DIR", "results folder", "out/ablation"},
       {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; sessions: 2 sessions; tidy: the first 3 episodes", ""},
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},

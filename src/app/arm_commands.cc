@@ -96,6 +96,7 @@ int PickPlaceCommand(int argc, char** argv, int first) {
       {"target", "X,Y[,YAW_DEG]", "where its footprint's centre goes (world frame, metres) and its yaw", ""},
       {"executor", "NAME", "arm | kinematic", "arm"},
       {"planner", "NAME", "OMPL planner (" + JoinNames(planning::PlannerNames()) + ")", "RRTConnect"},
+      {"grasp", "KIND", "auto | pinch | suction (arm)", "auto"},
       {"video", "FILE.mp4", "write the overview camera as MP4", ""},
       {"gl", "BACKEND", "auto | egl | osmesa for --video (or $HITF_GL)", ""},
       {"json", "", "print the outcome as JSON", ""},
@@ -116,6 +117,10 @@ int PickPlaceCommand(int argc, char** argv, int first) {
   const auto planners = planning::PlannerNames();
   if (std::find(planners.begin(), planners.end(), config.planner.planner) == planners.end()) {
     throw UsageError("--planner: unknown planner '" + config.planner.planner + "' (valid: " + JoinNames(planners) + ")");
+  }
+  config.grasp = args.Require("grasp");
+  if (config.grasp != "auto" && config.grasp != "pinch" && config.grasp != "suction") {
+    throw UsageError("--grasp: unknown grasp '" + config.grasp + "' (valid: auto, pinch, suction)");
   }
   sim::World world = BuildWorld(args);
   world.ObjectStateOf(object);  // names the object if it is not in the scene

@@ -119,7 +119,7 @@ int PerceiveCommand(int argc, char** argv, int first) {
                           {"footprint", {{"center_xy_m", {d.footprint.center_xy_m.x(), d.footprint.center_xy_m.y()}},
                                          {"half_extents_m", {d.footprint.half_extents_m.x(), d.footprint.half_extents_m.y()}},
                                          {"yaw_rad", d.footprint.yaw_rad}}},
-                          {"bbox_px", d.bbox_px}, {"pixels", d.pixels}, {"confidence", d.confidence}});
+                          {"height_m", d.height_m}, {"bbox_px", d.bbox_px}, {"pixels", d.pixels}, {"confidence", d.confidence}});
   }
   for (const auto& [name, footprint] : world.FootprintsOnDesk()) {
     const auto& info = library.Get(name);

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "harness/harness.h"
+#include "harness/internal/study_util.h"
 #include "identity/identity.h"
 #include "perception/perception.h"
 #include "planning/planning.h"
@@ -335,7 +336,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     setup.truth = [] { return std::optional<std::string>(); };
     identity_model = identity::MakeIdentifier(options.identity, setup)->model_id();
   }
-  planning::MakeExecutor(options.executor);
+  planning::MakeExecutor(options.executor);  // names an unknown executor before anything runs
   // everything is written into a staging sibling and swapped in at the end: a run that fails
   // leaves the previous results folder as it was
   StagedFolder staged(options.out, "run.json");
@@ -353,6 +354,16 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   const int total = int(variants.size() * size_t(options.seeds) * lightings.size() * episodes.size());
   int done = 0;
   std::map<std::string, int> face_frames;  // config -> face frames the identifier looked at
+  // the arm's desk camera, calibrated once per scene (every run of the scene uses the same fit)
+  std::map<std::string, planning::CalibrationResult> calibrations;
+  nlohmann::json calibration_json = nlohmann::json::object();
+  if (options.executor != "kinematic") {
+    for (const auto& e : episodes) {
+      if (calibrations.count(e.scene)) continue;
+      calibrations[e.scene] = CalibrateDeskCamera(sim::SceneManifest::Resolve(e.scene), library, SubSeed(0, "calibration." + e.scene));
+      calibration_json[e.scene] = calibrations[e.scene].ToJson();
+    }
+  }
   for (const auto& variant : variants) {
     const auto config = variant.config;
     const std::string& config_name = variant.name;
@@ -372,6 +383,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           ro.identity_setup = options.identity_setup;
           ro.config_label = config_name;
           ro.executor = options.executor;
+          if (auto c = calibrations.find(e.scene); c != calibrations.end()) ro.calibrated_desk_camera = c->second.world_T_camera;
           ro.commit_policy = options.commit_policy;
           if (options.protocol != Protocol::kTidy) {
             // the generated protocols' arranging is set-up, not under study: quick moves, and a short
@@ -439,13 +451,30 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     // what the executor then achieved, rated where the object came to rest
     nlohmann::json statuses = nlohmann::json::object();
     int not_placed = 0, fallbacks = 0;
+    std::map<std::string, std::pair<int, int>> by_category;  // placed, attempted
+    std::vector<double> plan_ms, execution_wall_s;
     for (const auto* r : policy) {
       statuses[r->status] = statuses.value(r->status, 0) + 1;
       not_placed += !(r->status == "placed" || r->status == "already_in_place");
       fallbacks += r->fallback;
+      // an attempt: the executor was asked (not: in place already, no free target, never perceived)
+      if (r->status == "already_in_place" || r->status == "no_target" || r->status == "not_perceived") continue;
+      auto& [placed, attempted] = by_category[library.Get(r->object).category];
+      placed += r->status == "placed";
+      ++attempted;
+      plan_ms.push_back(r->plan_ms);
+      execution_wall_s.push_back(r->execution_wall_s);
+    }
+    nlohmann::json categories = nlohmann::json::object();
+    int placed_all = 0, attempted_all = 0;
+    for (const auto& [category, counts] : by_category) {
+      categories[category] = {{"placed", counts.first}, {"attempted", counts.second}, {"success_pct", 100.0 * counts.first / counts.second}};
+      placed_all += counts.first, attempted_all += counts.second;
     }
     c["execution"] = {{"new_objects", Satisfaction(fresh, Rated::kExecution)}, {"all_decisions", Satisfaction(policy, Rated::kExecution)},
-                      {"statuses", statuses}, {"not_placed", not_placed}};
+                      {"statuses", statuses}, {"not_placed", not_placed}, {"attempted", attempted_all},
+                      {"success_pct", attempted_all ? 100.0 * placed_all / attempted_all : 0.0}, {"by_category", categories},
+                      {"plan_ms_median", internal::Median(plan_ms)}, {"wall_s_median", internal::Median(execution_wall_s)}};
     // what perception cost: objects it never saw (rated 1) and decisions on things that were not there (not rated)
     c["perception"] = {{"backend", options.perception}, {"not_perceived", statuses.value("not_perceived", 0)},
                        {"phantom_decisions", phantoms[name]}, {"extra_decisions", extras[name]}};
@@ -513,6 +542,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   summary["decisions"] = rows.size();
   summary["wall_s"] = wall_s;
   summary["backend"] = options.reasoner.backend;
+  summary["executor"] = options.executor;
   std::map<std::string, int> users_per_split;
   for (const auto& [_, u] : users) ++users_per_split[u.split.empty() ? "none" : u.split];
   summary["users"] = users_per_split;
@@ -530,6 +560,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                                             {"identity", options.identity}, {"identity_model", identity_model},
                                             {"executor", options.executor},
                                             {"gl", renderer}}},
+                              {"calibration", calibration_json},
                               {"config", options.ToJson()}, {"started", started}, {"finished", NowIso()}, {"wall_s", wall_s},
                               {"runs", runs}};
   sim::WriteTextFile(out / "run.json", JsonText(run, 2) + "\n");
@@ -630,6 +661,38 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
       for (size_t k = 1; k <= sessions; ++k) {
         const auto s = at(c, {"by_session", std::to_string(k).c_str()});
         md << " " << (s.is_object() && s.value("n", 0) ? Fixed(s["satisfaction_pct"].get<double>(), 1) : std::string("-")) << " |";
+      }
+      md << "\n";
+    }
+  }
+  // what the executor achieved, apart from what was decided
+  md << "\nExecution (executor `" << summary.value("executor", std::string("?"))
+     << "`): placements attempted and placed; the decision scores above do not depend on it.\n\n"
+     << "| config | attempted | placed | plan ms (median) | execution s (median, wall) | other outcomes |\n|---|---|---|---|---|---|\n";
+  std::set<std::string> categories;
+  for (const auto& [name, c] : summary["configs"].items()) {
+    const auto e = at(c, {"execution"});
+    if (!e.is_object() || !e.contains("attempted")) continue;
+    std::string others;
+    for (const auto& [status, n] : e["statuses"].items()) {
+      if (status == "placed") continue;
+      others += (others.empty() ? "" : ", ") + status + " " + n.dump();
+    }
+    md << "| " << name << " | " << e["attempted"].dump() << " | " << Fixed(e["success_pct"].get<double>(), 1) << " % | "
+       << Fixed(e["plan_ms_median"].get<double>(), 1) << " | " << Fixed(e["wall_s_median"].get<double>(), 2) << " | " << others << " |\n";
+    for (const auto& [category, _] : e["by_category"].items()) categories.insert(category);
+  }
+  if (!categories.empty()) {
+    md << "\n| category |";
+    for (const auto& [name, _] : summary["configs"].items()) md << " " << name << " |";
+    md << "\n|---|";
+    for (size_t i = 0; i < summary["configs"].size(); ++i) md << "---|";
+    md << "\n";
+    for (const auto& category : categories) {
+      md << "| " << category << " |";
+      for (const auto& [name, c] : summary["configs"].items()) {
+        const auto k = at(c, {"execution", "by_category", category.c_str()});
+        md << " " << (k.is_object() ? k["placed"].dump() + "/" + k["attempted"].dump() : std::string("-")) << " |";
       }
       md << "\n";
     }

@@ -98,7 +98,7 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
   planning::ExecutorConfig config;
   config.planner.planner = options.planner;
   std::vector<Trial> trials;
-  int unreachable = 0, occupied = 0;
+  int unreachable = 0, occupied = 0, starts_moved = 0;
   const int total = int(objects.size() * options.clutter.size()) * options.targets;
   int done = 0;
   for (size_t oi = 0; oi < objects.size(); ++oi) {
@@ -119,12 +119,54 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
       sim::World world = sim::World::Build(manifest, library, wo);
       sim::ArmKinematics kin(world);
       const sim::ObjectInfo& info = library.Get(objects[oi]);
-      const sim::ObjectState start = world.ObjectStateOf(objects[oi]);
       config.seed = seed;
       auto executor = planning::MakeExecutor(options.executor, config);
       const geometry::Desk& desk = manifest.desk;
       std::uniform_real_distribution<double> ux(-desk.size_xy_m.x() / 2, desk.size_xy_m.x() / 2),
           uy(-desk.size_xy_m.y() / 2, desk.size_xy_m.y() / 2), uyaw(-M_PI, M_PI);
+      // a random pose for `footprint` on the desk, clear of `obstacles` (and of where the footprint
+      // is now, for a target), reachable top-down low and high; draws rejected are counted
+      auto draw_pose = [&](const geometry::Footprint& footprint, const std::vector<planning::SeenObject>& obstacles,
+                           bool away_from_current, int* rejected_unreachable,
+                           int* rejected_occupied) -> std::optional<std::pair<Eigen::Vector2d, double>> {
+        for (int draw = 0; draw < 500; ++draw) {
+          geometry::Footprint at = footprint;
+          at.center_xy_m = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
+          at.yaw_rad = uyaw(rng);
+          if (!desk.Contains(at, config.workspace_margin_m)) continue;
+          bool free = !away_from_current || !at.Overlaps(footprint, 0.01);
+          for (const auto& o : obstacles) free = free && !at.Overlaps(o.footprint, 0.01);
+          if (!free) {
+            ++*rejected_occupied;
+            continue;
+          }
+          if (!Reachable(kin, world, at.center_xy_m, at.yaw_rad)) {
+            ++*rejected_unreachable;
+            continue;
+          }
+          return std::make_pair(at.center_xy_m, at.yaw_rad);
+        }
+        return std::nullopt;
+      };
+      // the object starts where the layout put it if the arm reaches it there, else at a random
+      // reachable free pose (this study measures the arm, not the layout)
+      {
+        const planning::SeenObject seen = planning::SeenFromTruth(world, objects[oi]);
+        if (!Reachable(kin, world, seen.footprint.center_xy_m, seen.footprint.yaw_rad)) {
+          ++starts_moved;
+          int ignored = 0;
+          const auto start = draw_pose(seen.footprint, planning::SeenOthersFromTruth(world, objects[oi]), false, &ignored, &ignored);
+          if (!start) continue;
+          // the footprint's centre is not the object's origin: shift by the difference
+          const sim::ObjectState now = world.ObjectStateOf(objects[oi]);
+          const Eigen::Vector2d offset = now.position_world_m.head<2>() - seen.footprint.center_xy_m;
+          const double turn = start->second - seen.footprint.yaw_rad;
+          const Eigen::Vector2d origin = start->first + Eigen::Rotation2Dd(turn) * offset;
+          world.SetObjectPose(objects[oi], origin, now.yaw_rad + turn);
+          world.Step(int(0.3 / world.timestep_s()));
+        }
+      }
+      const sim::ObjectState start = world.ObjectStateOf(objects[oi]);
       for (int t = 0; t < options.targets; ++t) {
         // each trial starts from the object's starting pose with the arm at home
         world.SetObjectPose(objects[oi], start.position_world_m.head<2>(), start.yaw_rad);
@@ -135,26 +177,7 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
         const planning::SeenObject seen = planning::SeenFromTruth(world, objects[oi]);
         const auto obstacles = planning::SeenOthersFromTruth(world, objects[oi]);
         // a free, reachable target
-        std::optional<std::pair<Eigen::Vector2d, double>> target;
-        for (int draw = 0; draw < 500 && !target; ++draw) {
-          const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
-          const double yaw = uyaw(rng);
-          geometry::Footprint at = seen.footprint;
-          at.center_xy_m = xy;
-          at.yaw_rad = yaw;
-          if (!desk.Contains(at, config.workspace_margin_m)) continue;
-          bool free = !at.Overlaps(seen.footprint, 0.01);
-          for (const auto& o : obstacles) free = free && !at.Overlaps(o.footprint, 0.01);
-          if (!free) {
-            ++occupied;
-            continue;
-          }
-          if (!Reachable(kin, world, xy, yaw)) {
-            ++unreachable;
-            continue;
-          }
-          target = std::make_pair(xy, yaw);
-        }
+        const auto target = draw_pose(seen.footprint, obstacles, true, &unreachable, &occupied);
         if (!target) continue;
         planning::PlaceRequest request;
         request.object = objects[oi];
@@ -186,6 +209,7 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
   eval["contact_force_limit_n"] = config.contact_force_limit_n;
   eval["target_draws_unreachable"] = unreachable;
   eval["target_draws_occupied"] = occupied;
+  eval["starts_moved_into_reach"] = starts_moved;
   for (int clutter : options.clutter) {
     std::vector<Trial> subset;
     for (const Trial& t : trials) {
@@ -222,7 +246,7 @@ std::string ArmEvalMarkdown(const nlohmann::json& eval) {
      << " random reachable targets, executor `" << eval["executor"].get<std::string>() << "`, planner `"
      << eval["planner"].get<std::string>() << "`, object poses from ground truth. Target draws rejected: "
      << eval["target_draws_unreachable"].get<int>() << " unreachable, " << eval["target_draws_occupied"].get<int>()
-     << " taken.\n\n";
+     << " taken. Starts out of the arm's reach moved into it: " << eval["starts_moved_into_reach"].get<int>() << ".\n\n";
   md << "| other objects | trials | success | plan ms (median / p95) | sim s | wall s | real time x | error mm (median / p95) | yaw err deg | force N (p95 / max) | over " 
      << eval["contact_force_limit_n"].get<double>() << " N |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [clutter, s] : eval["by_clutter"].items()) {

@@ -15,6 +15,7 @@
 #include "identity/identity.h"
 #include "perception/perception.h"
 #include "pipeline/pipeline.h"
+#include "planning/planning.h"
 #include "reasoning/reasoning.h"
 #include "sim/sim.h"
 
@@ -165,7 +166,10 @@ constexpr int kRandomDraws = 16;
 struct RunOptions {
   reasoning::AblationConfig config = reasoning::AblationConfig::kS3;
   std::string config_label;  // the config's name in the results (empty: the config's own, "S3")
-  std::string perception = "embedded", identity = "embedded", executor = "kinematic";  // identity: S3's (S1 and S2 use the oracle)
+  std::string perception = "embedded", identity = "embedded", executor = "arm";  // identity: S3's (S1 and S2 use the oracle)
+  /// The desk camera's pose as calibrated (camera -> world); absent: the run calibrates the arm
+  /// in an empty copy of its scene (CalibrateDeskCamera). The kinematic executor needs none.
+  std::optional<Eigen::Isometry3d> calibrated_desk_camera;
   std::filesystem::path perception_models;  // the embedded perception's model folder (empty: assets/models/perception)
   perception::OnnxModelFiles onnx_files;    // the onnx perception's user files
   identity::IdentitySetup identity_setup;   // the identifier's model files, vote and matcher (its truth is the run's)
@@ -207,6 +211,8 @@ struct DecisionRow {
   int execution_likert = 1, execution_distance = -1;   // the execution's rating (where it came to rest)
   double draws_mean_likert = 0;  // the random baseline: the mean rating of its kRandomDraws draws here (the first is `likert`)
   double latency_ms = 0, perception_ms = 0, memory_ms = 0, reasoning_ms = 0;
+  std::string grasp;                                     // the arm's grasp ("pinch" | "suction"; "" otherwise)
+  double plan_ms = 0, execution_sim_s = 0, execution_wall_s = 0;  // the executor's planning, simulated and wall time
   nlohmann::json ToJson() const;
 };
 
@@ -215,6 +221,7 @@ struct EpisodeResult {
   std::vector<DecisionRow> decisions;
   double sim_time_s = 0, wall_s = 0;
   int snapshots_committed = 0;
+  nlohmann::json calibration;       // the desk camera's calibration the run used (CalibrationResult::ToJson), or null
   std::vector<std::string> events;  // "12.5 O_new perfume_pink_glass", for inspection
   int phantom_decisions = 0;        // decisions on a label whose detection, in the look the decision used, lies on no object (not rated)
   int extra_decisions = 0;          // decisions on an object already decided in the same tidy, or taken for new when it is not (not rated)
@@ -230,6 +237,13 @@ perception::ObjectTruth ObjectTruthOf(const sim::ObjectInfo& info);
 /// attributes, and per frame what `truth_now` returns (the true labels and clean depth of the frame
 /// just rendered).
 perception::OracleTruth OracleTruthOf(const sim::World& world, std::function<perception::TruthFrame()> truth_now);
+
+/// Calibrates the desk camera of `scene` the way a run does: the arm moved through `poses` poses in
+/// an empty copy of the scene (seeded by `seed`), the gripper's marker seen in the desk camera's
+/// depth with `noise_m` of noise per axis, camera -> base fitted by Umeyama. Throws
+/// std::runtime_error when no GL context can be had.
+planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene, const sim::ObjectLibrary& library, uint64_t seed,
+                                                int poses = 12, double noise_m = 0.001);
 
 /// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and
 /// std::runtime_error when no GL context can be had (the oracle perception renders).
@@ -250,7 +264,7 @@ struct AblationOptions {
   int seeds = 1;
   std::vector<std::string> lighting;       // empty: each script's own; else every episode under each, held fixed
   reasoning::ReasonerOptions reasoner;
-  std::string perception = "embedded", identity = "embedded", executor = "kinematic";  // identity: S3's
+  std::string perception = "embedded", identity = "embedded", executor = "arm";  // identity: S3's
   bool identity_reference = true;          // also run S3 with the oracle identity ("S3_oracle_identity"), for comparison
   identity::IdentitySetup identity_setup;  // the identifier's model files, vote and matcher
   std::filesystem::path perception_models;  // the embedded perception's model folder (empty: the shipped one)

@@ -61,7 +61,19 @@ class EpisodeRun {
     result_.renderer = renderer_->description();
     perception_ = perception::MakePerception(options_.perception, PerceptionSetup());
     depth_noise_.emplace(sim::DepthNoiseOptions{.enabled = options_.depth_noise}, SubSeed(wo.seed, "harness.depth_noise"));
-    executor_ = planning::MakeExecutor(options_.executor);
+    planning::ExecutorConfig ec;
+    ec.seed = SubSeed(base_seed_, "harness.planner");
+    executor_ = planning::MakeExecutor(options_.executor, ec);
+    if (options_.executor != "kinematic") {
+      // the arm acts on what perception sees through the desk camera's calibrated pose
+      if (options_.calibrated_desk_camera) {
+        desk_camera_pose_ = *options_.calibrated_desk_camera;
+      } else {
+        const auto calibration = CalibrateDeskCamera(manifest, library_, SubSeed(base_seed_, "harness.calibration"));
+        desk_camera_pose_ = calibration.world_T_camera;
+        result_.calibration = calibration.ToJson();
+      }
+    }
     if (HasStore()) {
       std::filesystem::create_directories(options_.store_dir);
       const auto path = SafeChildPath(options_.store_dir, script_.name + "_seed" + std::to_string(options_.seed) +
@@ -182,7 +194,9 @@ class EpisodeRun {
     if (last_frame_.depth_m.empty()) throw std::runtime_error("perception needs a GL renderer (RGB-D frames); got none");
     last_clean_depth_ = last_frame_.depth_m.clone();
     depth_noise_->Apply(*world_, last_frame_);
-    return {last_frame_.camera, last_frame_.sim_time_s, last_frame_.rgb, last_frame_.depth_m};
+    geometry::CameraModel camera = last_frame_.camera;
+    if (desk_camera_pose_) camera.T_world_cam = *desk_camera_pose_;  // where the robot believes the camera is
+    return {camera, last_frame_.sim_time_s, last_frame_.rgb, last_frame_.depth_m};
   }
 
   // a fresh observation, or the last one while the desk has rested since it was taken
@@ -474,12 +488,20 @@ class EpisodeRun {
         placed = true;
         row.status = "already_in_place";
       } else if (d.target.found) {
-        const auto outcome = executor_->Place(*world_, {object, d.target.xy_m, d.target.yaw_rad, d.target.half_extents_m});
-        // a missed target or a fall still put the object somewhere: the rater judges where it is
-        placed = outcome.ok() || outcome.status == planning::ExecutionStatus::kMissedTarget ||
-                 outcome.status == planning::ExecutionStatus::kFellOver;
+        const auto outcome = executor_->Place(*world_, Request(label, object, d.target, obs));
+        // a missed target, a fall, a drop or a push still put the object somewhere: the rater
+        // judges where it is; after a refusal or a failed grasp it was not placed
+        using planning::ExecutionStatus;
+        placed = outcome.ok() || outcome.status == ExecutionStatus::kMissedTarget || outcome.status == ExecutionStatus::kFellOver ||
+                 outcome.status == ExecutionStatus::kDropped || outcome.status == ExecutionStatus::kCollision;
         row.status = std::string(planning::ExecutionStatusName(outcome.status));
         if (!outcome.ok()) row.failure = outcome.detail;
+        row.grasp = outcome.grasp;
+        if (getenv("DBG") && (world_->ArmJointPositions() - world_->arm().home_rad).cwiseAbs().maxCoeff() > 0.01) fprintf(stderr, "arm not home after %s: %s\n", row.status.c_str(), outcome.detail.c_str());
+        row.plan_ms = 1000 * outcome.plan_time_s;
+        row.execution_sim_s = outcome.sim_time_s;
+        row.execution_wall_s = outcome.wall_s;
+        pipeline_->RecordExecution(believed, label, d.target.region, row.status, row.latency_ms / 1000, world_->time_s());
       } else {
         row.status = "no_target";
       }
@@ -498,6 +520,24 @@ class EpisodeRun {
     pipeline_->FinishTrigger(world_->time_s());
     Picture(index, "after");
     Wait(options_.after_tidy_s);
+  }
+
+  // what the executor is asked: the target, and the desk as perceived in `obs` (the decided
+  // object's detection, and the others as obstacles under their perceived labels); only the
+  // object's name is the world's, for the executor to act on and judge
+  planning::PlaceRequest Request(const std::string& label, const std::string& object, const pipeline::Target& target,
+                                 const perception::Observation& obs) const {
+    planning::PlaceRequest request{object, target.xy_m, target.yaw_rad, target.half_extents_m, std::nullopt, {}};
+    for (const auto& det : obs.detections) {
+      planning::SeenObject seen{det.label, det.footprint, det.height_m};
+      if (det.label == label) {
+        seen.name = object;
+        request.seen = seen;
+      } else {
+        request.obstacles.push_back(std::move(seen));
+      }
+    }
+    return request;
   }
 
   // a row for deciding `object` at step `index`, rated by `rater`: where and when, nothing decided yet
@@ -638,6 +678,7 @@ class EpisodeRun {
   std::mt19937_64 face_rng_;          // the face conditions of each face frame
   int face_countdown_ = 0;            // physics steps to the next face frame
   std::unique_ptr<planning::Executor> executor_;
+  std::optional<Eigen::Isometry3d> desk_camera_pose_;  // calibrated (the arm), or the true one (kinematic)
   std::optional<memory::Store> store_;
   std::optional<pipeline::DecisionPipeline> pipeline_;
   std::optional<std::string> seated_;
@@ -670,7 +711,26 @@ nlohmann::json DecisionRow::ToJson() const {
           {"execution_likert", execution_likert}, {"execution_distance", execution_distance},
           {"draws_mean_likert", draws_mean_likert}, {"policy", policy}, {"user_split", user_split}, {"session", session},
           {"stratum", stratum}, {"lighting", lighting},
-          {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms}};
+          {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms},
+          {"grasp", grasp}, {"plan_ms", plan_ms}, {"execution_sim_s", execution_sim_s}, {"execution_wall_s", execution_wall_s}};
+}
+
+planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene, const sim::ObjectLibrary& library, uint64_t seed,
+                                                int poses, double noise_m) {
+  sim::WorldOptions wo;
+  wo.seed = seed;
+  wo.objects = {};  // an empty desk: the arm's poses need no planning around objects
+  wo.user_present = false;
+  sim::World world = sim::World::Build(scene, library, wo);
+  const auto renderer = sim::Renderer::Create(world, sim::GlBackendFromEnvironment());
+  if (renderer->backend() == sim::GlBackend::kNone) {
+    throw std::runtime_error("calibrating the desk camera needs a GL renderer (depth frames): " + renderer->description());
+  }
+  planning::CalibrationOptions co;
+  co.poses = poses;
+  co.noise_m = noise_m;
+  co.seed = seed;
+  return planning::Calibrate(world, *renderer, co);
 }
 
 EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,

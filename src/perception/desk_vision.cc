@@ -238,6 +238,7 @@ bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::
   }
   const auto& k = frame.camera.intrinsics;
   std::vector<cv::Point2f> xy;
+  std::vector<double> heights;
   int pixels = 0;
   int u0 = box.x + box.width, v0 = box.y + box.height, u1 = box.x, v1 = box.y;
   for (int r = 0; r < box.height; ++r) {
@@ -252,6 +253,7 @@ bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::
       const Eigen::Vector3d p = frame.camera.T_world_cam * geometry::Deproject(k, u, v, z[u]);
       if (p.z() < desk.top_z_m + 0.001) continue;  // the desk itself (a mask's rim)
       xy.emplace_back(float(p.x()), float(p.y()));
+      heights.push_back(p.z() - desk.top_z_m);
     }
   }
   if (xy.size() < 10) return false;
@@ -260,6 +262,9 @@ bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::
   d->footprint.half_extents_m = {rect.size.width / 2.0, rect.size.height / 2.0};
   d->footprint.yaw_rad = rect.angle * M_PI / 180.0;
   d->position_world_m = {rect.center.x, rect.center.y, desk.top_z_m};
+  const size_t top = std::min(heights.size() - 1, size_t(0.98 * double(heights.size())));
+  std::nth_element(heights.begin(), heights.begin() + long(top), heights.end());
+  d->height_m = heights[top];
   d->bbox_px = {double(u0), double(v0), double(u1), double(v1)};
   d->pixels = pixels;
   return true;

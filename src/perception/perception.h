@@ -43,6 +43,7 @@ struct Detection {
   std::map<std::string, double> tag_confidence;  // the attribute head's probability of each Top-1 tag
   Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // footprint centre on the desk top (world frame)
   geometry::Footprint footprint;              // the oriented rectangle the object covers on the desk
+  double height_m = 0;                        // its top above the desk top (the 98th percentile of its points)
   std::array<double, 4> bbox_px{};            // u0, v0, u1, v1 in the desk image (inclusive pixel bounds)
   int pixels = 0;                             // image pixels of the object's mask
   double confidence = 1;                      // the detector's confidence in the class word

@@ -279,6 +279,22 @@ void DecisionPipeline::Commit(const perception::Observation& obs, const std::str
   if (store_->AddRecord(r)) ++snapshots_committed_;
 }
 
+void DecisionPipeline::RecordExecution(const std::optional<std::string>& user, const std::string& label, char target_region,
+                                       std::string_view status, double latency_s, double sim_time_s) {
+  if (!store_ || !user) return;
+  store_->EnsureUser(*user, *user);
+  memory::Record r;
+  r.user_id = *user;
+  r.timestamp_unix_s = kTimestampBase + sim_time_s;
+  r.action_type = memory::ActionType::kRobotAction;
+  r.episode = options_.episode;
+  r.task = "place " + label;
+  r.target = target_region ? std::string(1, target_region) : std::string();
+  r.status = std::string(status);
+  r.latency_s = latency_s;
+  store_->AddRecord(r);
+}
+
 std::vector<SceneEvent> DecisionPipeline::Observe(const perception::Observation& obs, const std::optional<std::string>& active_user) {
   SwitchUser(active_user);
   auto events = tracker_.Update(obs);

@@ -185,6 +185,11 @@ class DecisionPipeline {
   /// tidy's outcome and is committed.
   void FinishTrigger(double sim_time_s);
   int snapshots_committed() const { return snapshots_committed_; }
+  /// Logs what the robot did about one decision to β as a robot_action record (as the paper's
+  /// Records do): the object's label as the task, the target region, the executor's status and the
+  /// decision latency. Nothing without a store, a user, or the user's history consent.
+  void RecordExecution(const std::optional<std::string>& user, const std::string& label, char target_region,
+                       std::string_view status, double latency_s, double sim_time_s);
 
  private:
   void SwitchUser(const std::optional<std::string>& user);

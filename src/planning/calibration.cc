@@ -96,7 +96,8 @@ CalibrationResult Calibrate(sim::World& world, sim::Renderer& renderer, const Ca
   const MotionLimits limits;
   std::vector<Eigen::Vector3d> in_camera, in_base;
   const Eigen::Isometry3d base_inv = arm.base_world.inverse();
-  for (int i = 0; i < options.poses * 3 && result.poses_tried < options.poses; ++i) {
+  // poses are drawn until `poses` of them show the marker (it can hide behind the wrist)
+  for (int i = 0; i < options.poses * 4 && int(in_camera.size()) < options.poses; ++i) {
     const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
     const double z = desk.top_z_m + uz(rng), yaw = uyaw(rng);
     const IkResult ik = SolveIk(kin, TopDownTool({xy.x(), xy.y(), z}, yaw), world.ArmJointPositions(),

@@ -14,6 +14,9 @@ namespace {
 constexpr double kRelease = 0.003;   // the object's bottom above the desk when it is let go
 constexpr double kSuctionPress = 0.005;  // how far the cup is pressed past the object's top
 constexpr double kMinPinchGap = 0.004;   // fingers closer than this hold nothing
+constexpr double kPinchTipLow = 0.003;   // the fingertips' lowest height above the desk when pinching
+constexpr double kPinchDepth = 0.06;     // how far down a tall object the fingertips reach
+constexpr double kReleaseOpening = 0.012;  // how much wider than the object the fingers open to let go at the target
 
 struct KeyPoses {
   sim::ArmJoints pregrasp, grasp, lift, preplace, place;
@@ -93,17 +96,19 @@ class ArmExecutor : public Executor {
       return out;
     }
 
-    // the grasp: pinch across the narrow side, or suction on the top
+    // the grasp: pinch across the narrow side, or suction on the top; the first candidate (pinch
+    // before suction where both may hold it) with a joint solution for every key pose and a free
+    // grasp pose
     const double narrow = 2 * from.half_extents_m.minCoeff();
     const double h = std::max(seen.height_m, 0.002);
-    const bool pinch = narrow <= config_.max_pinch_width_m && h >= config_.min_pinch_height_m;
-    out.grasp = pinch ? "pinch" : "suction";
     const double closing = from.half_extents_m.x() <= from.half_extents_m.y() ? from.yaw_rad : from.yaw_rad + M_PI / 2;
     const sim::ArmDescription& arm = world.arm();
-    const double grasp_z = pinch ? desk.top_z_m + std::max(0.008, h - 0.06) : desk.top_z_m + h + arm.suction_reach_m - kSuctionPress;
     const double rise = std::max(config_.approach_height_m, tallest + config_.lift_clearance_m + kRelease);
     const double turn = internal::HalfTurnDifference(to.yaw_rad, from.yaw_rad);
-    const double open_gap = pinch ? std::min(arm.gripper_max_gap_m, narrow + 0.03) : arm.gripper_open_gap_m;
+    std::vector<bool> candidates;  // pinch?
+    const bool may_pinch = narrow <= config_.max_pinch_width_m && h >= config_.min_pinch_height_m;
+    if (config_.grasp == "pinch" || (config_.grasp == "auto" && may_pinch)) candidates.push_back(true);
+    if (config_.grasp == "suction" || config_.grasp == "auto") candidates.push_back(false);
 
     sim::ArmKinematics kin(world);
     CollisionChecker checker(kin, desk);
@@ -112,28 +117,70 @@ class ArmExecutor : public Executor {
     std::vector<SeenObject> with_target = scene;
     with_target.push_back(seen);
 
-    // IK for every key pose, for either of the gripper's two symmetric yaws
+    // the held object's box in the tool frame, fixed by the grasp
+    auto held_at = [&](double z, double closing_yaw) {
+      HeldObject held;
+      held.name = request.object;
+      held.half_extents_m = {from.half_extents_m.x(), from.half_extents_m.y(), h / 2};
+      const Eigen::Isometry3d tool_at_grasp = TopDownTool({from.center_xy_m.x(), from.center_xy_m.y(), z}, closing_yaw);
+      Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+      box.linear() = Eigen::AngleAxisd(from.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      box.translation() = Eigen::Vector3d(from.center_xy_m.x(), from.center_xy_m.y(), desk.top_z_m + h / 2);
+      held.box_in_tool = tool_at_grasp.inverse() * box;
+      return held;
+    };
+
     const auto t_ik = std::chrono::steady_clock::now();
     std::optional<KeyPoses> keys;
-    for (double flip : {0.0, M_PI}) {
-      keys = SolveKeys(kin, world, from.center_xy_m, to.center_xy_m, grasp_z, rise, closing + flip, closing + flip + turn);
+    bool pinch = false;
+    double grasp_z = 0, open_gap = 0, release_gap = 0;
+    std::string why_not = "no joint solution for a top-down grasp at the object or at the target";
+    ExecutionStatus why_status = ExecutionStatus::kNoIk;
+    for (const bool p : candidates) {
+      const double z = p ? desk.top_z_m + std::max(kPinchTipLow, h - kPinchDepth) : desk.top_z_m + h + arm.suction_reach_m - kSuctionPress;
+      const double gap = p ? std::min(arm.gripper_max_gap_m, narrow + 0.03) : arm.gripper_max_gap_m;  // suction: fingers out of the way
+      checker.SetGripperGap(gap);
+      checker.SetObstacles(with_target);
+      checker.SetAllowed({request.object, "desk"});
+      for (double flip : {0.0, M_PI}) {  // either of the gripper's two symmetric yaws
+        auto k = SolveKeys(kin, world, from.center_xy_m, to.center_xy_m, z, rise, closing + flip, closing + flip + turn);
+        if (!k) continue;
+        if (auto hit = checker.FirstCollision(k->grasp)) {
+          why_not = std::string(p ? "a pinch" : "the suction cup") + " would hit something at the grasp (" + *hit + ")";
+          why_status = ExecutionStatus::kNoPlan;
+          continue;
+        }
+        // at the target, holding it and then letting go: the fingers need room among the others
+        checker.SetObstacles(scene);
+        checker.SetAllowed({"desk"});
+        checker.SetHeld(held_at(z, k->closing_yaw));
+        const double release = p ? std::min(gap, narrow + kReleaseOpening) : gap;
+        checker.SetGripperGap(p ? narrow : gap);
+        auto hit = checker.FirstCollision(k->place);
+        checker.SetHeld(std::nullopt);
+        checker.SetGripperGap(release);
+        if (!hit) hit = checker.FirstCollision(k->place);
+        checker.SetObstacles(with_target);
+        checker.SetAllowed({request.object, "desk"});
+        if (hit) {
+          why_not = "no room for the gripper at the target (" + *hit + ")";
+          why_status = ExecutionStatus::kTargetOccupied;
+          continue;
+        }
+        keys = k, pinch = p, grasp_z = z, open_gap = gap, release_gap = release;
+        break;
+      }
       if (keys) break;
     }
+    checker.SetAllowed({});
     out.plan_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ik).count();
     if (!keys) {
-      out.status = ExecutionStatus::kNoIk;
-      out.detail = "no joint solution for a top-down grasp at the object or at the target";
+      out.status = why_status;
+      out.detail = why_not;
       return out;
     }
-    // the held object's box in the tool frame, fixed by the grasp
-    HeldObject held;
-    held.name = request.object;
-    held.half_extents_m = {from.half_extents_m.x(), from.half_extents_m.y(), h / 2};
-    const Eigen::Isometry3d tool_at_grasp = TopDownTool({from.center_xy_m.x(), from.center_xy_m.y(), grasp_z}, keys->closing_yaw);
-    Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
-    box.linear() = Eigen::AngleAxisd(from.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    box.translation() = Eigen::Vector3d(from.center_xy_m.x(), from.center_xy_m.y(), desk.top_z_m + h / 2);
-    held.box_in_tool = tool_at_grasp.inverse() * box;
+    out.grasp = pinch ? "pinch" : "suction";
+    const HeldObject held = held_at(grasp_z, keys->closing_yaw);
 
     Monitor monitor;
     monitor.target = request.object;
@@ -171,7 +218,10 @@ class ArmExecutor : public Executor {
     for (out.attempts = 1; out.attempts <= config_.max_attempts && !holding; ++out.attempts) {
       // 2. straight down to the grasp, touching the target (and near the desk) allowed
       checker.SetAllowed({request.object, "desk"});
-      if (!MoveStraight(world, checker, kin, keys->pregrasp, keys->grasp, 0.35)) return finish(ExecutionStatus::kNoPlan, "the descent to the grasp is blocked");
+      std::string blocked;
+      if (!MoveStraight(world, checker, kin, keys->pregrasp, keys->grasp, 0.35, true, &blocked)) {
+        return finish(ExecutionStatus::kNoPlan, "the descent to the grasp is blocked (" + blocked + ")");
+      }
       // 3. close or seal
       if (pinch) {
         world.SetGripperTarget(0, config_.grip_force_n);
@@ -221,7 +271,7 @@ class ArmExecutor : public Executor {
     // 6. down, let go, back up and home
     checker.SetAllowed({"desk"});
     MoveStraight(world, checker, kin, keys->preplace, keys->place, 0.35, false);
-    Release(world, pinch, open_gap);
+    Release(world, pinch, release_gap);
     checker.SetHeld(std::nullopt);
     MoveStraight(world, checker, kin, keys->place, keys->preplace, 0.5, false);
     SeenObject placed = seen;
@@ -272,9 +322,9 @@ class ArmExecutor : public Executor {
   }
 
   // a straight tool-space line from a to b (IK every centimetre, seeded along the way); false if
-  // a waypoint has no solution or (when checking) collides
+  // (when checking) a segment collides, with what in `blocked`
   bool MoveStraight(sim::World& world, const CollisionChecker& checker, const sim::ArmKinematics& kin, const sim::ArmJoints& a,
-                    const sim::ArmJoints& b, double speed, bool check = true) {
+                    const sim::ArmJoints& b, double speed, bool check = true, std::string* blocked = nullptr) {
     const Eigen::Isometry3d ta = kin.ToolPose(a), tb = kin.ToolPose(b);
     const double length = (tb.translation() - ta.translation()).norm();
     const int n = std::max(1, int(std::ceil(length / 0.01)));
@@ -294,7 +344,10 @@ class ArmExecutor : public Executor {
     path.push_back(b);
     if (check) {
       for (size_t i = 1; i < path.size(); ++i) {
-        if (!checker.SegmentValid(path[i - 1], path[i], config_.planner.check_step_rad)) return false;
+        if (!checker.SegmentValid(path[i - 1], path[i], config_.planner.check_step_rad)) {
+          if (blocked) *blocked = checker.FirstCollision(path[i]).value_or("between waypoints");
+          return false;
+        }
       }
     }
     Move(world, path, speed, Trajectory::Timing::kThroughWaypoints);

@@ -161,6 +161,9 @@ std::vector<std::string> ExecutorBackendNames() { return {"arm", "kinematic"}; }
 std::string DefaultExecutorBackend() { return ExecutorBackendNames().front(); }
 
 std::unique_ptr<Executor> MakeExecutor(std::string_view name, const ExecutorConfig& config) {
+  if (config.grasp != "auto" && config.grasp != "pinch" && config.grasp != "suction") {
+    throw InputError("grasp", "", "unknown grasp '" + config.grasp + "' (valid: auto, pinch, suction)");
+  }
   if (name == "arm") return MakeArmExecutor(config);
   if (name == "kinematic") return MakeKinematicExecutor(config);
   throw InputError("--executor", "", "unknown executor backend '" + std::string(name) + "' (valid: " + JoinNames(ExecutorBackendNames()) + ")");

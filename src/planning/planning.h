@@ -234,7 +234,7 @@ class Trajectory {
 // Calibration
 
 struct CalibrationOptions {
-  int poses = 12;               // arm poses to observe the marker in
+  int poses = 12;               // arm poses that show the marker (up to 4x as many are tried)
   double noise_m = 0.001;       // Gaussian noise (per axis) added to each observed marker centre
   uint64_t seed = 1;            // poses and noise
   std::string camera = "desk_rgbd";
@@ -283,7 +283,8 @@ struct ExecutorConfig {
   double lift_clearance_m = 0.03;     // the held object's bottom above the tallest obstacle in transit
   double grip_force_n = 12;           // finger force limit when pinching
   double max_pinch_width_m = 0.08;    // wider footprints (at their narrow side) are taken by suction
-  double min_pinch_height_m = 0.02;   // flatter objects are taken by suction
+  double min_pinch_height_m = 0.01;   // flatter objects are taken by suction
+  std::string grasp = "auto";         // "auto" (pinch where it may hold, else suction) | "pinch" | "suction"
   double contact_force_limit_n = 5;   // a larger force on another object counts as a collision
   int max_attempts = 2;               // grasp attempts
   uint64_t seed = 0;                  // OMPL's seed (the episode's)
