@@ -62,5 +62,5 @@ target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perc
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
 add_dependencies(hitf_harness_tests hitf)
 
-hitf_test(hitf_planning_tests planning/executor_test.cc)
-target_link_libraries(hitf_planning_tests PRIVATE hitf_planning hitf_sim)
+hitf_test(hitf_planning_tests planning/executor_test.cc planning/arm_test.cc)
+target_link_libraries(hitf_planning_tests PRIVATE hitf_planning hitf_sim hitf_common mujoco::mujoco)

@@ -166,7 +166,7 @@ int CalibrateCommand(int argc, char** argv, int first) {
       {"scene", "NAME|PATH", "shipped scene name, manifest .json or MJCF .xml", "desk_default"},
       {"objects", "A,B,...", "objects on the desk instead of the scene's default set", ""},
       {"seed", "N", "layout seed, poses and noise", "0"},
-      {"poses", "N", "arm poses to observe the marker in", "12"},
+      {"poses", "N", "arm poses to observe the marker in", "20"},
       {"noise-mm", "X", "Gaussian noise (per axis, mm) on each observed marker centre", "1"},
       {"camera", "NAME", "the camera to calibrate", "desk_rgbd"},
       {"gl", "BACKEND", "auto | egl | osmesa (or $HITF_GL)", ""},

@@ -214,6 +214,8 @@ struct DecisionRow {
   std::string grasp;                                     // the arm's grasp ("pinch" | "suction"; "" otherwise)
   double plan_ms = 0, execution_sim_s = 0, execution_wall_s = 0;  // the executor's planning, simulated and wall time
   nlohmann::json ToJson() const;
+  /// The ToJson fields that hold wall-clock times (they differ between otherwise identical runs).
+  static const std::vector<std::string>& WallClockFields();
 };
 
 /// What an episode run produced.
@@ -243,7 +245,7 @@ perception::OracleTruth OracleTruthOf(const sim::World& world, std::function<per
 /// depth with `noise_m` of noise per axis, camera -> base fitted by Umeyama. Throws
 /// std::runtime_error when no GL context can be had.
 planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene, const sim::ObjectLibrary& library, uint64_t seed,
-                                                int poses = 12, double noise_m = 0.001);
+                                                int poses = 20, double noise_m = 0.001);
 
 /// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and
 /// std::runtime_error when no GL context can be had (the oracle perception renders).

@@ -497,7 +497,6 @@ class EpisodeRun {
         row.status = std::string(planning::ExecutionStatusName(outcome.status));
         if (!outcome.ok()) row.failure = outcome.detail;
         row.grasp = outcome.grasp;
-        if (getenv("DBG") && (world_->ArmJointPositions() - world_->arm().home_rad).cwiseAbs().maxCoeff() > 0.01) fprintf(stderr, "arm not home after %s: %s\n", row.status.c_str(), outcome.detail.c_str());
         row.plan_ms = 1000 * outcome.plan_time_s;
         row.execution_sim_s = outcome.sim_time_s;
         row.execution_wall_s = outcome.wall_s;
@@ -605,6 +604,8 @@ class EpisodeRun {
       br.execution_likert = 1;
       br.execution_distance = -1;
       br.perception_ms = br.memory_ms = 0;
+      br.grasp.clear();
+      br.plan_ms = br.execution_sim_s = br.execution_wall_s = 0;
       br.latency_ms = br.reasoning_ms = bd.latency_ms;
       br.decided_region = region ? std::string(1, region) : std::string();
       br.failure = bd.ok() ? std::string() : bd.error;
@@ -713,6 +714,11 @@ nlohmann::json DecisionRow::ToJson() const {
           {"stratum", stratum}, {"lighting", lighting},
           {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms},
           {"grasp", grasp}, {"plan_ms", plan_ms}, {"execution_sim_s", execution_sim_s}, {"execution_wall_s", execution_wall_s}};
+}
+
+const std::vector<std::string>& DecisionRow::WallClockFields() {
+  static const std::vector<std::string> fields = {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms", "plan_ms", "execution_wall_s"};
+  return fields;
 }
 
 planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene, const sim::ObjectLibrary& library, uint64_t seed,

@@ -96,23 +96,27 @@ CalibrationResult Calibrate(sim::World& world, sim::Renderer& renderer, const Ca
   const MotionLimits limits;
   std::vector<Eigen::Vector3d> in_camera, in_base;
   const Eigen::Isometry3d base_inv = arm.base_world.inverse();
-  // poses are drawn until `poses` of them show the marker (it can hide behind the wrist)
-  for (int i = 0; i < options.poses * 4 && int(in_camera.size()) < options.poses; ++i) {
+  // positions are drawn until `poses` poses show the marker
+  for (int i = 0; i < options.poses * 3 && int(in_camera.size()) < options.poses; ++i) {
     const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
-    const double z = desk.top_z_m + uz(rng), yaw = uyaw(rng);
-    const IkResult ik = SolveIk(kin, TopDownTool({xy.x(), xy.y(), z}, yaw), world.ArmJointPositions(),
-                                internal::ReadyPosture(world, xy));
-    if (!ik.ok()) continue;
-    const PlanResult plan = PlanJointPath(checker, world.ArmJointPositions(), ik.q, PlannerConfig{}, options.seed + uint64_t(i));
-    if (!plan.ok()) continue;
-    ++result.poses_tried;
-    internal::FollowPath(world, plan.path, limits, [&] { world.Step(1); });
-    world.Step(std::max(1, int(std::lround(options.settle_s / world.timestep_s()))));
-    const sim::Frame frame = renderer.Render(world, options.camera, {true, true, false});
-    const auto seen = ObserveMarker(frame, kin.marker_radius_m());
-    if (!seen) continue;
-    in_camera.push_back(*seen + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
-    in_base.push_back(base_inv * kin.MarkerPosition(world.ArmJointPositions()));
+    const double z = desk.top_z_m + uz(rng), yaw0 = uyaw(rng);
+    // the gripper turned a quarter at a time until the camera sees the marker (the wrist can hide it)
+    for (int k = 0; k < 4; ++k) {
+      const IkResult ik = SolveIk(kin, TopDownTool({xy.x(), xy.y(), z}, yaw0 + k * M_PI / 2), world.ArmJointPositions(),
+                                  internal::ReadyPosture(world, xy));
+      if (!ik.ok()) continue;
+      const PlanResult plan = PlanJointPath(checker, world.ArmJointPositions(), ik.q, PlannerConfig{}, options.seed + uint64_t(4 * i + k));
+      if (!plan.ok()) continue;
+      ++result.poses_tried;
+      internal::FollowPath(world, plan.path, limits, [&] { world.Step(1); });
+      world.Step(std::max(1, int(std::lround(options.settle_s / world.timestep_s()))));
+      const sim::Frame frame = renderer.Render(world, options.camera, {true, true, false});
+      const auto seen = ObserveMarker(frame, kin.marker_radius_m());
+      if (!seen) continue;
+      in_camera.push_back(*seen + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+      in_base.push_back(base_inv * kin.MarkerPosition(world.ArmJointPositions()));
+      break;
+    }
   }
   // home again
   const PlanResult back = PlanJointPath(checker, world.ArmJointPositions(), arm.home_rad, PlannerConfig{}, options.seed);

@@ -234,7 +234,7 @@ class Trajectory {
 // Calibration
 
 struct CalibrationOptions {
-  int poses = 12;               // arm poses that show the marker (up to 4x as many are tried)
+  int poses = 20;               // arm poses that show the marker (up to 4x as many are tried)
   double noise_m = 0.001;       // Gaussian noise (per axis) added to each observed marker centre
   uint64_t seed = 1;            // poses and noise
   std::string camera = "desk_rgbd";

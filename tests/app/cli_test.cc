@@ -328,5 +328,46 @@ TEST(Cli, PlaceWithAnUnreachableLlmFallsBackAndSaysWhy) {
   EXPECT_FALSE(std::filesystem::exists(record));
 }
 
+TEST(Cli, PickPlaceMovesAnObjectByTheArmAndWritesItsVideo) {
+  const auto dir = TempDir();
+  const auto video = dir / "pick.mp4";
+  const RunResult r = RunHitf("pick-place --objects cup_white_ceramic,book_red_paper --seed 3 --object cup_white_ceramic"
+                              " --target 0.2,0.1,30 --json --video " + video.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  EXPECT_EQ(j["status"], "placed");
+  EXPECT_EQ(j["executor"], "arm");
+  EXPECT_EQ(j["grasp"], "pinch");
+  EXPECT_LT(j["position_error_mm"].get<double>(), 10);
+  EXPECT_GT(j["sim_time_s"].get<double>(), 1.0);
+  EXPECT_GT(std::filesystem::file_size(video), 10000u) << "an MP4 of the overview camera";
+  // a target off the desk: another outcome, exit 4
+  const RunResult off = RunHitf("pick-place --objects cup_white_ceramic --seed 3 --object cup_white_ceramic --target 0.9,0 --json");
+  EXPECT_EQ(off.exit_code, 4) << off.output;
+  EXPECT_NE(off.output.find("off_desk"), std::string::npos) << off.output;
+}
+
+TEST(Cli, ArmCommandsRefuseBadInputNamingTheProblem) {
+  const std::vector<BadCase> cases = {
+      {"pick-place --object cup_white_ceramic --target 0.1", "--target: expected 2 to 3"},
+      {"pick-place --object cup_white_ceramic --target 0.1,north", "'north' is not a number"},
+      {"pick-place --object teapot --target 0.1,0.1", "no object 'teapot'"},
+      {"pick-place --object cup_white_ceramic --target 0.1,0.1 --grasp magnet", "unknown grasp 'magnet'"},
+      {"pick-place --object cup_white_ceramic --target 0.1,0.1 --planner Teleport", "unknown planner 'Teleport'"},
+      {"pick-place --object cup_white_ceramic --target 0.1,0.1 --executor crane", "unknown executor backend 'crane'"},
+      {"pick-place --target 0.1,0.1", "missing required option --object"},
+      {"calibrate --poses 2", "--poses"},
+      {"calibrate --noise-mm -1", "--noise-mm"},
+      {"arm-eval --targets 0 --out /tmp/never", "targets"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    const RunResult r = RunHitf(c.args);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
+    EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 3) << "errors are short: " << r.output;
+  }
+}
+
 }  // namespace
 }  // namespace hitf

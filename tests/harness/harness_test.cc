@@ -194,7 +194,7 @@ TEST(Episode, TheSameSeedGivesTheSameDecisionsAndRatings) {
   bool saw_new = false;
   for (size_t i = 0; i < a.decisions.size(); ++i) {
     auto ja = a.decisions[i].ToJson(), jb = b.decisions[i].ToJson();
-    for (const char* k : {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms"}) ja.erase(k), jb.erase(k);
+    for (const auto& k : DecisionRow::WallClockFields()) ja.erase(k), jb.erase(k);
     EXPECT_EQ(ja, jb) << i;
     saw_new |= a.decisions[i].is_new && a.decisions[i].object == "pen_red_plastic";
   }

@@ -129,7 +129,7 @@ TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {
   std::map<std::string, int> per_policy;
   for (size_t i = 0; i < a.decisions.size(); ++i) {
     auto ja = a.decisions[i].ToJson(), jb = b.decisions[i].ToJson();
-    for (const char* k : {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms"}) ja.erase(k), jb.erase(k);
+    for (const auto& k : DecisionRow::WallClockFields()) ja.erase(k), jb.erase(k);
     EXPECT_EQ(ja, jb) << i;
     const auto& d = a.decisions[i];
     ++per_policy[d.policy];
@@ -202,7 +202,7 @@ TEST(PaperProtocol, ReusingRestingLooksChangesNoDecisionOrRatingUnderTheOracle) 
   ASSERT_EQ(every.decisions.size(), reused.decisions.size());
   for (size_t i = 0; i < every.decisions.size(); ++i) {
     auto ja = every.decisions[i].ToJson(), jb = reused.decisions[i].ToJson();
-    for (const char* k : {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms"}) ja.erase(k), jb.erase(k);
+    for (const auto& k : DecisionRow::WallClockFields()) ja.erase(k), jb.erase(k);
     // a resting desk still settles by fractions of a micrometre: positions agree to 0.1 mm
     for (const char* k : {"target_xy_m", "rest_xy_m"}) {
       for (int c = 0; c < 2; ++c) EXPECT_NEAR(ja[k][c].get<double>(), jb[k][c].get<double>(), 1e-4) << i << " " << k;

@@ -102,60 +102,6 @@ TEST(World, ArmHoldsItsHomePoseAndTheUserMoves) {
   EXPECT_GT(std::abs(world.data()->geom_xpos[3 * head + 1] - seated_y), 1.0);
 }
 
-TEST(World, ArmReachesAboveEveryRegionWithTheGripperPointingDown) {
-  // damped least-squares IK on the six arm joints: the tool point 10 cm above each region
-  // centre, gripper axis straight down, joints within their limits
-  World world = World::Build(DefaultManifest(), Library());
-  const mjModel* m = world.model();
-  const int tcp = mj_name2id(m, mjOBJ_SITE, "arm/tcp");
-  ASSERT_GE(tcp, 0);
-  std::vector<int> joints;
-  for (const char* j : {"arm/j1_pan", "arm/j2_shoulder", "arm/j3_elbow", "arm/j4_wrist_pitch", "arm/j5_wrist_roll",
-                        "arm/j6_wrist_pitch2"}) {
-    joints.push_back(mj_name2id(m, mjOBJ_JOINT, j));
-  }
-  std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);
-  std::vector<mjtNum> jacp(3 * m->nv), jacr(3 * m->nv);
-  for (const auto& [letter, c] : DefaultManifest().desk.LetterToCoord()) {
-    SCOPED_TRACE(letter);
-    std::memcpy(d->qpos, world.data()->qpos, sizeof(mjtNum) * m->nq);
-    const Eigen::Vector3d target = c + Eigen::Vector3d(0, 0, 0.10);
-    // start from a gripper-down "ready" pose turned toward the target
-    const int base = mj_name2id(m, mjOBJ_BODY, "arm/base");
-    const Eigen::Vector3d to_target = target - Eigen::Vector3d(world.data()->xpos + 3 * base);
-    const double ready[6] = {std::atan2(-to_target.x(), to_target.y()), -0.5, -1.6, -1.04, 0, 0};
-    for (int k = 0; k < 6; ++k) d->qpos[m->jnt_qposadr[joints[k]]] = ready[k];
-    double pos_err = 1, axis_err = 1;
-    for (int it = 0; it < 500 && (pos_err > 1e-3 || axis_err > 1e-2); ++it) {
-      mj_kinematics(m, d.get());
-      mj_comPos(m, d.get());
-      const Eigen::Vector3d p(d->site_xpos + 3 * tcp);
-      const Eigen::Vector3d z(d->site_xmat[9 * tcp + 2], d->site_xmat[9 * tcp + 5], d->site_xmat[9 * tcp + 8]);
-      Eigen::Matrix<double, 6, 1> e;
-      e << target - p, z.cross(Eigen::Vector3d(0, 0, -1));
-      pos_err = (target - p).norm();
-      axis_err = e.tail<3>().norm();
-      mj_jacSite(m, d.get(), jacp.data(), jacr.data(), tcp);
-      Eigen::Matrix<double, 6, 6> J;
-      for (int k = 0; k < 6; ++k) {
-        const int dof = m->jnt_dofadr[joints[k]];
-        for (int r = 0; r < 3; ++r) {
-          J(r, k) = jacp[r * m->nv + dof];
-          J(3 + r, k) = jacr[r * m->nv + dof];
-        }
-      }
-      const Eigen::Matrix<double, 6, 1> dq =
-          J.transpose() * (J * J.transpose() + 1e-4 * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(e);
-      for (int k = 0; k < 6; ++k) {
-        double& q = d->qpos[m->jnt_qposadr[joints[k]]];
-        q = std::clamp(q + 0.5 * dq[k], m->jnt_range[2 * joints[k]], m->jnt_range[2 * joints[k] + 1]);
-      }
-    }
-    EXPECT_LT(pos_err, 0.005);
-    EXPECT_LT(axis_err, 0.05);
-  }
-}
-
 // the message of the InputError that building with `opt` (and `manifest`) throws; "" if none
 std::string BuildError(const WorldOptions& opt, const SceneManifest& manifest = DefaultManifest()) {
   try {
