@@ -1,5 +1,5 @@
 # hitf_bench: Google Benchmark micro-benchmarks (every module adds its file here).
-add_executable(hitf_bench main.cc sim_bench.cc memory_bench.cc reasoning_bench.cc perception_bench.cc identity_bench.cc)
+add_executable(hitf_bench main.cc sim_bench.cc memory_bench.cc reasoning_bench.cc perception_bench.cc identity_bench.cc planning_bench.cc)
 target_include_directories(hitf_bench PRIVATE ${HITF_SOURCE_ROOT} ${HITF_SOURCE_ROOT}/src)
-target_link_libraries(hitf_bench PRIVATE hitf_sim hitf_memory hitf_reasoning hitf_perception hitf_identity hitf_harness benchmark::benchmark)
+target_link_libraries(hitf_bench PRIVATE hitf_sim hitf_memory hitf_reasoning hitf_perception hitf_identity hitf_harness hitf_planning benchmark::benchmark)
 set_target_properties(hitf_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -725,7 +725,8 @@ planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene,
                                                 int poses, double noise_m) {
   sim::WorldOptions wo;
   wo.seed = seed;
-  wo.objects = {};  // an empty desk: the arm's poses need no planning around objects
+  // an empty desk (one object parked off it): the arm's poses need no planning around objects
+  wo.objects = {{library.objects().front().name, std::nullopt, std::nullopt, true}};
   wo.user_present = false;
   sim::World world = sim::World::Build(scene, library, wo);
   const auto renderer = sim::Renderer::Create(world, sim::GlBackendFromEnvironment());

@@ -22,7 +22,9 @@ const sim::ObjectLibrary& Library() {
   return l;
 }
 
+// a desk with `objects` (none: an empty desk, one object parked off it)
 sim::World WorldWith(std::vector<sim::ObjectPlacement> objects, uint64_t seed = 1) {
+  if (objects.empty()) objects = {{Library().objects().front().name, std::nullopt, std::nullopt, true}};
   sim::WorldOptions o;
   o.seed = seed;
   o.user_present = false;
