@@ -15,13 +15,6 @@ const sim::ObjectLibrary& Library() {
   return l;
 }
 
-sim::ArmJoints Ready(const sim::World& world, const Eigen::Vector3d& xyz) {
-  const Eigen::Vector3d base = world.arm().base_world.translation();
-  sim::ArmJoints q;
-  q << std::atan2(-(xyz.x() - base.x()), xyz.y() - base.y()), -0.5, -1.6, -1.04, 0, 0;
-  return q;
-}
-
 // the desk with nothing on it (one object parked off it)
 sim::World EmptyDesk() {
   sim::WorldOptions o;
@@ -36,7 +29,7 @@ std::vector<sim::ArmJoints> PregraspGoals(const sim::World& world, const sim::Ar
     const SeenObject seen = SeenFromTruth(world, name);
     const Eigen::Vector3d p(seen.footprint.center_xy_m.x(), seen.footprint.center_xy_m.y(),
                             Manifest().desk.top_z_m + seen.height_m + 0.08);
-    const IkResult r = SolveIk(kin, TopDownTool(p, seen.footprint.yaw_rad), Ready(world, p), Ready(world, p));
+    const IkResult r = SolveIk(kin, TopDownTool(p, seen.footprint.yaw_rad), ReadyPosture(world, p.head<2>()), ReadyPosture(world, p.head<2>()));
     if (r.ok()) goals.push_back(r.q);
   }
   return goals;
@@ -69,8 +62,8 @@ void BM_PlanAroundWall_RRTConnect(benchmark::State& state) {
   checker.SetObstacles({{"wall", {{0.0, -0.1}, {0.02, 0.25}, 0.0}, 0.30}});
   const double top = Manifest().desk.top_z_m;
   const Eigen::Vector3d a(-0.25, 0.0, top + 0.05), b(0.25, 0.0, top + 0.05);
-  const sim::ArmJoints qa = SolveIk(kin, TopDownTool(a, 0), Ready(world, a), Ready(world, a)).q;
-  const sim::ArmJoints qb = SolveIk(kin, TopDownTool(b, 0), Ready(world, b), Ready(world, b)).q;
+  const sim::ArmJoints qa = SolveIk(kin, TopDownTool(a, 0), ReadyPosture(world, a.head<2>()), ReadyPosture(world, a.head<2>())).q;
+  const sim::ArmJoints qb = SolveIk(kin, TopDownTool(b, 0), ReadyPosture(world, b.head<2>()), ReadyPosture(world, b.head<2>())).q;
   uint64_t seed = 0, planned = 0;
   for (auto _ : state) {
     const PlanResult r = PlanJointPath(checker, qa, qb, PlannerConfig{}, ++seed);
@@ -85,7 +78,7 @@ void BM_IkTopDown(benchmark::State& state) {
   sim::World world = EmptyDesk();
   sim::ArmKinematics kin(world);
   const Eigen::Vector3d p(0.2, 0.1, Manifest().desk.top_z_m + 0.05);
-  for (auto _ : state) benchmark::DoNotOptimize(SolveIk(kin, TopDownTool(p, 0.3), world.arm().home_rad, Ready(world, p)));
+  for (auto _ : state) benchmark::DoNotOptimize(SolveIk(kin, TopDownTool(p, 0.3), world.arm().home_rad, ReadyPosture(world, p.head<2>())));
 }
 BENCHMARK(BM_IkTopDown)->Unit(benchmark::kMicrosecond);
 

@@ -27,9 +27,7 @@ struct Trial {
 // a top-down tool pose at (x, y) is reachable low and high, for either gripper yaw
 bool Reachable(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& xy, double yaw) {
   const double top = world.manifest().desk.top_z_m;
-  const Eigen::Vector3d base = world.arm().base_world.translation();
-  sim::ArmJoints ready;
-  ready << std::atan2(-(xy.x() - base.x()), xy.y() - base.y()), -0.5, -1.6, -1.04, 0, 0;
+  const sim::ArmJoints ready = planning::ReadyPosture(world, xy);
   for (double flip : {0.0, M_PI}) {
     const auto low = planning::SolveIk(kin, planning::TopDownTool({xy.x(), xy.y(), top + 0.02}, yaw + flip), ready, ready);
     if (!low.ok()) continue;

@@ -103,7 +103,7 @@ CalibrationResult Calibrate(sim::World& world, sim::Renderer& renderer, const Ca
     // the gripper turned a quarter at a time until the camera sees the marker (the wrist can hide it)
     for (int k = 0; k < 4; ++k) {
       const IkResult ik = SolveIk(kin, TopDownTool({xy.x(), xy.y(), z}, yaw0 + k * M_PI / 2), world.ArmJointPositions(),
-                                  internal::ReadyPosture(world, xy));
+                                  ReadyPosture(world, xy));
       if (!ik.ok()) continue;
       const PlanResult plan = PlanJointPath(checker, world.ArmJointPositions(), ik.q, PlannerConfig{}, options.seed + uint64_t(4 * i + k));
       if (!plan.ok()) continue;

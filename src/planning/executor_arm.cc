@@ -16,6 +16,7 @@ constexpr double kSuctionPress = 0.005;  // how far the cup is pressed past the 
 constexpr double kMinPinchGap = 0.004;   // fingers closer than this hold nothing
 constexpr double kPinchTipLow = 0.003;   // the fingertips' lowest height above the desk when pinching
 constexpr double kPinchDepth = 0.06;     // how far down a tall object the fingertips reach
+constexpr double kTargetNudge = 0.02;     // how far off the target the arm may set an object down to find room for its fingers
 constexpr double kReleaseOpening = 0.012;  // how much wider than the object the fingers open to let go at the target
 
 struct KeyPoses {
@@ -134,6 +135,7 @@ class ArmExecutor : public Executor {
     std::optional<KeyPoses> keys;
     bool pinch = false;
     double grasp_z = 0, open_gap = 0, release_gap = 0;
+    Eigen::Vector2d place_xy = to.center_xy_m;
     std::string why_not = "no joint solution for a top-down grasp at the object or at the target";
     ExecutionStatus why_status = ExecutionStatus::kNoIk;
     for (const bool p : candidates) {
@@ -143,32 +145,46 @@ class ArmExecutor : public Executor {
       checker.SetObstacles(with_target);
       checker.SetAllowed({request.object, "desk"});
       for (double flip : {0.0, M_PI}) {  // either of the gripper's two symmetric yaws
-        auto k = SolveKeys(kin, world, from.center_xy_m, to.center_xy_m, z, rise, closing + flip, closing + flip + turn);
+        auto k = SolvePick(kin, world, from.center_xy_m, z, rise, closing + flip);
         if (!k) continue;
         if (auto hit = checker.FirstCollision(k->grasp)) {
           why_not = std::string(p ? "a pinch" : "the suction cup") + " would hit something at the grasp (" + *hit + ")";
           why_status = ExecutionStatus::kNoPlan;
           continue;
         }
-        // at the target, holding it and then letting go: the fingers need room among the others
-        checker.SetObstacles(scene);
-        checker.SetAllowed({"desk"});
-        checker.SetHeld(held_at(z, k->closing_yaw));
+        // at the target, holding it and then letting go, the fingers need room among the others:
+        // where they have none, the object may go down up to kTargetNudge off the target (within
+        // what counts as placed) if the footprint is free there
         const double release = p ? std::min(gap, narrow + kReleaseOpening) : gap;
-        checker.SetGripperGap(p ? narrow : gap);
-        auto hit = checker.FirstCollision(k->place);
-        checker.SetHeld(std::nullopt);
-        checker.SetGripperGap(release);
-        if (!hit) hit = checker.FirstCollision(k->place);
-        checker.SetObstacles(with_target);
-        checker.SetAllowed({request.object, "desk"});
-        if (hit) {
-          why_not = "no room for the gripper at the target (" + *hit + ")";
-          why_status = ExecutionStatus::kTargetOccupied;
-          continue;
+        const HeldObject held_here = held_at(z, k->closing_yaw);
+        for (const Eigen::Vector2d& nudge : Nudges()) {
+          geometry::Footprint at = to;
+          at.center_xy_m += nudge;
+          if (nudge.squaredNorm() > 0 && internal::RefuseTarget(desk, at, others, config_)) continue;
+          if (!SolvePlace(kin, world, at.center_xy_m, z, rise, closing + flip + turn, &*k)) {
+            if (why_status != ExecutionStatus::kTargetOccupied) why_not = "no joint solution for a top-down place at the target";
+            continue;
+          }
+          checker.SetObstacles(scene);
+          checker.SetAllowed({"desk"});
+          checker.SetHeld(held_here);
+          checker.SetGripperGap(p ? narrow : gap);
+          auto hit = checker.FirstCollision(k->place);
+          checker.SetHeld(std::nullopt);
+          checker.SetGripperGap(release);
+          if (!hit) hit = checker.FirstCollision(k->place);
+          checker.SetObstacles(with_target);
+          checker.SetAllowed({request.object, "desk"});
+          checker.SetGripperGap(gap);
+          if (hit) {
+            why_not = "no room for the gripper at the target (" + *hit + ")";
+            why_status = ExecutionStatus::kTargetOccupied;
+            continue;
+          }
+          keys = k, pinch = p, grasp_z = z, open_gap = gap, release_gap = release, place_xy = at.center_xy_m;
+          break;
         }
-        keys = k, pinch = p, grasp_z = z, open_gap = gap, release_gap = release;
-        break;
+        if (keys) break;
       }
       if (keys) break;
     }
@@ -276,6 +292,7 @@ class ArmExecutor : public Executor {
     MoveStraight(world, checker, kin, keys->place, keys->preplace, 0.5, false);
     SeenObject placed = seen;
     placed.footprint = to;
+    placed.footprint.center_xy_m = place_xy;
     std::vector<SeenObject> after = scene;
     after.push_back(placed);
     checker.SetObstacles(after);
@@ -291,25 +308,45 @@ class ArmExecutor : public Executor {
     return finish(out.status, out.detail);
   }
 
-  // IK for the five key poses with the fingers closing along `grasp_yaw` at the object and
-  // `place_yaw` at the target; std::nullopt if any has no solution
-  std::optional<KeyPoses> SolveKeys(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& from,
-                                    const Eigen::Vector2d& to, double grasp_z, double rise, double grasp_yaw, double place_yaw) {
+  // IK for the pick's key poses (pre-grasp, grasp, lift) with the fingers closing along
+  // `grasp_yaw`; std::nullopt if one has no solution
+  std::optional<KeyPoses> SolvePick(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& from,
+                                    double grasp_z, double rise, double grasp_yaw) {
     KeyPoses k;
     k.closing_yaw = grasp_yaw;
-    k.place_yaw = place_yaw;
-    const sim::ArmJoints current = world.ArmJointPositions();
-    auto solve = [&](const Eigen::Vector2d& xy, double z, double yaw, const sim::ArmJoints& seed, sim::ArmJoints* q) {
-      const IkResult r = SolveIk(kin, TopDownTool({xy.x(), xy.y(), z}, yaw), seed, internal::ReadyPosture(world, xy), config_.ik);
-      if (r.ok()) *q = r.q;
-      return r.ok();
-    };
-    return solve(from, grasp_z + rise, grasp_yaw, current, &k.pregrasp) && solve(from, grasp_z, grasp_yaw, k.pregrasp, &k.grasp) &&
-                   solve(from, grasp_z + rise, grasp_yaw, k.grasp, &k.lift) &&
-                   solve(to, grasp_z + kRelease + rise, place_yaw, k.lift, &k.preplace) &&
-                   solve(to, grasp_z + kRelease, place_yaw, k.preplace, &k.place)
+    return SolveAt(kin, world, from, grasp_z + rise, grasp_yaw, world.ArmJointPositions(), &k.pregrasp) &&
+                   SolveAt(kin, world, from, grasp_z, grasp_yaw, k.pregrasp, &k.grasp) &&
+                   SolveAt(kin, world, from, grasp_z + rise, grasp_yaw, k.grasp, &k.lift)
                ? std::optional<KeyPoses>(k)
                : std::nullopt;
+  }
+
+  // IK for the place's key poses (pre-place, place) at `to` with the fingers along `place_yaw`,
+  // into `k`; false if one has no solution
+  bool SolvePlace(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& to, double grasp_z, double rise,
+                  double place_yaw, KeyPoses* k) {
+    k->place_yaw = place_yaw;
+    return SolveAt(kin, world, to, grasp_z + kRelease + rise, place_yaw, k->lift, &k->preplace) &&
+           SolveAt(kin, world, to, grasp_z + kRelease, place_yaw, k->preplace, &k->place);
+  }
+
+  bool SolveAt(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& xy, double z, double yaw,
+               const sim::ArmJoints& seed, sim::ArmJoints* q) const {
+    const IkResult r = SolveIk(kin, TopDownTool({xy.x(), xy.y(), z}, yaw), seed, ReadyPosture(world, xy), config_.ik);
+    if (r.ok()) *q = r.q;
+    return r.ok();
+  }
+
+  // the target first, then rings of offsets around it (1 and 2 cm, eight directions each)
+  static const std::vector<Eigen::Vector2d>& Nudges() {
+    static const std::vector<Eigen::Vector2d> nudges = [] {
+      std::vector<Eigen::Vector2d> n = {Eigen::Vector2d::Zero()};
+      for (double r : {0.5 * kTargetNudge, kTargetNudge}) {
+        for (int k = 0; k < 8; ++k) n.emplace_back(r * std::cos(k * M_PI / 4), r * std::sin(k * M_PI / 4));
+      }
+      return n;
+    }();
+    return nudges;
   }
 
   // follows a joint path in time, then lets the servos converge

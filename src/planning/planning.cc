@@ -154,6 +154,13 @@ void JudgeRest(const sim::World& world, const std::string& object, const Eigen::
 
 }  // namespace internal
 
+sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m) {
+  const Eigen::Vector3d base = world.arm().base_world.translation();
+  sim::ArmJoints q;
+  q << std::atan2(-(xy_m.x() - base.x()), xy_m.y() - base.y()), -0.5, -1.6, -1.04, 0, 0;
+  return q;
+}
+
 std::unique_ptr<Executor> MakeKinematicExecutor(const ExecutorConfig& config);
 std::unique_ptr<Executor> MakeArmExecutor(const ExecutorConfig& config);
 
@@ -193,11 +200,5 @@ void FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, cons
   }
 }
 
-sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m) {
-  const Eigen::Vector3d base = world.arm().base_world.translation();
-  sim::ArmJoints q;
-  q << std::atan2(-(xy_m.x() - base.x()), xy_m.y() - base.y()), -0.5, -1.6, -1.04, 0, 0;
-  return q;
-}
 
 }  // namespace hitf::planning::internal

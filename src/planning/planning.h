@@ -118,6 +118,9 @@ struct IkResult {
 /// closest to `preferred` wins. kNoIk when no start converges.
 IkResult SolveIk(const sim::ArmKinematics& kinematics, const Eigen::Isometry3d& tool_world, const sim::ArmJoints& seed,
                  const sim::ArmJoints& preferred, const IkOptions& options = {});
+/// The arm's preferred posture for top-down work over `xy_m` (world frame): turned toward it,
+/// elbow up, wrist down. IK's seed and null-space target.
+sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m);
 /// A top-down tool frame at `point_world`: z straight down, the fingers closing along the
 /// horizontal direction at `closing_yaw_rad`.
 Eigen::Isometry3d TopDownTool(const Eigen::Vector3d& point_world, double closing_yaw_rad);

@@ -56,6 +56,17 @@ struct BadCase {
   std::string args, expected;
 };
 
+// each case exits 2 with a short message holding its expected text
+void ExpectEachExitsTwoNamingTheProblem(const std::vector<BadCase>& cases) {
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    const RunResult r = RunHitf(c.args);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
+    EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 3) << "errors are short: " << r.output;
+  }
+}
+
 TEST(Cli, RenderBadInputExitsTwoNamingTheProblem) {
   const auto dir = TempDir();
   std::ofstream(dir / "broken.xml") << "<mujoco>\n<worldbody>\n<geom type=\"box\"\n</mujoco>\n";
@@ -74,13 +85,7 @@ TEST(Cli, RenderBadInputExitsTwoNamingTheProblem) {
       {"render --scene desk_default", "missing required option --out"},
       {"render --bogus 1" + out, "unknown option --bogus"},
   };
-  for (const auto& c : cases) {
-    SCOPED_TRACE(c.args);
-    const RunResult r = RunHitf(c.args);
-    EXPECT_EQ(r.exit_code, 2) << r.output;
-    EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
-    EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 3) << "errors are short: " << r.output;
-  }
+  ExpectEachExitsTwoNamingTheProblem(cases);
   EXPECT_FALSE(std::filesystem::exists(dir / "out")) << "nothing is written on bad input";
 }
 
@@ -360,13 +365,7 @@ TEST(Cli, ArmCommandsRefuseBadInputNamingTheProblem) {
       {"calibrate --noise-mm -1", "--noise-mm"},
       {"arm-eval --targets 0 --out /tmp/never", "targets"},
   };
-  for (const auto& c : cases) {
-    SCOPED_TRACE(c.args);
-    const RunResult r = RunHitf(c.args);
-    EXPECT_EQ(r.exit_code, 2) << r.output;
-    EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
-    EXPECT_LE(std::count(r.output.begin(), r.output.end(), '\n'), 3) << "errors are short: " << r.output;
-  }
+  ExpectEachExitsTwoNamingTheProblem(cases);
 }
 
 }  // namespace

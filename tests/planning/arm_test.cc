@@ -34,13 +34,6 @@ sim::World WorldWith(std::vector<sim::ObjectPlacement> objects, uint64_t seed = 
   return world;
 }
 
-sim::ArmJoints Ready(const sim::World& world, const Eigen::Vector3d& xyz) {
-  const Eigen::Vector3d base = world.arm().base_world.translation();
-  sim::ArmJoints q;
-  q << std::atan2(-(xyz.x() - base.x()), xyz.y() - base.y()), -0.5, -1.6, -1.04, 0, 0;
-  return q;
-}
-
 TEST(Arm, WorldArmApiMovesTheJointsAndTheGripperWithinLimits) {
   sim::World world = WorldWith({});
   const sim::ArmDescription& arm = world.arm();
@@ -72,7 +65,7 @@ TEST(Arm, IkReachesTopDownAboveEveryRegionAndSaysWhenItCannot) {
   for (const auto& [letter, c] : Manifest().desk.LetterToCoord()) {
     SCOPED_TRACE(letter);
     const Eigen::Vector3d target = c + Eigen::Vector3d(0, 0, 0.10);
-    const IkResult r = SolveIk(kin, TopDownTool(target, 0.4), Ready(world, target), Ready(world, target));
+    const IkResult r = SolveIk(kin, TopDownTool(target, 0.4), ReadyPosture(world, target.head<2>()), ReadyPosture(world, target.head<2>()));
     ASSERT_TRUE(r.ok());
     const Eigen::Isometry3d pose = kin.ToolPose(r.q);
     EXPECT_LT((pose.translation() - target).norm(), 1e-3);
@@ -83,7 +76,7 @@ TEST(Arm, IkReachesTopDownAboveEveryRegionAndSaysWhenItCannot) {
     }
   }
   const Eigen::Vector3d far(0, 2.5, 0.8);  // 3 m from the base
-  EXPECT_EQ(SolveIk(kin, TopDownTool(far, 0), Ready(world, far), Ready(world, far)).status, IkStatus::kNoIk);
+  EXPECT_EQ(SolveIk(kin, TopDownTool(far, 0), ReadyPosture(world, far.head<2>()), ReadyPosture(world, far.head<2>())).status, IkStatus::kNoIk);
 }
 
 // samples `t` every millisecond: within the limits (the acceleration by finite differences),
@@ -153,7 +146,7 @@ TEST(Arm, CollisionCheckerSeesObstaclesTheDeskAndWhatIsAllowed) {
   EXPECT_TRUE(checker.Valid(world.arm().home_rad));
   const double top = Manifest().desk.top_z_m;
   const Eigen::Vector3d spot(0.1, 0.0, top + 0.03);
-  const IkResult low = SolveIk(kin, TopDownTool(spot, 0), Ready(world, spot), Ready(world, spot));
+  const IkResult low = SolveIk(kin, TopDownTool(spot, 0), ReadyPosture(world, spot.head<2>()), ReadyPosture(world, spot.head<2>()));
   ASSERT_TRUE(low.ok());
   EXPECT_TRUE(checker.Valid(low.q)) << checker.FirstCollision(low.q).value_or("");
   // a 10 cm box standing where the fingers are
@@ -167,7 +160,7 @@ TEST(Arm, CollisionCheckerSeesObstaclesTheDeskAndWhatIsAllowed) {
   checker.SetAllowed({});
   // the tool below the desk top
   const Eigen::Vector3d under(0.1, 0.0, top - 0.02);
-  const IkResult sunk = SolveIk(kin, TopDownTool(under, 0), low.q, Ready(world, under));
+  const IkResult sunk = SolveIk(kin, TopDownTool(under, 0), low.q, ReadyPosture(world, under.head<2>()));
   ASSERT_TRUE(sunk.ok());
   checker.SetObstacles({});
   EXPECT_FALSE(checker.Valid(sunk.q));
@@ -183,8 +176,8 @@ TEST(Arm, PlannerGoesAroundObstaclesAndRepeatsWithTheSameSeed) {
   CollisionChecker checker(kin, Manifest().desk);
   const double top = Manifest().desk.top_z_m;
   const Eigen::Vector3d a(-0.25, 0.0, top + 0.05), b(0.25, 0.0, top + 0.05);
-  const IkResult qa = SolveIk(kin, TopDownTool(a, 0), Ready(world, a), Ready(world, a));
-  const IkResult qb = SolveIk(kin, TopDownTool(b, 0), Ready(world, b), Ready(world, b));
+  const IkResult qa = SolveIk(kin, TopDownTool(a, 0), ReadyPosture(world, a.head<2>()), ReadyPosture(world, a.head<2>()));
+  const IkResult qb = SolveIk(kin, TopDownTool(b, 0), ReadyPosture(world, b.head<2>()), ReadyPosture(world, b.head<2>()));
   ASSERT_TRUE(qa.ok() && qb.ok());
   // a wall between the two spots: the straight joint-space move is blocked
   checker.SetObstacles({{"wall", {{0.0, -0.1}, {0.02, 0.25}, 0.0}, 0.30}});

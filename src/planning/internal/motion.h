@@ -13,7 +13,4 @@ namespace hitf::planning::internal {
 void FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, const MotionLimits& limits,
                 const std::function<void()>& step, Trajectory::Timing timing = Trajectory::Timing::kStopAtWaypoints);
 
-/// A reaching posture turned toward `xy_m` (world frame): the preferred posture for IK there.
-sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m);
-
 }  // namespace hitf::planning::internal
