@@ -284,8 +284,8 @@ struct ExecutorConfig {
   IkOptions ik;
   double approach_height_m = 0.08;    // pre-grasp / pre-place height above the grasp / place pose
   double lift_clearance_m = 0.03;     // the held object's bottom above the tallest obstacle in transit
-  double grip_force_n = 12;           // finger force limit when pinching
-  double max_pinch_width_m = 0.08;    // wider footprints (at their narrow side) are taken by suction
+  double grip_force_n = 18;           // finger force limit when pinching
+  double max_pinch_width_m = 0.09;    // wider footprints (at their narrow side) are taken by suction
   double min_pinch_height_m = 0.01;   // flatter objects are taken by suction
   std::string grasp = "auto";         // "auto" (pinch where it may hold, else suction) | "pinch" | "suction"
   double contact_force_limit_n = 5;   // a larger force on another object counts as a collision
