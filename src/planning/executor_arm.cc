@@ -24,10 +24,9 @@ struct KeyPoses {
   double closing_yaw = 0, place_yaw = 0;
 };
 
-// what the arm is doing, for the contact monitor
+// the largest force the arm or the object it moves puts on any other object
 struct Monitor {
   std::string target;
-  double limit_n = 5;
   double max_force_n = 0;
   std::string max_object;
   void Watch(const sim::World& world, const std::vector<std::string>& objects) {
@@ -200,7 +199,6 @@ class ArmExecutor : public Executor {
 
     Monitor monitor;
     monitor.target = request.object;
-    monitor.limit_n = config_.contact_force_limit_n;
     names_ = names;
     monitor_ = &monitor;
     const sim::ArmJoints home = arm.home_rad;
