@@ -21,7 +21,7 @@ constexpr double kReleaseOpening = 0.012;  // how much wider than the object the
 
 struct KeyPoses {
   sim::ArmJoints pregrasp, grasp, lift, preplace, place;
-  double closing_yaw = 0, place_yaw = 0;
+  double closing_yaw = 0;  // the fingers' closing direction at the grasp
 };
 
 // the largest force the arm or the object it moves puts on any other object
@@ -323,7 +323,6 @@ class ArmExecutor : public Executor {
   // into `k`; false if one has no solution
   bool SolvePlace(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& to, double grasp_z, double rise,
                   double place_yaw, KeyPoses* k) {
-    k->place_yaw = place_yaw;
     return SolveAt(kin, world, to, grasp_z + kRelease + rise, place_yaw, k->lift, &k->preplace) &&
            SolveAt(kin, world, to, grasp_z + kRelease, place_yaw, k->preplace, &k->place);
   }
