@@ -77,17 +77,46 @@ long long Args::Integer(const std::string& name, long long lo, long long hi) con
   return out;
 }
 
+namespace {
+
+// a whole string as a finite decimal number (no spaces, no '+'); false otherwise
+bool ParseFinite(const std::string& v, double* out) {
+  const char* end = v.data() + v.size();
+  const auto [ptr, ec] = std::from_chars(v.data(), end, *out);
+  return !v.empty() && ec == std::errc() && ptr == end && std::isfinite(*out);
+}
+
+}  // namespace
+
 double Args::Number(const std::string& name, double lo, double hi) const {
   const std::string v = Require(name);
   double out = 0;
-  const char* end = v.data() + v.size();
-  const auto [ptr, ec] = std::from_chars(v.data(), end, out);  // no spaces, no '+'
   std::ostringstream range;
   range << "[" << lo << ", " << hi << "]";
-  if (v.empty() || ec != std::errc() || ptr != end || !std::isfinite(out)) {
+  if (!ParseFinite(v, &out)) {
     throw UsageError("option --" + name + " expects a number in " + range.str() + ", got '" + v + "'");
   }
   if (out < lo || out > hi) throw UsageError("option --" + name + " must lie in " + range.str() + ", got " + v);
+  return out;
+}
+
+std::vector<double> Args::Numbers(const std::string& name, size_t min_count, size_t max_count, const std::string& shape) const {
+  const std::string v = Require(name);
+  std::vector<double> out;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = v.find(',', start);
+    const std::string item = v.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    double x = 0;
+    if (!ParseFinite(item, &x)) throw UsageError("--" + name + ": '" + item + "' is not a number (expected " + shape + ")");
+    out.push_back(x);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (out.size() < min_count || out.size() > max_count) {
+    throw UsageError("--" + name + ": expected " + std::to_string(min_count) + " to " + std::to_string(max_count) +
+                     " comma-separated numbers (" + shape + "), got " + std::to_string(out.size()));
+  }
   return out;
 }
 

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
-#include <sstream>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -17,31 +16,6 @@
 
 namespace hitf::app {
 namespace {
-
-// "X,Y[,YAW_DEG]" -> numbers; UsageError naming the option otherwise
-std::vector<double> ParseNumbers(const std::string& option, const std::string& text, size_t min_count, size_t max_count) {
-  std::vector<double> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (item.empty() || used != item.size() || !std::isfinite(v)) {
-      throw UsageError("--" + option + ": '" + item + "' is not a number (expected " + (max_count == 3 ? "X,Y[,YAW_DEG]" : "numbers") + ")");
-    }
-    out.push_back(v);
-  }
-  if (out.size() < min_count || out.size() > max_count) {
-    throw UsageError("--" + option + ": expected " + std::to_string(min_count) + " to " + std::to_string(max_count) +
-                     " comma-separated numbers, got " + std::to_string(out.size()));
-  }
-  return out;
-}
 
 sim::GlBackend GlOf(const Args& args) {
   return args.Get("gl") ? sim::ParseGlBackend(*args.Get("gl")) : sim::GlBackendFromEnvironment(sim::GlBackend::kAuto);
@@ -111,7 +85,7 @@ int PickPlaceCommand(int argc, char** argv, int first) {
     return 0;
   }
   const std::string object = args.Require("object");
-  const std::vector<double> target = ParseNumbers("target", args.Require("target"), 2, 3);
+  const std::vector<double> target = args.Numbers("target", 2, 3, "X,Y[,YAW_DEG]");
   planning::ExecutorConfig config;
   config.planner.planner = args.Require("planner");
   const auto planners = planning::PlannerNames();

@@ -9,18 +9,13 @@
 
 #include "common/common.h"
 #include "planning/planning.h"
+#include "tests/sim/sim_fixture.h"
 
 namespace hitf::planning {
 namespace {
 
-const sim::SceneManifest& Manifest() {
-  static const sim::SceneManifest m = sim::SceneManifest::Resolve("desk_default");
-  return m;
-}
-const sim::ObjectLibrary& Library() {
-  static const sim::ObjectLibrary l = sim::ObjectLibrary::LoadDefault();
-  return l;
-}
+using sim::testing::Library;
+const sim::SceneManifest& Manifest() { return sim::testing::DefaultManifest(); }
 
 // a desk with `objects` (none: an empty desk, one object parked off it)
 sim::World WorldWith(std::vector<sim::ObjectPlacement> objects, uint64_t seed = 1) {
@@ -99,7 +94,9 @@ void ExpectWithinLimits(const Trajectory& t, const std::vector<sim::ArmJoints>& 
     q_prev = q, qd_prev = qd;
   }
   EXPECT_LE(worst_v, 1.001);
-  if (!corners) EXPECT_LE(worst_a, 1.05);
+  if (!corners) {
+    EXPECT_LE(worst_a, 1.05);
+  }
   EXPECT_GT(worst_v, 0.3) << "and not needlessly slow";
   t.Sample(t.duration_s(), &q, &qd);
   EXPECT_LT((q - path.back()).norm(), 1e-9);

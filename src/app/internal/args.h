@@ -47,6 +47,9 @@ class Args {
   /// A comma-separated list value ("a,b,c"); throws UsageError naming the option for an empty
   /// list, an empty item ("a,,b", ",,,") or an item named twice.
   std::vector<std::string> List(const std::string& name) const;
+  /// A comma-separated list of `min_count` to `max_count` decimal numbers ("0.2,0.1,30"; items may
+  /// repeat); throws UsageError naming the option and `shape` (e.g. "X,Y[,YAW_DEG]") otherwise.
+  std::vector<double> Numbers(const std::string& name, size_t min_count, size_t max_count, const std::string& shape) const;
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:
