@@ -70,6 +70,7 @@ add_subdirectory(src/planning)
 add_subdirectory(src/pipeline)
 add_subdirectory(src/harness)
 add_subdirectory(src/app)
+add_subdirectory(tools/policies)  # the example policies (README: "Write your own policy")
 
 if(HITF_BUILD_TESTS)
   enable_testing()

@@ -35,7 +35,7 @@ target_link_libraries(hitf_memory_tests PRIVATE hitf_memory SQLite::SQLite3 Thre
 
 hitf_test(hitf_reasoning_tests reasoning/answer_parser_test.cc reasoning/prompt_test.cc reasoning/openai_client_test.cc
   reasoning/reasoner_test.cc reasoning/visibility_test.cc
-  reasoning/embedded_steps_test.cc)
+  reasoning/embedded_steps_test.cc reasoning/exec_policy_test.cc)
 find_library(CPP_HTTPLIB_LIBRARY cpp-httplib REQUIRED)  # Debian builds cpp-httplib as a library
 target_link_libraries(hitf_reasoning_tests PRIVATE hitf_reasoning ${CPP_HTTPLIB_LIBRARY} Threads::Threads)
 

@@ -43,7 +43,8 @@ int PlaceCommand(int argc, char** argv, int first) {
       {"in", "FILE", "read queries from FILE instead of standard input", ""},
       {"jsonl", "", "one query per line; a bad line gives an error object and the rest go on", ""},
       {"config", "S1|S2|S3", "what the reasoner may see: S1 names and locations, S2 + tags, S3 + history", "S3"},
-      {"record", "FILE", "append each decision's prompt and answer as a replay line", ""},
+      {"record", "FILE", "append each decision's prompt and answer as a replay line (text backends: embedded, openai, replay)", ""},
+      {"policy-log", "FILE", "exec backend: append the policy's stderr to FILE (default: this command's stderr)", ""},
   };
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
   specs.push_back(MaxInputOption());
@@ -62,7 +63,14 @@ int PlaceCommand(int argc, char** argv, int first) {
     return 0;
   }
 
-  const reasoning::ReasonerOptions options = ReasonerOptionsFromArgs(args);
+  reasoning::ReasonerOptions options = ReasonerOptionsFromArgs(args);
+  if (auto file = args.Get("policy-log")) {
+    RequireCreatableFile(*file, "a policy log");
+    options.policy.stderr_log = *file;
+  }
+  if (options.backend == "exec" && args.Get("record")) {
+    throw UsageError("--record writes replay lines of three-line answers; the exec backend answers in JSON (its answers are on stdout)");
+  }
 
   PlaceSession session;
   session.config = reasoning::ParseAblationConfig(args.Require("config"));

@@ -14,7 +14,9 @@ std::vector<OptionSpec> ReasonerOptionSpecs() {
       {"llm-cache-mode", "MODE", "off | read | readwrite", ""},
       {"replay", "FILE", "recorded answers (replay backend)", ""},
       {"prompt-template", "FILE", "prompt template instead of the paper's assets/prompts/placement.txt (assets/prompts/placement_strict.txt is a stricter one)", ""},
-      {"no-fallback", "", "report a failed LLM or replay answer instead of letting the embedded reasoner decide", ""},
+      {"policy-cmd", "\"CMD ARGS\"", "the policy command of the exec backend (JSONL on its stdin and stdout; see the README's \"Write your own policy\")", ""},
+      {"policy-timeout", "S", "exec backend: seconds per decision before the policy is stopped and restarted (default 10)", ""},
+      {"no-fallback", "", "report a failed LLM, replay or exec answer instead of letting the embedded reasoner decide", ""},
   };
 }
 
@@ -30,6 +32,11 @@ reasoning::ReasonerOptions ReasonerOptionsFromArgs(const Args& args) {
   if (auto v = args.Get("llm-cache-mode")) options.cache_mode = memory::ParseCacheMode(*v);
   if (auto v = args.Get("replay")) options.replay_file = *v;
   if (auto v = args.Get("prompt-template")) options.prompt_template = *v;
+  if (auto v = args.Get("policy-cmd")) {
+    options.policy.command = *v;
+    if (!args.Get("backend")) options.backend = "exec";  // a command says which backend runs it
+  }
+  if (args.Get("policy-timeout")) options.policy.timeout_s = args.Number("policy-timeout", 0.001, 3600);
   if (args.Flag("no-fallback")) options.fallback_to_embedded = false;
   return options;
 }

@@ -321,8 +321,16 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
       }
     }
   }
-  // a reasoner per run: its caches never carry one config's evidence into another's
-  auto reasoner = reasoning::MakeReasoner(options.reasoner);  // fails early on a bad backend
+  // the policy under test, one per config: no cache or policy process carries one config's
+  // evidence into another's (an exec policy's stderr goes to OUT/policy/CONFIG.stderr.log)
+  auto make_policy = [&](const std::filesystem::path& stderr_log) {
+    if (options.make_policy) return options.make_policy();
+    reasoning::ReasonerOptions o = options.reasoner;
+    o.policy.stderr_log = stderr_log;
+    return reasoning::MakeReasoner(o);
+  };
+  // built once here: a bad backend (an exec command that does not start or handshake) fails early
+  const std::string policy_backend(make_policy({})->name());
   if (options.perception != "oracle") {                       // ... and so do the others (the oracle
     perception::PerceptionSetup setup;                        // is built per run, with its truth)
     setup.models_dir = options.perception_models;
@@ -367,6 +375,12 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   for (const auto& variant : variants) {
     const auto config = variant.config;
     const std::string& config_name = variant.name;
+    std::filesystem::path policy_log;
+    if (options.reasoner.backend == "exec" && !options.make_policy) {
+      std::filesystem::create_directories(out / "policy");
+      policy_log = out / "policy" / (config_name + ".stderr.log");
+    }
+    const auto reasoner = make_policy(policy_log);
     for (int seed = 0; seed < options.seeds; ++seed) {
       const auto seed_episodes = seed == 0 ? episodes : episodes_for_seed(seed);
       for (const auto& lighting : lightings) {
@@ -394,7 +408,6 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
           }
           ro.store_dir = out / "stores" / config_name;
           if (options.pictures) ro.pictures_dir = out / "pictures" / config_name;
-          reasoner = reasoning::MakeReasoner(options.reasoner);
           auto result = RunEpisode(e, users, ro, *reasoner, library);
           runs.push_back({{"episode", e.name}, {"config", config_name}, {"seed", seed},
                           {"lighting", lighting.value_or(e.lighting)}, {"decisions", result.decisions.size()},
@@ -451,12 +464,20 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     // what the executor then achieved, rated where the object came to rest
     nlohmann::json statuses = nlohmann::json::object();
     int not_placed = 0, fallbacks = 0;
+    nlohmann::json fallback_reasons = nlohmann::json::object();  // "exec: timeout" -> count
     std::map<std::string, std::pair<int, int>> by_category;  // placed, attempted
     std::vector<double> plan_ms, execution_wall_s;
     for (const auto* r : policy) {
       statuses[r->status] = statuses.value(r->status, 0) + 1;
       not_placed += !(r->status == "placed" || r->status == "already_in_place");
       fallbacks += r->fallback;
+      if (r->fallback) {
+        // the backend and the kind of failure: the reason up to its second ": "
+        const size_t first = r->fallback_reason.find(": ");
+        const size_t second = first == std::string::npos ? first : r->fallback_reason.find(": ", first + 2);
+        const std::string kind = r->fallback_reason.substr(0, second);
+        fallback_reasons[kind] = fallback_reasons.value(kind, 0) + 1;
+      }
       // an attempt: the executor was asked (not: in place already, no free target, never perceived)
       if (r->status == "already_in_place" || r->status == "no_target" || r->status == "not_perceived") continue;
       auto& [placed, attempted] = by_category[library.Get(r->object).category];
@@ -490,6 +511,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     c["latency_reasoner"] = Latency(reasoned);
     c["latency_new"] = Latency(fresh);
     c["fallbacks"] = fallbacks;
+    c["fallback_reasons"] = fallback_reasons;
     std::map<std::string, Rows> by_lighting, by_user;
     for (const auto* r : policy) {
       by_lighting[r->lighting].push_back(r);
@@ -541,7 +563,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   summary["runs"] = total;
   summary["decisions"] = rows.size();
   summary["wall_s"] = wall_s;
-  summary["backend"] = options.reasoner.backend;
+  summary["backend"] = policy_backend;
   summary["executor"] = options.executor;
   std::map<std::string, int> users_per_split;
   for (const auto& [_, u] : users) ++users_per_split[u.split.empty() ? "none" : u.split];
@@ -556,7 +578,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
   const nlohmann::json run = {{"tool", "hitf"}, {"version", ToolVersion()}, {"git_revision", GitRevision()},
                               {"mujoco_version", sim::MujocoVersion()}, {"cpu", CpuModel()}, {"host", host},
                               {"seeds", seeds}, {"episode_seeds", episode_seeds},
-                              {"backends", {{"reasoner", options.reasoner.backend}, {"perception", options.perception},
+                              {"backends", {{"reasoner", policy_backend}, {"perception", options.perception},
                                             {"identity", options.identity}, {"identity_model", identity_model},
                                             {"executor", options.executor},
                                             {"gl", renderer}}},
@@ -741,6 +763,16 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
                      std::to_string(id.value("face_frames", 0)) + " face frames;";
   }
   if (!identity_line.empty()) md << "\nIdentity:" << identity_line << "\n";
+  // where the policy under test failed and the embedded reasoner decided instead
+  std::string fallback_line;
+  for (const auto& [config, c] : summary["configs"].items()) {
+    if (c.value("fallbacks", 0) == 0) continue;
+    fallback_line += " " + config + " " + std::to_string(c.value("fallbacks", 0)) + " of " + std::to_string(at(c, {"identity", "decisions"}).get<int>()) + " (";
+    std::string kinds;
+    for (const auto& [kind, n] : c.value("fallback_reasons", nlohmann::json::object()).items()) kinds += (kinds.empty() ? "" : ", ") + kind + " " + n.dump();
+    fallback_line += kinds + ");";
+  }
+  if (!fallback_line.empty()) md << "\nFallbacks (the policy failed and the embedded reasoner decided; rated as made):" << fallback_line << "\n";
   md << "\n" << summary.value("runs", 0) << " episode runs, " << summary.value("decisions", 0) << " decisions (baselines included), "
      << "reasoner backend " << summary.value("backend", "") << ", " << Fixed(summary.value("wall_s", 0.0), 1) << " s wall clock.\n";
   return md.str();

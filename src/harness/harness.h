@@ -266,6 +266,10 @@ struct AblationOptions {
   int seeds = 1;
   std::vector<std::string> lighting;       // empty: each script's own; else every episode under each, held fixed
   reasoning::ReasonerOptions reasoner;
+  /// When set, builds the policy under test (once per config) instead of `reasoner`: how a
+  /// program embedding the harness (the Python module) runs a policy of its own. run.json and the
+  /// summary then name the reasoner's own backend name.
+  std::function<std::unique_ptr<reasoning::Reasoner>()> make_policy;
   std::string perception = "embedded", identity = "embedded", executor = "arm";  // identity: S3's
   bool identity_reference = true;          // also run S3 with the oracle identity ("S3_oracle_identity"), for comparison
   identity::IdentitySetup identity_setup;  // the identifier's model files, vote and matcher

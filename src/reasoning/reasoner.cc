@@ -158,7 +158,7 @@ nlohmann::json PlacementDecisionToJson(const PlacementDecision& d) {
 ReasonerOptions ReasonerOptions::FromJson(const nlohmann::json& json, const std::string& file) {
   JsonReader r(json, file);
   if (!json.is_object()) r.Fail("", "the reasoner config must be a JSON object");
-  r.RejectUnknownKeys({"backend", "llm", "llm_cache", "cache_mode", "replay_file", "prompt_template", "fallback_to_embedded"});
+  r.RejectUnknownKeys({"backend", "llm", "llm_cache", "cache_mode", "replay_file", "prompt_template", "policy", "fallback_to_embedded"});
   ReasonerOptions o;
   o.backend = r.String("backend", o.backend);
   const auto names = ReasonerBackendNames();
@@ -176,6 +176,22 @@ ReasonerOptions ReasonerOptions::FromJson(const nlohmann::json& json, const std:
   o.replay_file = r.String("replay_file", "");
   o.prompt_template = r.String("prompt_template", "");
   o.fallback_to_embedded = r.Bool("fallback_to_embedded", o.fallback_to_embedded);
+  if (r.Has("policy")) {
+    const auto p = r.Child("policy");
+    p.RejectUnknownKeys({"command", "timeout_s", "startup_timeout_s", "max_restarts", "max_answer_bytes"});
+    auto& c = o.policy;
+    c.command = p.String("command", c.command);
+    c.timeout_s = p.Number("timeout_s", c.timeout_s);
+    if (!(c.timeout_s >= 0.001 && c.timeout_s <= 3600)) p.Fail("timeout_s", "must lie in [0.001, 3600] seconds");
+    c.startup_timeout_s = p.Number("startup_timeout_s", c.startup_timeout_s);
+    if (!(c.startup_timeout_s >= 0.001 && c.startup_timeout_s <= 3600)) p.Fail("startup_timeout_s", "must lie in [0.001, 3600] seconds");
+    const int64_t restarts = p.Integer("max_restarts", c.max_restarts);
+    if (restarts < 0 || restarts > 1000) p.Fail("max_restarts", "must lie in [0, 1000]");
+    c.max_restarts = int(restarts);
+    const int64_t bytes = p.Integer("max_answer_bytes", int64_t(c.max_answer_bytes));
+    if (bytes < 1024 || bytes > (int64_t(1) << 30)) p.Fail("max_answer_bytes", "must lie in [1024, 2^30]");
+    c.max_answer_bytes = size_t(bytes);
+  }
   if (r.Has("llm")) {
     const auto l = r.Child("llm");
     l.RejectUnknownKeys({"base_url", "model", "temperature", "max_tokens", "connect_timeout_s", "request_timeout_s",
@@ -220,6 +236,9 @@ nlohmann::json ReasonerOptions::ToJson() const {
           {"cache_mode", mode},
           {"replay_file", replay_file.string()},
           {"prompt_template", prompt_template.string()},
+          {"policy",
+           {{"command", policy.command}, {"timeout_s", policy.timeout_s}, {"startup_timeout_s", policy.startup_timeout_s},
+            {"max_restarts", policy.max_restarts}, {"max_answer_bytes", policy.max_answer_bytes}}},
           {"fallback_to_embedded", fallback_to_embedded}};
 }
 

@@ -4,6 +4,7 @@
 #include <unordered_map>
 
 #include "reasoning/internal/backends.h"
+#include "reasoning/internal/policy_process.h"
 
 namespace hitf::reasoning {
 namespace {
@@ -71,6 +72,12 @@ std::unique_ptr<Reasoner> MakeReplay(const ReasonerOptions& o) {
   return internal::MakeTextReasoner("replay", TemplateOf(o), std::move(source), FallbackOf(o));
 }
 
+std::unique_ptr<Reasoner> MakeExec(const ReasonerOptions& o) {
+  auto process = std::make_shared<internal::PolicyProcess>(o.policy);  // started here: a bad command fails before any run
+  internal::JsonPolicy ask = [process](const nlohmann::json& query) { return process->Ask(query); };
+  return internal::MakeJsonPolicyReasoner("exec", std::move(ask), FallbackOf(o));
+}
+
 struct Backend {
   const char* name;
   std::unique_ptr<Reasoner> (*make)(const ReasonerOptions&);
@@ -80,6 +87,7 @@ constexpr Backend kBackends[] = {
     {"embedded", MakeEmbedded},
     {"openai", MakeOpenAi},
     {"replay", MakeReplay},
+    {"exec", MakeExec},
     {"random", [](const ReasonerOptions&) { return MakeRandomReasoner(0); }},
     {"majority", [](const ReasonerOptions&) { return MakeMajorityReasoner(); }},
 };

@@ -2,7 +2,8 @@
 // of its three-line answer contract; an OpenAI-compatible chat client; and the Reasoner interface
 // with its backends, chosen by name: embedded (offline, deterministic, WordNet-based; the
 // default), openai (any OpenAI-compatible endpoint, with a response cache and a fallback to
-// embedded), replay (answers recorded in a file). Independent of MuJoCo.
+// embedded), replay (answers recorded in a file), exec (a policy in any language over a JSONL
+// pipe). Independent of MuJoCo.
 #pragma once
 
 #include <cstdint>
@@ -245,6 +246,17 @@ class Reasoner {
   virtual PlacementDecision Decide(const PlacementQuery& query, AblationConfig config) = 0;
 };
 
+/// The exec backend's command: a policy in any language, started once and spoken to in JSONL on
+/// its stdin and stdout (the README's "Write your own policy"). Times in seconds.
+struct PolicyCommandOptions {
+  std::string command;              // run through /bin/sh -c, in the current folder
+  double timeout_s = 10;            // per decision; past it the policy is stopped and restarted
+  double startup_timeout_s = 30;    // for the handshake (an interpreter loading its libraries)
+  int max_restarts = 3;             // after crashes, hangs and garbage; then the fallback decides alone
+  size_t max_answer_bytes = 1 << 20;
+  std::filesystem::path stderr_log;  // where the command's stderr goes (appended); "" = hitf's own stderr
+};
+
 /// How to build a reasoner. `FromJson` rejects unknown keys; `ToJson` is what result files
 /// record (it never contains an API key: keys come only from the environment).
 struct ReasonerOptions {
@@ -254,11 +266,20 @@ struct ReasonerOptions {
   memory::CacheMode cache_mode = memory::CacheMode::kReadWrite;  // used when llm_cache is set
   std::filesystem::path replay_file;              // replay: JSONL of {"prompt", "answer"}
   std::filesystem::path prompt_template;          // "" = assets/prompts/placement.txt
-  bool fallback_to_embedded = true;               // openai/replay failures: embedded decides
+  PolicyCommandOptions policy;                    // exec
+  bool fallback_to_embedded = true;               // openai/replay/exec failures: embedded decides
   JsonLimits json_limits;                         // caps on the replay file's lines
   static ReasonerOptions FromJson(const nlohmann::json& json, const std::string& file);
   nlohmann::json ToJson() const;
 };
+
+/// A policy given as a function from the query JSON (the `hitf place` query as `config` sees it,
+/// with an "id") to the answer JSON (the `hitf place` answer: "location" and/or "next_to", optional
+/// "analysis" and "rationale", or "error" to decline). The checks, the fallback and its counting
+/// are the exec backend's; an exception from `policy` is a failed answer, never a failed run. This
+/// is how the Python module runs a Python callable; `name` is what decisions record as the backend.
+std::unique_ptr<Reasoner> MakeCallableReasoner(std::string name, std::function<nlohmann::json(const nlohmann::json& query)> policy,
+                                               bool fallback_to_embedded = true);
 
 /// The backend names, default first.
 std::vector<std::string> ReasonerBackendNames();

@@ -32,6 +32,22 @@ std::string BuildPrompt(const PromptTemplate& prompt_template, const PlacementQu
 }
 
 namespace internal {
+
+void FallBack(PlacementDecision& d, Reasoner* fallback, const std::string& name, const std::string& failure,
+              const PlacementQuery& query, AblationConfig config) {
+  if (!fallback) {
+    d.location.clear();
+    d.error = name + ": " + failure;
+    return;
+  }
+  PlacementDecision f = fallback->Decide(query, config);
+  f.fallback = true;
+  f.fallback_reason = name + ": " + failure;
+  f.prompt = d.prompt;
+  f.cache_hit = d.cache_hit;
+  d = std::move(f);
+}
+
 namespace {
 
 class TextReasoner : public Reasoner {
@@ -85,18 +101,7 @@ class TextReasoner : public Reasoner {
         }
       }
     }
-    if (!failure.empty()) {
-      if (fallback_) {
-        PlacementDecision f = fallback_->Decide(query, config);
-        f.fallback = true;
-        f.fallback_reason = name_ + ": " + failure;
-        f.prompt = d.prompt;
-        f.cache_hit = d.cache_hit;
-        d = std::move(f);
-      } else {
-        d.error = name_ + ": " + failure;
-      }
-    }
+    if (!failure.empty()) FallBack(d, fallback_.get(), name_, failure, query, config);
     d.latency_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return d;
   }

@@ -96,14 +96,14 @@ TEST(Anchors, AreTheDeskElseTheHistoryAtItsMostFrequentLocation) {
 }
 
 TEST(ReasonerFactory, ListsTheBackendsAndRefusesUnknownOnes) {
-  EXPECT_EQ(ReasonerBackendNames(), (std::vector<std::string>{"embedded", "openai", "replay", "random", "majority"}));
+  EXPECT_EQ(ReasonerBackendNames(), (std::vector<std::string>{"embedded", "openai", "replay", "exec", "random", "majority"}));
   ReasonerOptions o;
   o.backend = "gpt5";
   try {
     MakeReasoner(o);
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("embedded, openai, replay, random, majority"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("embedded, openai, replay, exec, random, majority"), std::string::npos) << e.what();
   }
   // the oracle needs ground truth, which only the harness has: a clear refusal, not an unknown name
   o.backend = "oracle";
