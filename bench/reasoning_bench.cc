@@ -78,5 +78,42 @@ void BM_Embedded_FreshReasonerFirstDecision(benchmark::State& state) {
 }
 BENCHMARK(BM_Embedded_FreshReasonerFirstDecision)->Unit(benchmark::kMillisecond);
 
+
+// ---------------------------------------------------------------------------------------------
+// Structured policies: the same decision through a C++ callable (the JSON checks, no transport)
+// and through the exec backend's pipe to the C++ nearest-neighbour example (tools/policies). The
+// difference bounds the pipe's cost per decision from above (it also holds the child's JSON
+// parse and dump and the neighbour search).
+
+nlohmann::json FirstDeskLocation(const nlohmann::json& query) {
+  return {{"location", query["current_objects"][0]["location"]}, {"id", query["id"]}};
+}
+
+void BM_Policy_Callable(benchmark::State& state) {
+  auto reasoner = MakeCallableReasoner("callable", FirstDeskLocation);
+  const auto query = QueryWithHistory(int(state.range(0)), false);
+  for (auto _ : state) benchmark::DoNotOptimize(reasoner->Decide(query, AblationConfig::kS3));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Policy_Callable)->ArgName("history")->Arg(10)->Arg(100)->Unit(benchmark::kMicrosecond);
+
+void BM_Policy_ExecPipe(benchmark::State& state) {
+  ReasonerOptions o;
+  o.backend = "exec";
+  o.policy.command = HITF_NN_POLICY;
+  auto reasoner = MakeReasoner(o);
+  const auto query = QueryWithHistory(int(state.range(0)), false);
+  reasoner->Decide(query, AblationConfig::kS3);  // warm
+  int fallbacks = 0;
+  for (auto _ : state) {
+    const auto d = reasoner->Decide(query, AblationConfig::kS3);
+    fallbacks += d.fallback;
+    benchmark::DoNotOptimize(d);
+  }
+  if (fallbacks) state.SkipWithError("the policy fell back");
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Policy_ExecPipe)->ArgName("history")->Arg(10)->Arg(100)->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace hitf::reasoning

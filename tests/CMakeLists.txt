@@ -57,10 +57,16 @@ hitf_test(hitf_pipeline_tests pipeline/pipeline_test.cc)
 target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory hitf_sim)
 
 hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/text_benchmark_test.cc
-  harness/perception_study_test.cc harness/identity_study_test.cc)
+  harness/perception_study_test.cc harness/identity_study_test.cc harness/policy_exec_test.cc)
 target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception hitf_memory opencv_imgcodecs)
-target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>")
-add_dependencies(hitf_harness_tests hitf)
+target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>" HITF_NN_POLICY="$<TARGET_FILE:nearest_neighbour>")
+add_dependencies(hitf_harness_tests hitf nearest_neighbour)
 
 hitf_test(hitf_planning_tests planning/executor_test.cc planning/arm_test.cc)
 target_link_libraries(hitf_planning_tests PRIVATE hitf_planning hitf_sim hitf_common mujoco::mujoco)
+
+# the Python module's pytest suite (tests/python), where the module is built
+if(TARGET hitf_python)
+  add_test(NAME python_module COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${HITF_SOURCE_ROOT}/tests/python)
+  set_tests_properties(python_module PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
+endif()

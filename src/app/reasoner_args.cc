@@ -37,6 +37,9 @@ reasoning::ReasonerOptions ReasonerOptionsFromArgs(const Args& args) {
     if (!args.Get("backend")) options.backend = "exec";  // a command says which backend runs it
   }
   if (args.Get("policy-timeout")) options.policy.timeout_s = args.Number("policy-timeout", 0.001, 3600);
+  if ((args.Get("policy-cmd") || args.Get("policy-timeout")) && options.backend != "exec") {
+    throw UsageError("--policy-cmd and --policy-timeout are for --backend exec, not " + options.backend);
+  }
   if (args.Flag("no-fallback")) options.fallback_to_embedded = false;
   return options;
 }

@@ -769,7 +769,8 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
     if (c.value("fallbacks", 0) == 0) continue;
     fallback_line += " " + config + " " + std::to_string(c.value("fallbacks", 0)) + " of " + std::to_string(at(c, {"identity", "decisions"}).get<int>()) + " (";
     std::string kinds;
-    for (const auto& [kind, n] : c.value("fallback_reasons", nlohmann::json::object()).items()) kinds += (kinds.empty() ? "" : ", ") + kind + " " + n.dump();
+    const nlohmann::json reasons = c.value("fallback_reasons", nlohmann::json::object());
+    for (const auto& [kind, n] : reasons.items()) kinds += (kinds.empty() ? "" : ", ") + kind + " " + n.dump();
     fallback_line += kinds + ");";
   }
   if (!fallback_line.empty()) md << "\nFallbacks (the policy failed and the embedded reasoner decided; rated as made):" << fallback_line << "\n";

@@ -46,7 +46,7 @@ PolicyProcess::PolicyProcess(PolicyCommandOptions options) : options_(std::move(
     throw InputError("policy.command", "", "the exec backend needs a command (--policy-cmd \"CMD ARGS\")");
   }
   if (const std::string error = Start(); !error.empty()) {
-    throw InputError("policy.command", "", "'" + options_.command + "' " + error +
+    throw InputError("policy.command", "", "the policy '" + options_.command + "' did not start: " + error +
                                                (options_.stderr_log.empty() ? std::string() : " (its stderr: " + options_.stderr_log.string() + ")"));
   }
 }
