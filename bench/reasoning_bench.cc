@@ -80,27 +80,26 @@ BENCHMARK(BM_Embedded_FreshReasonerFirstDecision)->Unit(benchmark::kMillisecond)
 
 
 // ---------------------------------------------------------------------------------------------
-// Structured policies: the same decision through a C++ callable (the JSON checks, no transport)
-// and through the exec backend's pipe to the C++ nearest-neighbour example (tools/policies). The
-// difference bounds the pipe's cost per decision from above (it also holds the child's JSON
-// parse and dump and the neighbour search).
+// Structured policies. The same answer ({"location": "A"}) through a C++ callable (hitf's side:
+// the visible query as JSON and the answer's checks, no transport) and through the exec pipe to a
+// policy that answers without parsing (bench/constant_policy.cc): the difference is what the pipe
+// costs per decision. The pipe to the C++ nearest-neighbour example (tools/policies) adds its JSON
+// parse and its search.
 
-nlohmann::json FirstDeskLocation(const nlohmann::json& query) {
-  return {{"location", query["current_objects"][0]["location"]}, {"id", query["id"]}};
-}
+nlohmann::json ConstantAnswer(const nlohmann::json&) { return {{"location", "A"}}; }
 
 void BM_Policy_Callable(benchmark::State& state) {
-  auto reasoner = MakeCallableReasoner("callable", FirstDeskLocation);
+  auto reasoner = MakeCallableReasoner("callable", ConstantAnswer);
   const auto query = QueryWithHistory(int(state.range(0)), false);
   for (auto _ : state) benchmark::DoNotOptimize(reasoner->Decide(query, AblationConfig::kS3));
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_Policy_Callable)->ArgName("history")->Arg(10)->Arg(100)->Unit(benchmark::kMicrosecond);
 
-void BM_Policy_ExecPipe(benchmark::State& state) {
+void ExecPipe(benchmark::State& state, const char* command) {
   ReasonerOptions o;
   o.backend = "exec";
-  o.policy.command = HITF_NN_POLICY;
+  o.policy.command = command;
   auto reasoner = MakeReasoner(o);
   const auto query = QueryWithHistory(int(state.range(0)), false);
   reasoner->Decide(query, AblationConfig::kS3);  // warm
@@ -113,7 +112,10 @@ void BM_Policy_ExecPipe(benchmark::State& state) {
   if (fallbacks) state.SkipWithError("the policy fell back");
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_Policy_ExecPipe)->ArgName("history")->Arg(10)->Arg(100)->Unit(benchmark::kMicrosecond);
+void BM_Policy_ExecPipe_Constant(benchmark::State& state) { ExecPipe(state, HITF_CONSTANT_POLICY); }
+BENCHMARK(BM_Policy_ExecPipe_Constant)->ArgName("history")->Arg(10)->Arg(100)->UseRealTime()->Unit(benchmark::kMicrosecond);
+void BM_Policy_ExecPipe_NearestNeighbourCpp(benchmark::State& state) { ExecPipe(state, HITF_NN_POLICY); }
+BENCHMARK(BM_Policy_ExecPipe_NearestNeighbourCpp)->ArgName("history")->Arg(10)->Arg(100)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace hitf::reasoning

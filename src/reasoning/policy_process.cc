@@ -5,12 +5,14 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -22,6 +24,9 @@ namespace hitf::reasoning::internal {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+/// How long ReadLine polls without sleeping before it blocks.
+constexpr double kSpinBeforeSleep_s = 0.002;
 
 Clock::time_point DeadlineIn(double seconds) {
   return Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
@@ -217,8 +222,18 @@ std::string PolicyProcess::ReadLine(double timeout_s, std::string& error) {
       error = "timeout: no answer within " + Seconds(timeout_s);
       return "";
     }
-    pollfd p{fd_, POLLIN, 0};
-    const int ready = poll(&p, 1, int(left * 1000) + 1);
+    // a short spin before sleeping: waking a process that sleeps in poll() costs about 0.2 ms on
+    // a virtual machine, more than a fast policy's whole answer (the spin yields the core to others)
+    int ready = 0;
+    for (const auto spin_end = DeadlineIn(std::min(left, kSpinBeforeSleep_s)); ready == 0 && Clock::now() < spin_end;) {
+      pollfd p{fd_, POLLIN, 0};
+      ready = poll(&p, 1, 0);
+      if (ready == 0) sched_yield();
+    }
+    if (ready == 0) {
+      pollfd p{fd_, POLLIN, 0};
+      ready = poll(&p, 1, int(left * 1000) + 1);
+    }
     if (ready < 0 && errno != EINTR) {
       error = Errno("exited: poll");
       return "";

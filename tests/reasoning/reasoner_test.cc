@@ -247,6 +247,12 @@ TEST(ReasonerContract, EveryBackendDecidesConsistently) {
     o.backend = name;
     o.replay_file = replay_file;
     o.llm = FastConfig(server.url());
+    // exec: a policy that answers what the reference decided
+    std::ofstream(TempPath("contract_policy.sh")) << "read -r h\necho '{\"protocol\": \"hitf-policy\", \"version\": 1}'\n"
+                                                     "while read -r q; do echo '"
+                                                  << nlohmann::json{{"location", reference.location}, {"next_to", reference.next_to}}.dump()
+                                                  << "'; done\n";
+    o.policy.command = "sh " + TempPath("contract_policy.sh").string();
     auto r = MakeReasoner(o);
     EXPECT_EQ(r->name(), name);
     const auto d = r->Decide(q, AblationConfig::kS2);

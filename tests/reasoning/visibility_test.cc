@@ -124,6 +124,12 @@ TEST(VisibleQuery, NoBackendReceivesAnAttributeWordInS1) {
       o.replay_file = TempPath("empty.jsonl");
       std::ofstream(o.replay_file) << "";
     }
+    if (name == "exec") {  // a policy that keeps the last query it read
+      std::ofstream(TempPath("keep_query.sh")) << "read -r h\necho '{\"protocol\": \"hitf-policy\", \"version\": 1}'\n"
+                                                  "while read -r q; do printf '%s\\n' \"$q\" > " << TempPath("exec_query.json").string()
+                                               << "; echo '{\"location\": \"A\"}'; done\n";
+      o.policy.command = "sh " + TempPath("keep_query.sh").string();
+    }
     backends.push_back(MakeReasoner(o));
   }
   backends.push_back(MakeOracleReasoner([](const PlacementQuery&) { return std::optional<std::string>("B"); }));
@@ -137,6 +143,15 @@ TEST(VisibleQuery, NoBackendReceivesAnAttributeWordInS1) {
       EXPECT_TRUE(AttributeWordsIn(d.prompt).empty()) << b->name() << ":\n" << d.prompt;
       EXPECT_EQ(d.prompt.find("function"), std::string::npos) << d.prompt;
     }
+    auto exec_query = [] {
+      std::ifstream in(TempPath("exec_query.json"));
+      return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    if (b->name() == "exec") {
+      EXPECT_FALSE(d.fallback) << d.fallback_reason;
+      EXPECT_TRUE(AttributeWordsIn(exec_query()).empty()) << exec_query();
+      EXPECT_EQ(exec_query().find("function"), std::string::npos) << exec_query();
+    }
     const std::string said = d.next_to + " " + d.analysis + " " + d.rationale + " " + d.answer_text;
     EXPECT_TRUE(AttributeWordsIn(said).empty()) << b->name() << ": " << said;
     // S2 does see them, so the test can fail
@@ -144,8 +159,9 @@ TEST(VisibleQuery, NoBackendReceivesAnAttributeWordInS1) {
     if (b->name() == "openai" || b->name() == "replay") {
       EXPECT_FALSE(AttributeWordsIn(d2.prompt).empty()) << d2.prompt;
     }
+    if (b->name() == "exec") EXPECT_FALSE(AttributeWordsIn(exec_query()).empty()) << exec_query();
   }
-  for (const char* n : {"embedded", "openai", "replay", "random", "majority", "oracle"}) EXPECT_TRUE(seen.count(n)) << n;
+  for (const char* n : {"embedded", "openai", "replay", "exec", "random", "majority", "oracle"}) EXPECT_TRUE(seen.count(n)) << n;
 }
 
 TEST(Baselines, OracleAnswersTheGroundTruthNextToAnObjectThere) {
