@@ -1,5 +1,5 @@
 # hitf_app: the command line (library, so tests can call RunCli) and the `hitf` binary.
-add_library(hitf_app cli.cc args.cc world_commands.cc db_command.cc place_command.cc ablation_command.cc
+add_library(hitf_app cli.cc args.cc world_commands.cc db_command.cc place_command.cc ablation_command.cc ablation_jobs.cc
   textbench_command.cc reasoner_args.cc perception_args.cc perception_commands.cc
   study_args.cc identity_args.cc identity_commands.cc arm_commands.cc)
 target_include_directories(hitf_app PUBLIC ${HITF_SOURCE_ROOT}/src)

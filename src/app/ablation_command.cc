@@ -1,8 +1,11 @@
 // hitf ablation: S1/S2/S3 over the scripted episodes; the paper's Table 3 and a results folder.
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <iostream>
 
+#include "app/internal/ablation_jobs.h"
 #include "app/internal/args.h"
 #include "app/internal/reasoner_args.h"
 #include "app/internal/commands.h"
@@ -31,6 +34,10 @@ int AblationCommand(int argc, char** argv, int first) {
       {"out", "DIR", "results folder", "out/ablation"},
       {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; sessions: 2 sessions; tidy: the first 3 episodes", ""},
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
+      {"jobs", "N", "worker processes, each running a share of the episode runs (results identical to --jobs 1; default: the number of cores)", ""},
+      {"shard", "K/N|env|env/N", "run only the K-th of N disjoint slices of the config x seed x lighting x episode grid (env: from "
+                                 "SLURM_ARRAY_TASK_ID / JOB_COMPLETION_INDEX); hitf merge combines the slices' folders", ""},
+      {"progress-file", "FILE", "write the progress to FILE after each run (what --jobs reads from its workers)", ""},
   };
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
   for (auto& s : PerceptionOptionSpecs()) specs.push_back(std::move(s));
@@ -78,12 +85,35 @@ int AblationCommand(int argc, char** argv, int first) {
   o.out = args.Require("out");
   o.quick = args.Flag("quick");
   o.pictures = args.Flag("pictures");
+  if (auto v = args.Get("shard")) o.shard = harness::ParseShard(*v);
+  const long long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
+  const int jobs = args.Get("jobs") ? int(args.Integer("jobs", 1, 1024)) : int(std::min(cores, 1024LL));
+  // progress on a terminal only: the runs, decisions, elapsed and remaining time on one line
   const bool tty = isatty(STDERR_FILENO);
+  if (jobs > 1) {
+    if (o.make_policy) throw UsageError("--jobs needs a policy every worker can build");
+    std::vector<std::string> pass;  // this command's arguments, less those each worker gets its own of
+    for (int i = first; i < argc; ++i) {
+      const std::string a = argv[i];
+      bool dropped = false;
+      for (const char* own : {"--out", "--jobs", "--shard", "--progress-file"}) {
+        if (a == own) dropped = true, ++i;  // and its value
+        else if (a.rfind(std::string(own) + "=", 0) == 0) dropped = true;
+      }
+      if (!dropped) pass.push_back(a);
+    }
+    return RunAblationWorkers(pass, o, jobs, tty);
+  }
+  const auto progress_file = args.Get("progress-file");
+  const auto start = std::chrono::steady_clock::now();
   nlohmann::json summary;
   try {
-    summary = harness::RunAblation(o, [&](int done, int total, const std::string& what) {
-      if (tty) std::cerr << "\r[" << done << "/" << total << "] " << what << "\x1b[K" << std::flush;
-      else if (done == total || done % 10 == 0) std::cerr << "[" << done << "/" << total << "] " << what << "\n";
+    summary = harness::RunAblation(o, [&](const harness::AblationProgress& p) {
+      if (progress_file) WriteProgressFile(*progress_file, p);
+      if (tty) {
+        std::cerr << "\r" << ProgressLine(p, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()) << "\x1b[K"
+                  << std::flush;
+      }
     });
   } catch (const std::exception&) {
     if (tty) std::cerr << "\n";
@@ -91,6 +121,37 @@ int AblationCommand(int argc, char** argv, int first) {
   }
   if (tty) std::cerr << "\n";
   std::cout << harness::SummaryMarkdown(summary) << "results: " << o.out.string() << "\n";
+  return 0;
+}
+
+int MergeCommand(int argc, char** argv, int first) {
+  std::vector<OptionSpec> specs = {
+      {"out", "DIR", "the merged results folder", ""},
+  };
+  specs.push_back(MaxInputOption());
+  Args args(specs, argc, argv, first, 100000);
+  if (args.help()) {
+    std::cout << HelpText("hitf merge DIR... --out DIR",
+                          "Combines the results folders of shards of one ablation grid (hitf ablation --shard K/N, one\n"
+                          "per Slurm array task or Kubernetes index) into one folder whose tables are the unsharded\n"
+                          "run's: the runs and decisions in grid order, the stores and policy logs copied, summary.json\n"
+                          "and summary.md computed again. Refuses folders of other grids, options or code, and a run\n"
+                          "held twice; folders that leave runs out give the tables of the runs they hold.",
+                          specs);
+    return 0;
+  }
+  if (args.positional().empty()) throw UsageError("hitf merge needs the shards' folders (hitf merge DIR... --out DIR)");
+  std::vector<std::filesystem::path> folders(args.positional().begin(), args.positional().end());
+  harness::MergeOptions merge;
+  merge.limits = JsonLimitsFromArgs(args);
+  const std::string out = args.Require("out");
+  nlohmann::json summary;
+  try {
+    summary = harness::MergeAblation(folders, out, merge);
+  } catch (const std::exception&) {
+    RethrowKeepingOutput(out);
+  }
+  std::cout << harness::SummaryMarkdown(summary) << "results: " << out << "\n";
   return 0;
 }
 

@@ -260,18 +260,25 @@ void SweepAbandonedStaging(const std::filesystem::path& final, const std::string
 
 }  // namespace
 
-StagedFolder::StagedFolder(std::filesystem::path final_path, std::string marker_file) {
+std::filesystem::path StagedFolder::CheckReplaceable(const std::filesystem::path& final_path, const std::string& marker_file) {
   const std::string shown = final_path.string();
   if (shown.empty()) throw InputError("--out", "", "needs a folder name");
-  final_ = std::filesystem::absolute(final_path).lexically_normal();
-  if (!final_.has_filename()) final_ = final_.parent_path();  // "out/" names "out"
+  std::filesystem::path final = std::filesystem::absolute(final_path).lexically_normal();
+  if (!final.has_filename()) final = final.parent_path();  // "out/" names "out"
   std::error_code ec;
-  if (std::filesystem::exists(final_, ec)) {
-    if (!std::filesystem::is_directory(final_, ec)) throw InputError(shown, "", "exists and is not a folder");
-    if (!std::filesystem::is_empty(final_, ec) && !std::filesystem::exists(final_ / marker_file, ec)) {
+  if (std::filesystem::exists(final, ec)) {
+    if (!std::filesystem::is_directory(final, ec)) throw InputError(shown, "", "exists and is not a folder");
+    if (!std::filesystem::is_empty(final, ec) && !std::filesystem::exists(final / marker_file, ec)) {
       throw InputError(shown, "", "is a folder with other files in it (no " + marker_file + "), so it is not replaced; choose a new or empty folder");
     }
   }
+  return final;
+}
+
+StagedFolder::StagedFolder(std::filesystem::path final_path, std::string marker_file) {
+  const std::string shown = final_path.string();
+  final_ = CheckReplaceable(final_path, marker_file);
+  std::error_code ec;
   std::filesystem::create_directories(final_.parent_path(), ec);
   if (ec) throw InputError(shown, "", "cannot create its parent folder: " + ec.message());
   // a unique name per run (host, process and random suffix): runs on machines that share the

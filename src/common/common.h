@@ -126,6 +126,9 @@ void RequireCreatableFile(const std::filesystem::path& path, std::string_view wh
 class StagedFolder {
  public:
   StagedFolder(std::filesystem::path final_path, std::string marker_file);
+  /// The constructor's checks of `final_path` alone (nothing is created): InputError when it may
+  /// not be replaced. Returns it absolute and normalized.
+  static std::filesystem::path CheckReplaceable(const std::filesystem::path& final_path, const std::string& marker_file);
   StagedFolder(const StagedFolder&) = delete;
   StagedFolder& operator=(const StagedFolder&) = delete;
   ~StagedFolder();

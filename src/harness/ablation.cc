@@ -2,7 +2,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <ctime>
 #include <fstream>
@@ -274,163 +276,59 @@ std::vector<Variant> Variants(const AblationOptions& options) {
   return out;
 }
 
-}  // namespace
+/// What the tables are computed from besides the rows and runs, settled by the options; run.json
+/// keeps it ("summary_inputs") so that hitf merge computes the same tables from shards.
+struct SummaryInputs {
+  std::string protocol, perception, executor, backend;
+  std::vector<std::string> configs;  // the ablation configs, in order (their gaps are consecutive)
+  std::vector<Variant> variants;     // the configs as run
+  std::map<std::string, int> users_per_split;
+  size_t episodes = 0, grid_runs = 0;
 
-nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& progress) {
-  AblationOptions options = options_in;
-  if (options.users.empty()) options.users = DataRoot() / "scenes" / "users";
-  if (options.episodes.empty()) options.episodes = DataRoot() / "scenes" / "episodes";
-  if (options.quick) options.seeds = 1;
-  if (options.seeds < 1) throw InputError("--seeds", "", "must be at least 1");
-  if (options.out.empty()) throw InputError("--out", "", "a results folder is needed");
-  // the results folder is replaced whole: nothing the run reads or keeps may live in it
-  const std::pair<const char*, std::filesystem::path> inputs[] = {
-      {"--users", options.users}, {"--episodes", options.episodes}, {"--llm-cache", options.reasoner.llm_cache},
-      {"--replay", options.reasoner.replay_file}, {"--prompt-template", options.reasoner.prompt_template}};
-  for (const auto& [flag, path] : inputs) {
-    if (IsInside(path, options.out)) {
-      throw InputError(flag, "", path.string() + " lies inside --out " + options.out.string() + ", which a run replaces whole; keep it elsewhere");
+  nlohmann::json ToJson() const {
+    nlohmann::json v = nlohmann::json::array();
+    for (const auto& x : variants) v.push_back({{"name", x.name}, {"config", reasoning::AblationConfigName(x.config)}, {"identity", x.identity}});
+    return {{"protocol", protocol}, {"perception", perception}, {"executor", executor}, {"backend", backend}, {"configs", configs},
+            {"variants", v}, {"users_per_split", users_per_split}, {"episodes", episodes}, {"grid_runs", grid_runs}};
+  }
+  static SummaryInputs FromJson(const nlohmann::json& j, const std::string& file) {
+    JsonReader r(j, file, "summary_inputs");
+    if (!j.is_object()) r.Fail("", "must be an object (is this a results folder of hitf ablation?)");
+    SummaryInputs in;
+    in.protocol = r.String("protocol");
+    in.perception = r.String("perception");
+    in.executor = r.String("executor");
+    in.backend = r.String("backend");
+    for (const auto& c : r.Child("configs").value()) in.configs.push_back(c.get<std::string>());
+    for (size_t i = 0; i < r.Child("variants").value().size(); ++i) {
+      const auto v = r.Child("variants").Element(i);
+      in.variants.push_back({reasoning::ParseAblationConfig(v.String("config")), v.String("name"), v.String("identity")});
     }
+    for (const auto& [k, n] : r.Child("users_per_split").value().items()) in.users_per_split[k] = n.get<int>();
+    in.episodes = size_t(r.Integer("episodes"));
+    in.grid_runs = size_t(r.Integer("grid_runs"));
+    return in;
   }
-  const auto library = sim::ObjectLibrary::LoadDefault();
-  const auto users = LoadUsers(options.users, options.json_limits);
-  std::vector<EpisodeScript> episodes;
-  if (options.protocol == Protocol::kPaper) {
-    if (options.quick) options.paper.trials_per_user = 1;
-  } else if (options.protocol == Protocol::kSessions) {
-    if (options.quick) options.sessions.sessions = 2;
-  } else {
-    episodes = LoadEpisodes(options.episodes, users, library, options.json_limits);
-    if (options.quick && episodes.size() > 3) episodes.resize(3);
-  }
-  // the generated protocols' episodes depend on the seed: built per seed below
-  auto episodes_for_seed = [&](int seed) {
-    if (options.protocol == Protocol::kPaper) return PaperTrials(users, library, options.paper, uint64_t(seed));
-    if (options.protocol == Protocol::kSessions) return SessionEpisodes(users, library, options.sessions, uint64_t(seed));
-    return episodes;
-  };
-  episodes = episodes_for_seed(0);
-  std::vector<std::optional<std::string>> lightings;
-  for (const auto& l : options.lighting) lightings.push_back(l);
-  if (lightings.empty()) lightings.push_back(std::nullopt);
-  for (const auto& e : episodes) {
-    const auto manifest = sim::SceneManifest::Resolve(e.scene);
-    for (const auto& l : options.lighting) {
-      if (!manifest.lighting_presets.count(l)) {
-        throw InputError("--lighting", "", "unknown preset '" + l + "' (valid: " + JoinNames(KeysOf(manifest.lighting_presets)) + ")");
-      }
-    }
-  }
-  // the policy under test, one per config: no cache or policy process carries one config's
-  // evidence into another's (an exec policy's stderr goes to OUT/policy/CONFIG.stderr.log)
-  auto make_policy = [&](const std::filesystem::path& stderr_log) {
-    if (options.make_policy) return options.make_policy();
-    reasoning::ReasonerOptions o = options.reasoner;
-    o.policy.stderr_log = stderr_log;
-    return reasoning::MakeReasoner(o);
-  };
-  // built once here: a bad backend (an exec command that does not start or handshake) fails early
-  const std::string policy_backend(make_policy({})->name());
-  if (options.perception != "oracle") {                       // ... and so do the others (the oracle
-    perception::PerceptionSetup setup;                        // is built per run, with its truth)
-    setup.models_dir = options.perception_models;
-    setup.onnx = options.onnx_files;
-    perception::MakePerception(options.perception, setup);
-  }
-  // identity matters where β is (S3): its backend, and the model its templates are made by
-  std::string identity_model = "none (no S3)";
-  if (std::find(options.configs.begin(), options.configs.end(), reasoning::AblationConfig::kS3) != options.configs.end()) {
-    identity::IdentitySetup setup = options.identity_setup;
-    setup.truth = [] { return std::optional<std::string>(); };
-    identity_model = identity::MakeIdentifier(options.identity, setup)->model_id();
-  }
-  planning::MakeExecutor(options.executor);  // names an unknown executor before anything runs
-  // everything is written into a staging sibling and swapped in at the end: a run that fails
-  // leaves the previous results folder as it was
-  StagedFolder staged(options.out, "run.json");
-  const std::filesystem::path& out = staged.path();
-  const std::string started = NowIso();
-  const auto wall_start = std::chrono::steady_clock::now();
+};
 
-  std::vector<DecisionRow> rows;
-  std::string renderer;
-  nlohmann::json runs = nlohmann::json::array();
-  std::map<std::string, int> phantoms;  // config -> decisions on perceived objects the desk did not hold
-  std::map<std::string, int> extras;    // config -> decisions on an object already decided, or wrongly taken for new
-  // the configs as run: S3 with the identity under test and, beside it, S3 with the oracle's
-  const auto variants = Variants(options);
-  const int total = int(variants.size() * size_t(options.seeds) * lightings.size() * episodes.size());
-  int done = 0;
-  std::map<std::string, int> face_frames;  // config -> face frames the identifier looked at
-  // the arm's desk camera, calibrated once per scene (every run of the scene uses the same fit)
-  std::map<std::string, planning::CalibrationResult> calibrations;
-  nlohmann::json calibration_json = nlohmann::json::object();
-  if (options.executor != "kinematic") {
-    for (const auto& e : episodes) {
-      if (calibrations.count(e.scene)) continue;
-      calibrations[e.scene] = CalibrateDeskCamera(sim::SceneManifest::Resolve(e.scene), library, SubSeed(0, "calibration." + e.scene));
-      calibration_json[e.scene] = calibrations[e.scene].ToJson();
-    }
-  }
-  for (const auto& variant : variants) {
-    const auto config = variant.config;
-    const std::string& config_name = variant.name;
-    std::filesystem::path policy_log;
-    if (options.reasoner.backend == "exec" && !options.make_policy) {
-      std::filesystem::create_directories(out / "policy");
-      policy_log = out / "policy" / (config_name + ".stderr.log");
-    }
-    const auto reasoner = make_policy(policy_log);
-    for (int seed = 0; seed < options.seeds; ++seed) {
-      const auto seed_episodes = seed == 0 ? episodes : episodes_for_seed(seed);
-      for (const auto& lighting : lightings) {
-        for (const auto& e : seed_episodes) {
-          RunOptions ro;
-          ro.config = config;
-          ro.seed = uint64_t(seed);
-          ro.lighting = lighting;
-          ro.perception = options.perception;
-          ro.perception_models = options.perception_models;
-          ro.onnx_files = options.onnx_files;
-          ro.depth_noise = options.depth_noise;
-          ro.identity = variant.identity;
-          ro.identity_setup = options.identity_setup;
-          ro.config_label = config_name;
-          ro.executor = options.executor;
-          if (auto c = calibrations.find(e.scene); c != calibrations.end()) ro.calibrated_desk_camera = c->second.world_T_camera;
-          ro.commit_policy = options.commit_policy;
-          if (options.protocol != Protocol::kTidy) {
-            // the generated protocols' arranging is set-up, not under study: quick moves, and a short
-            // watch after a decision (the user corrects or takes the object away)
-            ro.new_only = true;
-            ro.human_move_s = 0.25;
-            ro.after_tidy_s = 1.0;
-          }
-          ro.store_dir = out / "stores" / config_name;
-          if (options.pictures) ro.pictures_dir = out / "pictures" / config_name;
-          auto result = RunEpisode(e, users, ro, *reasoner, library);
-          runs.push_back({{"episode", e.name}, {"config", config_name}, {"seed", seed},
-                          {"lighting", lighting.value_or(e.lighting)}, {"decisions", result.decisions.size()},
-                          {"sim_time_s", result.sim_time_s}, {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed},
-                          {"phantom_decisions", result.phantom_decisions}, {"extra_decisions", result.extra_decisions},
-                          {"reused_looks", result.reused_looks}, {"face_frames", result.face_frames}});
-          phantoms[config_name] += result.phantom_decisions;
-          extras[config_name] += result.extra_decisions;
-          face_frames[config_name] += result.face_frames;
-          rows.insert(rows.end(), result.decisions.begin(), result.decisions.end());
-          renderer = result.renderer;
-          ++done;
-          if (progress) progress(done, total, config_name + " " + e.name);
-        }
-      }
-    }
-  }
-
+/// The tables: the policy's decisions beside the baselines' at the same points, per config, split,
+/// stratum, lighting, user and session; the execution; the gaps between configs. `rows` and `runs`
+/// in grid order.
+nlohmann::json Summarize(const SummaryInputs& in, const std::vector<DecisionRow>& rows, const nlohmann::json& runs,
+                         const sim::ObjectLibrary& library) {
   // the tables: the policy's decisions beside the baselines' at the same points
-  nlohmann::json summary = {{"protocol", ProtocolName(options.protocol)}, {"configs", nlohmann::json::object()}};
+  nlohmann::json summary = {{"protocol", in.protocol}, {"configs", nlohmann::json::object()}};
+  // what perception and identity cost, per config, from the runs
+  std::map<std::string, int> phantoms, extras, face_frames;
+  for (const auto& r : runs) {
+    const std::string config = r.at("config");
+    phantoms[config] += r.value("phantom_decisions", 0);
+    extras[config] += r.value("extra_decisions", 0);
+    face_frames[config] += r.value("face_frames", 0);
+  }
   Rows all_rows;
   for (const auto& r : rows) all_rows.push_back(&r);
-  for (const auto& variant : variants) {
+  for (const auto& variant : in.variants) {
     const std::string& name = variant.name;
     const Rows mine = Where(all_rows, [&](const DecisionRow& r) { return r.config == name; });
     const Rows policy = Where(mine, [](const DecisionRow& r) { return r.policy == "policy"; });
@@ -497,7 +395,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                       {"success_pct", attempted_all ? 100.0 * placed_all / attempted_all : 0.0}, {"by_category", categories},
                       {"plan_ms_median", internal::Median(plan_ms)}, {"wall_s_median", internal::Median(execution_wall_s)}};
     // what perception cost: objects it never saw (rated 1) and decisions on things that were not there (not rated)
-    c["perception"] = {{"backend", options.perception}, {"not_perceived", statuses.value("not_perceived", 0)},
+    c["perception"] = {{"backend", in.perception}, {"not_perceived", statuses.value("not_perceived", 0)},
                        {"phantom_decisions", phantoms[name]}, {"extra_decisions", extras[name]}};
     // who the decisions were made for: the seated user, someone else (the wrong user's history), or nobody confirmed
     int wrong_user = 0, unknown_user = 0;
@@ -528,8 +426,9 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     summary["configs"][name] = c;
   }
   // the gaps between consecutive configs, paired by decision point, over all users and per split
-  for (size_t i = 1; i < options.configs.size(); ++i) {
-    const std::string a(reasoning::AblationConfigName(options.configs[i - 1])), b(reasoning::AblationConfigName(options.configs[i]));
+  for (size_t i = 1; i < in.configs.size(); ++i) {
+    const std::string& a = in.configs[i - 1];
+    const std::string& b = in.configs[i];
     auto fresh_of = [&](const std::string& config, const char* split) {
       return Where(all_rows, [&](const DecisionRow& r) {
         return r.config == config && r.policy == "policy" && r.is_new && (!split || r.user_split == split);
@@ -543,7 +442,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     summary["gaps"][b + "-" + a] = g;
   }
   // S3 with its identity against S3 with the oracle's, paired by decision point: what identity costs
-  for (const auto& v : variants) {
+  for (const auto& v : in.variants) {
     if (v.name == "S3" || v.config != reasoning::AblationConfig::kS3) continue;
     auto fresh_of = [&](const std::string& config) {
       return Where(all_rows, [&](const DecisionRow& r) { return r.config == config && r.policy == "policy" && r.is_new; });
@@ -551,23 +450,216 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
     summary["gaps"][v.name + "-S3"] = {{"all", PairedGap(fresh_of("S3"), fresh_of(v.name))}};
   }
   // the baselines of the first config's decision points (their strata are that config's)
-  if (!options.configs.empty()) {
-    summary["baselines"] = summary["configs"][std::string(reasoning::AblationConfigName(options.configs.front()))]["baselines"];
-    summary["baselines_config"] = reasoning::AblationConfigName(options.configs.front());
+  if (!in.configs.empty() && summary["configs"].contains(in.configs.front())) {
+    summary["baselines"] = summary["configs"][in.configs.front()]["baselines"];
+    summary["baselines_config"] = in.configs.front();
   }
   summary["paper_reference"] = {{"S1", {{"satisfaction_pct", 53.79}, {"latency_s", 2.40}}},
                                 {"S2", {{"satisfaction_pct", 88.27}, {"latency_s", 3.20}}},
                                 {"S3", {{"satisfaction_pct", 91.35}, {"latency_s", 5.90}}}};
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  summary["episodes"] = episodes.size();
-  summary["runs"] = total;
+  summary["episodes"] = in.episodes;
+  summary["runs"] = runs.size();
+  summary["grid_runs"] = in.grid_runs;
+  summary["complete"] = runs.size() == in.grid_runs;
   summary["decisions"] = rows.size();
+  summary["backend"] = in.backend;
+  summary["executor"] = in.executor;
+  summary["users"] = in.users_per_split;
+  return summary;
+}
+
+}  // namespace
+
+void CheckAblationOutput(const AblationOptions& options) {
+  if (options.seeds < 1) throw InputError("--seeds", "", "must be at least 1");
+  if (options.out.empty()) throw InputError("--out", "", "a results folder is needed");
+  // the results folder is replaced whole: nothing the run reads or keeps may live in it
+  const std::pair<const char*, std::filesystem::path> inputs[] = {
+      {"--users", options.users}, {"--episodes", options.episodes}, {"--llm-cache", options.reasoner.llm_cache},
+      {"--replay", options.reasoner.replay_file}, {"--prompt-template", options.reasoner.prompt_template}};
+  for (const auto& [flag, path] : inputs) {
+    if (IsInside(path, options.out)) {
+      throw InputError(flag, "", path.string() + " lies inside --out " + options.out.string() + ", which a run replaces whole; keep it elsewhere");
+    }
+  }
+  StagedFolder::CheckReplaceable(options.out, "run.json");
+}
+
+nlohmann::json RunAblation(const AblationOptions& options_in, const AblationProgressFn& progress) {
+  AblationOptions options = options_in;
+  if (options.users.empty()) options.users = DataRoot() / "scenes" / "users";
+  if (options.episodes.empty()) options.episodes = DataRoot() / "scenes" / "episodes";
+  if (options.quick) options.seeds = 1;
+  CheckAblationOutput(options);
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  const auto users = LoadUsers(options.users, options.json_limits);
+  std::vector<EpisodeScript> episodes;
+  if (options.protocol == Protocol::kPaper) {
+    if (options.quick) options.paper.trials_per_user = 1;
+  } else if (options.protocol == Protocol::kSessions) {
+    if (options.quick) options.sessions.sessions = 2;
+  } else {
+    episodes = LoadEpisodes(options.episodes, users, library, options.json_limits);
+    if (options.quick && episodes.size() > 3) episodes.resize(3);
+  }
+  // the generated protocols' episodes depend on the seed: built per seed below
+  auto episodes_for_seed = [&](int seed) {
+    if (options.protocol == Protocol::kPaper) return PaperTrials(users, library, options.paper, uint64_t(seed));
+    if (options.protocol == Protocol::kSessions) return SessionEpisodes(users, library, options.sessions, uint64_t(seed));
+    return episodes;
+  };
+  episodes = episodes_for_seed(0);
+  std::vector<std::optional<std::string>> lightings;
+  for (const auto& l : options.lighting) lightings.push_back(l);
+  if (lightings.empty()) lightings.push_back(std::nullopt);
+  for (const auto& e : episodes) {
+    const auto manifest = sim::SceneManifest::Resolve(e.scene);
+    for (const auto& l : options.lighting) {
+      if (!manifest.lighting_presets.count(l)) {
+        throw InputError("--lighting", "", "unknown preset '" + l + "' (valid: " + JoinNames(KeysOf(manifest.lighting_presets)) + ")");
+      }
+    }
+  }
+  // the policy under test, one per config: no cache or policy process carries one config's
+  // evidence into another's (an exec policy's stderr goes to OUT/policy/CONFIG.stderr.log)
+  auto make_policy = [&](const std::filesystem::path& stderr_log) {
+    if (options.make_policy) return options.make_policy();
+    reasoning::ReasonerOptions o = options.reasoner;
+    o.policy.stderr_log = stderr_log;
+    return reasoning::MakeReasoner(o);
+  };
+  // built once here: a bad backend (an exec command that does not start or handshake) fails early
+  const std::string policy_backend(make_policy({})->name());
+  if (options.perception != "oracle") {                       // ... and so do the others (the oracle
+    perception::PerceptionSetup setup;                        // is built per run, with its truth)
+    setup.models_dir = options.perception_models;
+    setup.onnx = options.onnx_files;
+    perception::MakePerception(options.perception, setup);
+  }
+  // identity matters where β is (S3): its backend, and the model its templates are made by
+  std::string identity_model = "none (no S3)";
+  if (std::find(options.configs.begin(), options.configs.end(), reasoning::AblationConfig::kS3) != options.configs.end()) {
+    identity::IdentitySetup setup = options.identity_setup;
+    setup.truth = [] { return std::optional<std::string>(); };
+    identity_model = identity::MakeIdentifier(options.identity, setup)->model_id();
+  }
+  planning::MakeExecutor(options.executor);  // names an unknown executor before anything runs
+  // everything is written into a staging sibling and swapped in at the end: a run that fails
+  // leaves the previous results folder as it was
+  StagedFolder staged(options.out, "run.json");
+  const std::filesystem::path& out = staged.path();
+  const std::string started = NowIso();
+  const auto wall_start = std::chrono::steady_clock::now();
+
+  std::vector<DecisionRow> rows;
+  std::string renderer;
+  nlohmann::json runs = nlohmann::json::array();
+  // the configs as run: S3 with the identity under test and, beside it, S3 with the oracle's
+  const auto variants = Variants(options);
+  // the grid, in order: config x seed x lighting x episode (the generated protocols' episodes per seed)
+  struct GridRun {
+    size_t variant, episode;
+    int seed;
+    size_t lighting;
+  };
+  std::vector<std::vector<EpisodeScript>> per_seed = {episodes};
+  for (int seed = 1; seed < options.seeds; ++seed) per_seed.push_back(episodes_for_seed(seed));
+  std::vector<GridRun> grid;
+  for (size_t v = 0; v < variants.size(); ++v) {
+    for (int seed = 0; seed < options.seeds; ++seed) {
+      for (size_t l = 0; l < lightings.size(); ++l) {
+        for (size_t e = 0; e < per_seed[size_t(seed)].size(); ++e) grid.push_back({v, e, seed, l});
+      }
+    }
+  }
+  std::vector<size_t> selected;  // this shard's runs, as grid indices
+  for (size_t i = 0; i < grid.size(); ++i) {
+    if (options.shard.Selects(i)) selected.push_back(i);
+  }
+  const int total = int(selected.size());
+  int done = 0;
+  // the arm's desk camera, calibrated once per scene the runs use (every run of a scene, in every
+  // shard, uses the same fit: its seed is the scene's)
+  std::map<std::string, planning::CalibrationResult> calibrations;
+  nlohmann::json calibration_json = nlohmann::json::object();
+  if (options.executor != "kinematic") {
+    for (size_t i : selected) {
+      const auto& e = per_seed[size_t(grid[i].seed)][grid[i].episode];
+      if (calibrations.count(e.scene)) continue;
+      calibrations[e.scene] = CalibrateDeskCamera(sim::SceneManifest::Resolve(e.scene), library, SubSeed(0, "calibration." + e.scene));
+      calibration_json[e.scene] = calibrations[e.scene].ToJson();
+    }
+  }
+  // the policy under test: one per config (built when the config's first run comes)
+  std::unique_ptr<reasoning::Reasoner> reasoner;
+  size_t reasoner_variant = variants.size();
+  for (size_t i : selected) {
+    const GridRun& g = grid[i];
+    const Variant& variant = variants[g.variant];
+    const std::string& config_name = variant.name;
+    const int seed = g.seed;
+    const auto& lighting = lightings[g.lighting];
+    const EpisodeScript& e = per_seed[size_t(seed)][g.episode];
+    if (reasoner_variant != g.variant) {
+      std::filesystem::path policy_log;
+      if (options.reasoner.backend == "exec" && !options.make_policy) {
+        std::filesystem::create_directories(out / "policy");
+        policy_log = out / "policy" / (config_name + ".stderr.log");
+      }
+      reasoner.reset();  // the last config's policy process ends before the next one starts
+      reasoner = make_policy(policy_log);
+      reasoner_variant = g.variant;
+    }
+    RunOptions ro;
+    ro.config = variant.config;
+    ro.seed = uint64_t(seed);
+    ro.lighting = lighting;
+    ro.perception = options.perception;
+    ro.perception_models = options.perception_models;
+    ro.onnx_files = options.onnx_files;
+    ro.depth_noise = options.depth_noise;
+    ro.identity = variant.identity;
+    ro.identity_setup = options.identity_setup;
+    ro.config_label = config_name;
+    ro.executor = options.executor;
+    if (auto c = calibrations.find(e.scene); c != calibrations.end()) ro.calibrated_desk_camera = c->second.world_T_camera;
+    ro.commit_policy = options.commit_policy;
+    if (options.protocol != Protocol::kTidy) {
+      // the generated protocols' arranging is set-up, not under study: quick moves, and a short
+      // watch after a decision (the user corrects or takes the object away)
+      ro.new_only = true;
+      ro.human_move_s = 0.25;
+      ro.after_tidy_s = 1.0;
+    }
+    ro.store_dir = out / "stores" / config_name;
+    if (options.pictures) ro.pictures_dir = out / "pictures" / config_name;
+    auto result = RunEpisode(e, users, ro, *reasoner, library);
+    runs.push_back({{"index", i}, {"episode", e.name}, {"config", config_name}, {"seed", seed},
+                    {"lighting", lighting.value_or(e.lighting)}, {"decisions", result.decisions.size()},
+                    {"sim_time_s", result.sim_time_s}, {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed},
+                    {"phantom_decisions", result.phantom_decisions}, {"extra_decisions", result.extra_decisions},
+                    {"reused_looks", result.reused_looks}, {"face_frames", result.face_frames}});
+    rows.insert(rows.end(), result.decisions.begin(), result.decisions.end());
+    renderer = result.renderer;
+    ++done;
+    if (progress) progress({done, total, rows.size(), config_name + " " + e.name});
+  }
+  reasoner.reset();
+
+  SummaryInputs tables;
+  tables.protocol = ProtocolName(options.protocol);
+  tables.perception = options.perception;
+  tables.executor = options.executor;
+  tables.backend = policy_backend;
+  for (auto c : options.configs) tables.configs.emplace_back(reasoning::AblationConfigName(c));
+  tables.variants = variants;
+  for (const auto& [_, u] : users) ++tables.users_per_split[u.split.empty() ? "none" : u.split];
+  tables.episodes = episodes.size();
+  tables.grid_runs = grid.size();
+  const nlohmann::json summary_inputs = tables.ToJson();
+  nlohmann::json summary = Summarize(tables, rows, runs, library);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   summary["wall_s"] = wall_s;
-  summary["backend"] = policy_backend;
-  summary["executor"] = options.executor;
-  std::map<std::string, int> users_per_split;
-  for (const auto& [_, u] : users) ++users_per_split[u.split.empty() ? "none" : u.split];
-  summary["users"] = users_per_split;
 
   char host[256] = {0};
   gethostname(host, sizeof host - 1);
@@ -584,7 +676,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const ProgressFn& 
                                             {"gl", renderer}}},
                               {"calibration", calibration_json},
                               {"config", options.ToJson()}, {"started", started}, {"finished", NowIso()}, {"wall_s", wall_s},
-                              {"runs", runs}};
+                              {"shard", options.shard.Text()}, {"summary_inputs", summary_inputs}, {"runs", runs}};
   sim::WriteTextFile(out / "run.json", JsonText(run, 2) + "\n");
   WriteDecisions(out, rows);
   sim::WriteTextFile(out / "summary.json", JsonText(summary, 2) + "\n");
@@ -775,8 +867,193 @@ std::string SummaryMarkdown(const nlohmann::json& summary) {
   }
   if (!fallback_line.empty()) md << "\nFallbacks (the policy failed and the embedded reasoner decided; rated as made):" << fallback_line << "\n";
   md << "\n" << summary.value("runs", 0) << " episode runs, " << summary.value("decisions", 0) << " decisions (baselines included), "
-     << "reasoner backend " << summary.value("backend", "") << ", " << Fixed(summary.value("wall_s", 0.0), 1) << " s wall clock.\n";
+     << "reasoner backend " << summary.value("backend", "") << ", " << Fixed(summary.value("wall_s", 0.0), 1) << " s wall clock"
+     << (summary.value("shards", 0) > 1 ? " (the longest of " + std::to_string(summary.value("shards", 0)) + " shards)" : std::string()) << ".\n";
+  if (!summary.value("complete", true)) {
+    md << "\nA part of the grid: " << summary.value("runs", 0) << " of its " << summary.value("grid_runs", 0)
+       << " runs (`hitf merge` combines the shards' folders into the whole).\n";
+  }
   return md.str();
+}
+
+}  // namespace hitf::harness
+
+namespace hitf::harness {
+
+ShardSpec ParseShard(std::string_view text, const std::string& field) {
+  auto number = [&](std::string_view digits, const std::string& what) {
+    int v = 0;
+    const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+    if (ec != std::errc() || ptr != digits.data() + digits.size() || digits.empty()) {
+      throw InputError(field, "", "'" + std::string(text) + "': " + what + " must be a whole number");
+    }
+    return v;
+  };
+  auto env = [&](const char* name) -> std::optional<std::string> {
+    const char* v = std::getenv(name);
+    if (!v || !*v) return std::nullopt;
+    return std::string(v);
+  };
+  ShardSpec s;
+  const size_t slash = text.find('/');
+  const std::string_view head = text.substr(0, slash);
+  if (head == "env") {
+    int count = 0;
+    if (slash != std::string_view::npos) count = number(text.substr(slash + 1), "N");
+    if (const auto id = env("SLURM_ARRAY_TASK_ID")) {
+      const int min = env("SLURM_ARRAY_TASK_MIN") ? number(*env("SLURM_ARRAY_TASK_MIN"), "$SLURM_ARRAY_TASK_MIN") : 0;
+      s.index = number(*id, "$SLURM_ARRAY_TASK_ID") - min + 1;
+      if (!count) {
+        const auto n = env("SLURM_ARRAY_TASK_COUNT");
+        if (!n) throw InputError(field, "SLURM_ARRAY_TASK_COUNT", "is not set; give the count as --shard env/N");
+        count = number(*n, "$SLURM_ARRAY_TASK_COUNT");
+      }
+    } else if (const auto index = env("JOB_COMPLETION_INDEX")) {
+      s.index = number(*index, "$JOB_COMPLETION_INDEX") + 1;
+      if (!count) throw InputError(field, "JOB_COMPLETION_INDEX", "a Kubernetes Indexed Job gives no count; use --shard env/N with N its completions");
+    } else {
+      throw InputError(field, "", "'env' reads SLURM_ARRAY_TASK_ID (a Slurm array) or JOB_COMPLETION_INDEX (a Kubernetes Indexed Job); neither is set");
+    }
+    s.count = count;
+  } else {
+    if (slash == std::string_view::npos) throw InputError(field, "", "'" + std::string(text) + "' is not K/N, env or env/N");
+    s.index = number(head, "K");
+    s.count = number(text.substr(slash + 1), "N");
+  }
+  if (s.count < 1 || s.count > 100000 || s.index < 1 || s.index > s.count) {
+    throw InputError(field, "", "shard " + s.Text() + " is out of range (1 <= K <= N <= 100000)");
+  }
+  return s;
+}
+
+nlohmann::json MergeAblation(const std::vector<std::filesystem::path>& folders, const std::filesystem::path& out_path, const MergeOptions& options) {
+  const JsonLimits& limits = options.limits;
+  namespace fs = std::filesystem;
+  if (folders.empty()) throw InputError("hitf merge", "", "no folders to merge");
+  struct Part {
+    fs::path dir;
+    nlohmann::json run;
+    std::vector<DecisionRow> rows;
+  };
+  std::vector<Part> parts;
+  std::set<std::string> seen;
+  for (const auto& f : folders) {
+    if (!fs::is_directory(f)) throw InputError(f.string(), "", "not a folder");
+    if (IsInside(out_path, f) || IsInside(f, out_path)) {
+      throw InputError(f.string(), "", "and --out " + out_path.string() + " lie inside one another; the merged folder replaces --out whole");
+    }
+    if (!seen.insert(fs::weakly_canonical(f).string()).second) throw InputError(f.string(), "", "is named twice");
+    const fs::path run_file = f / "run.json";
+    if (!fs::exists(run_file)) throw InputError(f.string(), "run.json", "missing: not a results folder of hitf ablation");
+    Part p{f, ReadJsonFile(run_file, limits), {}};
+    if (!p.run.is_object() || !p.run.contains("summary_inputs") || !p.run.contains("runs")) {
+      throw InputError(run_file.string(), "summary_inputs", "missing: made by an older hitf, or not by hitf ablation");
+    }
+    ForEachJsonLine(f / "decisions.jsonl", "decisions file", [&](const nlohmann::json& j, const std::string& where) {
+      p.rows.push_back(DecisionRow::FromJson(j, where));
+    }, limits);
+    parts.push_back(std::move(p));
+  }
+  // one grid: the same tables' inputs, the same options (but the folder) and the same code
+  auto options_of = [](nlohmann::json config) {
+    config.erase("out");
+    return config;
+  };
+  const Part& first = parts.front();
+  for (const auto& p : parts) {
+    const std::string file = (p.dir / "run.json").string();
+    if (p.run["summary_inputs"] != first.run["summary_inputs"]) {
+      throw InputError(file, "summary_inputs", "differs from " + first.dir.string() + "'s: the folders are not shards of one grid");
+    }
+    if (options_of(p.run.value("config", nlohmann::json())) != options_of(first.run.value("config", nlohmann::json()))) {
+      throw InputError(file, "config", "the runs were made with other options than " + first.dir.string() + "'s");
+    }
+    if (p.run.value("git_revision", "") != first.run.value("git_revision", "")) {
+      throw InputError(file, "git_revision", "made by other code (" + p.run.value("git_revision", "") + ") than " + first.dir.string() + " (" +
+                                                 first.run.value("git_revision", "") + ")");
+    }
+  }
+  const SummaryInputs inputs = SummaryInputs::FromJson(first.run["summary_inputs"], (first.dir / "run.json").string());
+  // every run once, in grid order, with its rows
+  struct Held {
+    size_t part;
+    nlohmann::json entry;
+    std::vector<DecisionRow> rows;
+  };
+  std::map<size_t, Held> by_index;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const std::string file = (parts[k].dir / "run.json").string();
+    size_t next_row = 0;
+    for (const auto& entry : parts[k].run["runs"]) {
+      if (!entry.contains("index") || !entry["index"].is_number_unsigned()) throw InputError(file, "runs[].index", "missing: made by an older hitf");
+      const size_t index = entry["index"].get<size_t>();
+      const size_t n = entry.value("decisions", size_t(0));
+      if (index >= inputs.grid_runs) throw InputError(file, "runs[].index", std::to_string(index) + " lies outside the grid");
+      if (next_row + n > parts[k].rows.size()) throw InputError((parts[k].dir / "decisions.jsonl").string(), "", "holds fewer decisions than run.json counts");
+      if (auto it = by_index.find(index); it != by_index.end()) {
+        throw InputError(file, "runs", "run " + std::to_string(index) + " (" + entry.value("config", "") + " " + entry.value("episode", "") +
+                                           ") is also in " + parts[it->second.part].dir.string());
+      }
+      Held h{k, entry, {parts[k].rows.begin() + long(next_row), parts[k].rows.begin() + long(next_row + n)}};
+      next_row += n;
+      by_index.emplace(index, std::move(h));
+    }
+    if (next_row != parts[k].rows.size()) throw InputError((parts[k].dir / "decisions.jsonl").string(), "", "holds more decisions than run.json counts");
+  }
+  std::vector<DecisionRow> rows;
+  nlohmann::json runs = nlohmann::json::array();
+  for (auto& [index, h] : by_index) {
+    runs.push_back(h.entry);
+    rows.insert(rows.end(), std::make_move_iterator(h.rows.begin()), std::make_move_iterator(h.rows.end()));
+  }
+
+  StagedFolder staged(out_path, "run.json");
+  const fs::path& out = staged.path();
+  // the stores, pictures and policy logs beside the results (the logs named by their shard)
+  nlohmann::json shards = nlohmann::json::array(), calibration = nlohmann::json::object();
+  double wall_s = 0;
+  std::string started, finished;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const Part& p = parts[k];
+    for (const char* sub : {"stores", "pictures"}) {
+      if (fs::is_directory(p.dir / sub)) fs::copy(p.dir / sub, out / sub, fs::copy_options::recursive);
+    }
+    const std::string shard = p.run.value("shard", "1/1");
+    if (fs::is_directory(p.dir / "policy")) {
+      fs::create_directories(out / "policy");
+      for (const auto& log : fs::directory_iterator(p.dir / "policy")) {
+        std::string tag = shard == "merged" ? "part-" + std::to_string(k + 1) : "shard-" + shard;
+        std::replace(tag.begin(), tag.end(), '/', '-');
+        fs::copy_file(log.path(), out / "policy" / (log.path().stem().stem().string() + "." + tag + ".stderr.log"));
+      }
+    }
+    for (const auto& [scene, c] : p.run.value("calibration", nlohmann::json::object()).items()) calibration[scene] = c;
+    wall_s = std::max(wall_s, p.run.value("wall_s", 0.0));
+    const std::string s = p.run.value("started", ""), f = p.run.value("finished", "");
+    if (started.empty() || s < started) started = s;
+    if (f > finished) finished = f;
+    shards.push_back({{"folder", p.dir.string()}, {"shard", shard}, {"runs", p.run["runs"].size()}, {"host", p.run.value("host", "")},
+                      {"wall_s", p.run.value("wall_s", 0.0)}});
+  }
+  nlohmann::json run = first.run;
+  run["runs"] = runs;
+  run["calibration"] = calibration;
+  run["started"] = started;
+  run["finished"] = finished;
+  if (options.wall_s) wall_s = *options.wall_s;
+  run["wall_s"] = wall_s;  // by default the longest shard's: shards run side by side
+  run["shard"] = "merged";
+  run["merged_from"] = shards;
+  run["config"]["out"] = out_path.string();
+  nlohmann::json summary = Summarize(inputs, rows, runs, sim::ObjectLibrary::LoadDefault());
+  summary["wall_s"] = wall_s;
+  summary["shards"] = parts.size();
+  sim::WriteTextFile(out / "run.json", JsonText(run, 2) + "\n");
+  WriteDecisions(out, rows);
+  sim::WriteTextFile(out / "summary.json", JsonText(summary, 2) + "\n");
+  sim::WriteTextFile(out / "summary.md", SummaryMarkdown(summary));
+  staged.Commit();
+  return summary;
 }
 
 }  // namespace hitf::harness

@@ -214,6 +214,8 @@ struct DecisionRow {
   std::string grasp;                                     // the arm's grasp ("pinch" | "suction"; "" otherwise)
   double plan_ms = 0, execution_sim_s = 0, execution_wall_s = 0;  // the executor's planning, simulated and wall time
   nlohmann::json ToJson() const;
+  /// Reads a row back from ToJson's form (a decisions.jsonl line); InputError naming `where`.
+  static DecisionRow FromJson(const nlohmann::json& json, const std::string& where);
   /// The ToJson fields that hold wall-clock times (they differ between otherwise identical runs).
   static const std::vector<std::string>& WallClockFields();
 };
@@ -255,6 +257,21 @@ EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string
 // ---------------------------------------------------------------------------------------------
 // The ablation
 
+/// A disjoint slice of the ablation's grid (config x seed x lighting x episode, in that order of
+/// nesting): run i of the grid belongs to shard `index` when i % count == index - 1, so shards
+/// interleave and take similar work. 1/1 is the whole grid.
+struct ShardSpec {
+  int index = 1, count = 1;  // 1-based
+  bool Selects(size_t run) const { return int(run % size_t(count)) == index - 1; }
+  bool whole() const { return count == 1; }
+  std::string Text() const { return std::to_string(index) + "/" + std::to_string(count); }
+};
+/// "K/N" (1 <= K <= N <= 100000); "env" for a Slurm array task (SLURM_ARRAY_TASK_ID minus
+/// SLURM_ARRAY_TASK_MIN plus 1, of SLURM_ARRAY_TASK_COUNT); "env/N" for a Kubernetes Indexed Job
+/// (JOB_COMPLETION_INDEX plus 1, of N) or a Slurm array of N tasks. InputError naming `field` (and
+/// the variable) otherwise.
+ShardSpec ParseShard(std::string_view text, const std::string& field = "--shard");
+
 struct AblationOptions {
   Protocol protocol = Protocol::kPaper;
   pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kTidyUps;
@@ -279,16 +296,41 @@ struct AblationOptions {
   std::filesystem::path out;               // the results folder
   bool quick = false;                      // the first 3 episodes (paper: 1 trial per user), 1 seed
   bool pictures = false;                   // overview PNGs before and after each tidy, in out/pictures/
+  ShardSpec shard;                         // which runs of the grid this run makes (the rest: other shards, hitf merge)
   JsonLimits json_limits;                  // caps on the users' and episodes' files
   nlohmann::json ToJson() const;
 };
 
-/// Progress: runs done, runs in all, what just finished.
+/// How far an ablation is: runs done of this run's (or shard's) runs, decisions made so far
+/// (baselines included), and the run that just finished.
+struct AblationProgress {
+  int runs_done = 0, runs_total = 0;
+  size_t decisions = 0;
+  std::string last;  // "S3 paper_bob_t1"
+};
+using AblationProgressFn = std::function<void(const AblationProgress& progress)>;
+/// Progress of the studies: items done, items in all, what just finished.
 using ProgressFn = std::function<void(int done, int total, const std::string& what)>;
 
+/// The checks of `options.out` a run makes before anything runs: seeds at least 1, an --out given,
+/// no input inside it (the run replaces it whole), and a folder that may be replaced. InputError.
+void CheckAblationOutput(const AblationOptions& options);
 /// Runs every config x seed x lighting x episode, writes run.json, decisions.csv,
 /// decisions.jsonl, summary.json and summary.md into options.out, and returns the summary.
-nlohmann::json RunAblation(const AblationOptions& options, const ProgressFn& progress = {});
+nlohmann::json RunAblation(const AblationOptions& options, const AblationProgressFn& progress = {});
+/// Combines results folders of shards of one grid (`hitf ablation --shard K/N`, or the workers of
+/// `--jobs`) into `out`, whose summary is the one the unsharded run writes (wall-clock figures
+/// aside): the runs and decisions in grid order, the stores and policy logs copied, the tables
+/// computed again. InputError when a folder is not an ablation's, the folders come from different
+/// grids, options or code, or two hold the same run. Folders that do not cover the grid give a
+/// summary of the runs they hold, marked "complete": false. Writes through a staged folder.
+struct MergeOptions {
+  JsonLimits limits;             // caps on the folders' files
+  std::optional<double> wall_s;  // the summary's wall time; default: the longest folder's (shards run side by side)
+};
+nlohmann::json MergeAblation(const std::vector<std::filesystem::path>& folders, const std::filesystem::path& out,
+                             const MergeOptions& options = {});
+
 /// The summary tables as markdown (what summary.md holds and the CLI prints).
 std::string SummaryMarkdown(const nlohmann::json& summary);
 

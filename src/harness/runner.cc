@@ -716,6 +716,42 @@ nlohmann::json DecisionRow::ToJson() const {
           {"grasp", grasp}, {"plan_ms", plan_ms}, {"execution_sim_s", execution_sim_s}, {"execution_wall_s", execution_wall_s}};
 }
 
+DecisionRow DecisionRow::FromJson(const nlohmann::json& j, const std::string& where) {
+  JsonReader r(j, where);
+  if (!j.is_object()) r.Fail("", "a decision row must be a JSON object");
+  DecisionRow d;
+  for (auto [key, field] : {std::pair<const char*, std::string*>{"episode", &d.episode}, {"config", &d.config}, {"user", &d.user},
+                            {"believed_user", &d.believed_user}, {"object", &d.object}, {"perceived", &d.perceived},
+                            {"source", &d.source}, {"backend", &d.backend}, {"fallback_reason", &d.fallback_reason},
+                            {"next_to", &d.next_to}, {"decided_region", &d.decided_region}, {"target_region", &d.target_region},
+                            {"status", &d.status}, {"failure", &d.failure}, {"rest_region", &d.rest_region},
+                            {"preferred_region", &d.preferred_region}, {"analysis", &d.analysis}, {"rationale", &d.rationale},
+                            {"policy", &d.policy}, {"user_split", &d.user_split}, {"stratum", &d.stratum}, {"lighting", &d.lighting},
+                            {"grasp", &d.grasp}}) {
+    *field = r.String(key);
+  }
+  const int64_t seed = r.Integer("seed");
+  if (seed < 0) r.Fail("seed", "must not be negative");
+  d.seed = uint64_t(seed);
+  for (auto [key, field] : {std::pair<const char*, int*>{"step", &d.step}, {"likert", &d.likert}, {"distance", &d.distance},
+                            {"execution_likert", &d.execution_likert}, {"execution_distance", &d.execution_distance},
+                            {"session", &d.session}}) {
+    *field = int(r.Integer(key));
+  }
+  for (auto [key, field] : {std::pair<const char*, bool*>{"is_new", &d.is_new}, {"fallback", &d.fallback},
+                            {"already_in_place", &d.already_in_place}}) {
+    *field = r.Bool(key);
+  }
+  for (auto [key, field] : {std::pair<const char*, double*>{"draws_mean_likert", &d.draws_mean_likert}, {"latency_ms", &d.latency_ms},
+                            {"perception_ms", &d.perception_ms}, {"memory_ms", &d.memory_ms}, {"reasoning_ms", &d.reasoning_ms},
+                            {"plan_ms", &d.plan_ms}, {"execution_sim_s", &d.execution_sim_s}, {"execution_wall_s", &d.execution_wall_s}}) {
+    *field = r.Number(key);
+  }
+  const auto target = r.Numbers("target_xy_m", 2), rest = r.Numbers("rest_xy_m", 2);
+  d.target_x_m = target[0], d.target_y_m = target[1], d.rest_x_m = rest[0], d.rest_y_m = rest[1];
+  return d;
+}
+
 const std::vector<std::string>& DecisionRow::WallClockFields() {
   static const std::vector<std::string> fields = {"latency_ms", "perception_ms", "memory_ms", "reasoning_ms", "plan_ms", "execution_wall_s"};
   return fields;

@@ -237,9 +237,11 @@ py::object RunAblation(const std::string& out, const py::object& policy, const s
                        const std::optional<std::string>& users, const std::optional<std::string>& episodes, int seeds, int trials,
                        bool quick, const std::string& executor, const std::string& perception, const std::string& identity,
                        bool identity_reference, const std::optional<std::string>& backend, const py::object& reasoner_config,
-                       const std::optional<std::string>& policy_cmd, const std::optional<double>& policy_timeout, bool progress) {
+                       const std::optional<std::string>& policy_cmd, const std::optional<double>& policy_timeout, bool progress,
+                       const std::string& shard) {
   harness::AblationOptions o;
   o.out = out;
+  o.shard = harness::ParseShard(shard, "shard");
   o.protocol = harness::ParseProtocol(protocol, "protocol");
   o.configs.clear();
   for (const auto& c : configs) o.configs.push_back(reasoning::ParseAblationConfig(c));
@@ -260,8 +262,12 @@ py::object RunAblation(const std::string& out, const py::object& policy, const s
     o.reasoner.backend = "python";  // what run.json records
     o.make_policy = [fn, fallback] { return CallableReasoner(fn, fallback); };
   }
-  harness::ProgressFn report;
-  if (progress) report = [](int done, int total, const std::string& what) { std::cerr << "[" << done << "/" << total << "] " << what << "\n"; };
+  harness::AblationProgressFn report;
+  if (progress) {
+    report = [](const harness::AblationProgress& p) {
+      std::cerr << "[" << p.runs_done << "/" << p.runs_total << "] " << p.decisions << " decisions, " << p.last << "\n";
+    };
+  }
   nlohmann::json summary;
   {
     py::gil_scoped_release release;
@@ -327,8 +333,21 @@ PYBIND11_MODULE(_hitf, m) {
         py::arg("seeds") = 1, py::arg("trials") = 3, py::arg("quick") = false, py::arg("executor") = "arm",
         py::arg("perception") = "embedded", py::arg("identity") = "embedded", py::arg("identity_reference") = true,
         py::arg("backend") = py::none(), py::arg("reasoner_config") = py::none(), py::arg("policy_cmd") = py::none(),
-        py::arg("policy_timeout") = py::none(), py::arg("progress") = false,
+        py::arg("policy_timeout") = py::none(), py::arg("progress") = false, py::arg("shard") = "1/1",
         "Runs the ablation as `hitf ablation` does and returns the summary dict; the results folder `out` gets run.json, "
         "decisions.csv/.jsonl, summary.json and summary.md. policy: a callable query dict -> answer dict as the policy "
-        "under test (else the backend, default embedded).");
+        "under test (else the backend, default embedded). shard: 'K/N' runs the K-th of N slices of the grid (see merge).");
+  m.def(
+      "merge",
+      [](const std::vector<std::string>& folders, const std::string& out) {
+        nlohmann::json summary;
+        {
+          py::gil_scoped_release release;
+          summary = hitf::harness::MergeAblation(std::vector<std::filesystem::path>(folders.begin(), folders.end()), out);
+        }
+        return ToPython(summary);
+      },
+      py::arg("folders"), py::arg("out"),
+      "Combines the results folders of shards of one grid (run_ablation(shard='K/N')) into `out`, as hitf merge does; "
+      "returns the summary.");
 }

@@ -116,7 +116,12 @@ std::string PolicyProcess::Start() {
   std::string error;
   const nlohmann::json hello = {{"protocol", kPolicyProtocol}, {"version", kPolicyProtocolVersion}};
   std::string line;
-  if (WriteLine(JsonText(hello), options_.startup_timeout_s, error)) line = ReadLine(options_.startup_timeout_s, error);
+  std::string write_error;
+  const bool sent = WriteLine(JsonText(hello), options_.startup_timeout_s, write_error);
+  // what it printed before it stopped reading (a command that exits at once) still tells why
+  line = ReadLine(sent ? options_.startup_timeout_s : 0.2, error);
+  if (line.empty() && !sent) error = write_error;
+  if (!line.empty()) error.clear();
   if (error.empty()) {
     nlohmann::json reply;
     try {
@@ -187,9 +192,10 @@ bool PolicyProcess::WriteLine(const std::string& line, double timeout_s, std::st
       sent += size_t(n);
       continue;
     }
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
-      error = "exited: it " + ExitDescription() + " (sending the query: " + std::strerror(errno) + ")";
+    const int send_errno = errno;
+    if (n < 0 && send_errno == EINTR) continue;
+    if (n < 0 && send_errno != EAGAIN && send_errno != EWOULDBLOCK) {
+      error = "exited: it " + ExitDescription() + " (sending: " + std::strerror(send_errno) + ")";
       return false;
     }
     const double left = SecondsLeft(deadline);

@@ -26,7 +26,7 @@ std::filesystem::path TwoUsers(const std::filesystem::path& dir) {
 /// executor: what the policy decides is all that differs between runs.
 std::string QuickRun(const std::filesystem::path& users, const std::filesystem::path& out, const std::string& extra) {
   return std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --no-identity-reference --perception oracle --identity oracle "
-         "--executor kinematic --users " + users.string() + " --out " + out.string() + " " + extra;
+         "--executor kinematic --jobs 1 --users " + users.string() + " --out " + out.string() + " " + extra;
 }
 
 using Rating = std::tuple<std::string, std::string, std::string, int>;  // episode, config, object, likert

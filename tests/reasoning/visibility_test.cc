@@ -159,7 +159,9 @@ TEST(VisibleQuery, NoBackendReceivesAnAttributeWordInS1) {
     if (b->name() == "openai" || b->name() == "replay") {
       EXPECT_FALSE(AttributeWordsIn(d2.prompt).empty()) << d2.prompt;
     }
-    if (b->name() == "exec") EXPECT_FALSE(AttributeWordsIn(exec_query()).empty()) << exec_query();
+    if (b->name() == "exec") {
+      EXPECT_FALSE(AttributeWordsIn(exec_query()).empty()) << exec_query();
+    }
   }
   for (const char* n : {"embedded", "openai", "replay", "exec", "random", "majority", "oracle"}) EXPECT_TRUE(seen.count(n)) << n;
 }

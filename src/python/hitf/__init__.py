@@ -13,9 +13,9 @@ See the README's "Write your own policy".
 import json
 import os
 
-from ._hitf import World, Reasoner, run_ablation, scene_names, backend_names, __version__  # noqa: F401
+from ._hitf import World, Reasoner, run_ablation, merge, scene_names, backend_names, __version__  # noqa: F401
 
-__all__ = ["World", "Reasoner", "run_ablation", "read_results", "place", "scene_names", "backend_names", "__version__"]
+__all__ = ["World", "Reasoner", "run_ablation", "merge", "read_results", "place", "scene_names", "backend_names", "__version__"]
 
 
 def place(query, config="S3", **reasoner_options):

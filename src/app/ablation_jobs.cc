@@ -1,0 +1,163 @@
+// hitf ablation --jobs N: N worker processes of this same binary, each running a shard of the
+// grid (its own world, renderer, GL context, WordNet and policy processes), merged at the end with
+// harness::MergeAblation. A worker is `hitf ablation ... --shard k/N --out TMP/worker-k`.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include "app/internal/ablation_jobs.h"
+
+extern char** environ;
+
+namespace hitf::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string Minutes(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%d:%02d", int(s) / 60, int(s) % 60);
+  return text;
+}
+
+}  // namespace
+
+std::string ProgressLine(const harness::AblationProgress& p, double elapsed_s) {
+  std::string line = "[" + std::to_string(p.runs_done) + "/" + std::to_string(p.runs_total) + " runs] " + std::to_string(p.decisions) +
+                     " decisions, " + Minutes(elapsed_s) + " elapsed";
+  if (p.runs_done > 0 && p.runs_done < p.runs_total) line += ", ~" + Minutes(elapsed_s / p.runs_done * (p.runs_total - p.runs_done)) + " left";
+  if (!p.last.empty()) line += "  " + p.last;
+  return line;
+}
+
+void WriteProgressFile(const std::filesystem::path& file, const harness::AblationProgress& p) {
+  const auto tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << p.runs_done << " " << p.runs_total << " " << p.decisions << "\n";
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);  // a reader sees the old line or the new one, never half of one
+}
+
+int RunAblationWorkers(const std::vector<std::string>& args, const harness::AblationOptions& options, int jobs, bool tty) {
+  namespace fs = std::filesystem;
+  const auto start = Clock::now();
+  harness::CheckAblationOutput(options);  // what a worker cannot check: its --out is its own
+  const fs::path out = fs::absolute(options.out);
+  const fs::path scratch = out.parent_path() / ("." + out.filename().string() + ".jobs-" + std::to_string(getpid()));
+  fs::remove_all(scratch);
+  fs::create_directories(scratch);
+  struct Worker {
+    pid_t pid = -1;
+    fs::path folder, progress, log;
+    int status = -1;
+  };
+  std::vector<Worker> workers{size_t(jobs)};
+  std::string self(4096, '\0');
+  const ssize_t n = readlink("/proc/self/exe", self.data(), self.size() - 1);
+  if (n <= 0) throw std::runtime_error("cannot find this program's own path (/proc/self/exe) to start workers");
+  self.resize(size_t(n));
+  // worker k of the parent's shard K/M: grid runs i with i % (M * jobs) == (K - 1) + M * k
+  const harness::ShardSpec parent = options.shard;
+  for (int k = 0; k < jobs; ++k) {
+    Worker& w = workers[size_t(k)];
+    w.folder = scratch / ("worker-" + std::to_string(k + 1));
+    w.progress = scratch / ("worker-" + std::to_string(k + 1) + ".progress");
+    w.log = scratch / ("worker-" + std::to_string(k + 1) + ".log");
+    const harness::ShardSpec shard{(parent.index - 1) + parent.count * k + 1, parent.count * jobs};
+    std::vector<std::string> argv_strings = {self, "ablation"};
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    for (const std::string& extra : {std::string("--out"), w.folder.string(), std::string("--jobs"), std::string("1"), std::string("--shard"),
+                                     shard.Text(), std::string("--progress-file"), w.progress.string()}) {
+      argv_strings.push_back(extra);
+    }
+    std::vector<char*> argv;
+    for (auto& a : argv_strings) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, w.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int rc = posix_spawn(&w.pid, self.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (rc != 0) {
+      for (auto& started : workers) {
+        if (started.pid > 0) kill(started.pid, SIGTERM), waitpid(started.pid, nullptr, 0);
+      }
+      fs::remove_all(scratch);
+      throw std::runtime_error(std::string("cannot start a worker: ") + std::strerror(rc));
+    }
+  }
+  // wait, showing the workers' progress together on a terminal
+  int running = jobs, failed = -1;
+  while (running > 0) {
+    for (size_t k = 0; k < workers.size(); ++k) {
+      Worker& w = workers[k];
+      if (w.pid <= 0) continue;
+      int status = 0;
+      if (waitpid(w.pid, &status, WNOHANG) == w.pid) {
+        w.pid = -1;
+        w.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+        --running;
+        if (w.status != 0 && failed < 0) failed = int(k);
+      }
+    }
+    if (failed >= 0) break;
+    if (tty) {
+      harness::AblationProgress total;
+      for (const auto& w : workers) {
+        std::ifstream in(w.progress);
+        int done = 0, of = 0;
+        size_t decisions = 0;
+        if (in >> done >> of >> decisions) total.runs_done += done, total.runs_total += of, total.decisions += decisions;
+      }
+      total.last = std::to_string(running) + " of " + std::to_string(jobs) + " workers running";
+      std::cerr << "\r" << ProgressLine(total, std::chrono::duration<double>(Clock::now() - start).count()) << "\x1b[K" << std::flush;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  if (tty) std::cerr << "\n";
+  if (failed >= 0) {
+    for (auto& w : workers) {
+      if (w.pid > 0) kill(w.pid, SIGTERM), waitpid(w.pid, nullptr, 0);
+    }
+    std::ifstream in(workers[size_t(failed)].log);
+    std::string log((std::istreambuf_iterator<char>(in)), {});
+    // the worker's folder is a part of --out, which was left as it was
+    const std::string own = workers[size_t(failed)].folder.string();
+    for (size_t at; (at = log.find(own)) != std::string::npos;) log.replace(at, own.size(), options.out.string());
+    fs::remove_all(scratch);
+    // the worker's own error, as it would have been printed without --jobs
+    std::cerr << log;
+    if (!log.empty() && log.back() != '\n') std::cerr << "\n";
+    return workers[size_t(failed)].status;
+  }
+  std::vector<fs::path> folders;
+  for (const auto& w : workers) folders.push_back(w.folder);
+  nlohmann::json summary;
+  try {
+    harness::MergeOptions merge;
+    merge.limits = options.json_limits;
+    merge.wall_s = std::chrono::duration<double>(Clock::now() - start).count();  // the workers' whole time, start-up included
+    summary = harness::MergeAblation(folders, options.out, merge);
+  } catch (...) {
+    fs::remove_all(scratch);
+    throw;
+  }
+  fs::remove_all(scratch);
+  std::cout << harness::SummaryMarkdown(summary) << "results: " << options.out.string() << "\n";
+  return 0;
+}
+
+}  // namespace hitf::app

@@ -1,0 +1,161 @@
+// Scale-out: shards of the grid merged with hitf merge, and --jobs workers, give the unsharded
+// run's decisions, ratings and tables; bad merges are refused; --shard reads Slurm and Kubernetes.
+#include <cstdlib>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "harness/harness.h"
+#include "tests/harness/run_command.h"
+#include "tests/test_files.h"
+
+namespace hitf::harness {
+namespace {
+
+std::filesystem::path TwoUsers(const std::filesystem::path& dir) {
+  for (const char* split : {"dev", "test"}) std::filesystem::create_directories(dir / split);
+  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "dev" / "bob.json", dir / "dev" / "bob.json");
+  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "test" / "lena.json", dir / "test" / "lena.json");
+  return dir;
+}
+
+std::string QuickRun(const std::filesystem::path& users, const std::filesystem::path& out, const std::string& extra) {
+  return std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --perception oracle --identity oracle --executor kinematic --users " +
+         users.string() + " --out " + out.string() + " " + extra;
+}
+
+/// `json` without what differs between identical runs: wall-clock times and how the work was split.
+nlohmann::json WithoutClocks(nlohmann::json json) {
+  if (json.is_object()) {
+    for (const char* key : {"wall_s", "latency_all", "latency_reasoner", "latency_new", "plan_ms_median", "wall_s_median", "shards",
+                            "latency_ms", "perception_ms", "memory_ms", "reasoning_ms", "plan_ms", "execution_wall_s"}) {
+      json.erase(key);
+    }
+    for (auto& [k, v] : json.items()) v = WithoutClocks(v);
+  } else if (json.is_array()) {
+    for (auto& v : json) v = WithoutClocks(v);
+  }
+  return json;
+}
+
+std::vector<nlohmann::json> Decisions(const std::filesystem::path& out) {
+  std::vector<nlohmann::json> rows;
+  std::ifstream in(out / "decisions.jsonl");
+  for (std::string line; std::getline(in, line);) rows.push_back(WithoutClocks(nlohmann::json::parse(line)));
+  return rows;
+}
+
+class Sharding : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::filesystem::path(std::filesystem::temp_directory_path() / ("hitf_shard_" + std::to_string(getpid())));
+    std::filesystem::remove_all(*dir_);
+    users_ = new std::filesystem::path(TwoUsers(*dir_ / "users"));
+    std::string output;
+    ASSERT_EQ(RunCommand(QuickRun(*users_, *dir_ / "whole", "--jobs 1"), output), 0) << output;
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*dir_);
+    delete dir_;
+    delete users_;
+  }
+  static std::filesystem::path* dir_;
+  static std::filesystem::path* users_;
+};
+std::filesystem::path* Sharding::dir_ = nullptr;
+std::filesystem::path* Sharding::users_ = nullptr;
+
+TEST_F(Sharding, ShardsMergedEqualTheUnshardedRun) {
+  const auto& dir = *dir_;
+  std::string output;
+  for (int k = 1; k <= 3; ++k) {
+    ASSERT_EQ(RunCommand(QuickRun(*users_, dir / ("shard" + std::to_string(k)), "--jobs 1 --shard " + std::to_string(k) + "/3"), output), 0)
+        << output;
+  }
+  // a shard alone says it is a part
+  const auto part = ReadJsonFile(dir / "shard2" / "summary.json");
+  EXPECT_FALSE(part["complete"].get<bool>());
+  EXPECT_EQ(part["grid_runs"], 4);  // 2 users x 1 trial x S1, S3
+  EXPECT_EQ(part["runs"], 1);       // run 1 of 0..3
+  output.clear();
+  ASSERT_EQ(RunCommand(std::string(HITF_BINARY) + " merge " + (dir / "shard3").string() + " " + (dir / "shard1").string() + " " +
+                           (dir / "shard2").string() + " --out " + (dir / "merged").string(), output), 0) << output;
+  EXPECT_NE(output.find("| S1 |"), std::string::npos) << output;
+  const auto whole = ReadJsonFile(dir / "whole" / "summary.json"), merged = ReadJsonFile(dir / "merged" / "summary.json");
+  EXPECT_TRUE(merged["complete"].get<bool>());
+  EXPECT_EQ(WithoutClocks(merged), WithoutClocks(whole));
+  EXPECT_EQ(Decisions(dir / "merged"), Decisions(dir / "whole"));
+  // the stores of every run, and the runs in grid order
+  const auto run = ReadJsonFile(dir / "merged" / "run.json");
+  ASSERT_EQ(run["runs"].size(), 4u);
+  for (size_t i = 0; i < 4; ++i) EXPECT_EQ(run["runs"][i]["index"], i);
+  EXPECT_EQ(run["merged_from"].size(), 3u);
+  size_t stores = 0;
+  for (const auto& f : std::filesystem::recursive_directory_iterator(dir / "merged" / "stores")) stores += f.path().extension() == ".db";
+  size_t whole_stores = 0;
+  for (const auto& f : std::filesystem::recursive_directory_iterator(dir / "whole" / "stores")) whole_stores += f.path().extension() == ".db";
+  EXPECT_EQ(stores, whole_stores);
+  EXPECT_GT(stores, 0u);
+}
+
+TEST_F(Sharding, JobsGiveTheSameResultsAsOneProcess) {
+  const auto& dir = *dir_;
+  std::string output;
+  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "jobs", "--jobs 2"), output), 0) << output;
+  EXPECT_EQ(WithoutClocks(ReadJsonFile(dir / "jobs" / "summary.json")), WithoutClocks(ReadJsonFile(dir / "whole" / "summary.json")));
+  EXPECT_EQ(Decisions(dir / "jobs"), Decisions(dir / "whole"));
+  // no scratch left beside the results
+  for (const auto& f : std::filesystem::directory_iterator(dir)) EXPECT_EQ(f.path().filename().string().find(".jobs-"), std::string::npos) << f.path();
+  // a worker's error is the command's error
+  output.clear();
+  EXPECT_EQ(RunCommand(QuickRun(dir / "no_users", dir / "bad", "--jobs 2"), output), 2) << output;
+  EXPECT_NE(output.find("no_users"), std::string::npos) << output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
+}
+
+TEST_F(Sharding, MergeRefusesFoldersThatAreNotShardsOfOneGrid) {
+  const auto& dir = *dir_;
+  std::string output;
+  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "s1", "--jobs 1 --shard 1/2"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "other", "--jobs 1 --shard 2/2 --commit-policy every_change"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickRun(dir / "users" / "dev", dir / "grid", "--jobs 1 --shard 2/2"), output), 0) << output;
+  auto merge = [&](const std::string& folders, const std::string& expected) {
+    std::string out;
+    EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " merge " + folders + " --out " + (dir / "m").string(), out), 2) << folders << "\n" << out;
+    EXPECT_NE(out.find(expected), std::string::npos) << folders << "\n" << out;
+    EXPECT_FALSE(std::filesystem::exists(dir / "m"));
+  };
+  merge((dir / "s1").string() + " " + (dir / "grid").string(), "not shards of one grid");
+  merge((dir / "s1").string() + " " + (dir / "other").string(), "made with other options");
+  merge((dir / "s1").string() + " " + (dir / "whole").string(), "is also in");
+  merge((dir / "s1").string() + " " + (dir / "s1").string(), "is named twice");
+  merge((dir / "users").string(), "not a results folder");
+  merge("", "needs the shards' folders");
+}
+
+TEST(ShardSpec, ParsesKOfNAndTheSchedulersEnvironment) {
+  const auto s = ParseShard("2/5");
+  EXPECT_EQ(s.index, 2);
+  EXPECT_EQ(s.count, 5);
+  EXPECT_TRUE(s.Selects(1));
+  EXPECT_TRUE(s.Selects(6));
+  EXPECT_FALSE(s.Selects(2));
+  for (const char* bad : {"0/3", "4/3", "1/0", "a/3", "3", "1/3x", "", "/"}) EXPECT_THROW(ParseShard(bad), InputError) << bad;
+  for (const char* v : {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT", "JOB_COMPLETION_INDEX"}) unsetenv(v);
+  EXPECT_THROW(ParseShard("env"), InputError);
+  setenv("SLURM_ARRAY_TASK_ID", "7", 1);
+  setenv("SLURM_ARRAY_TASK_MIN", "5", 1);
+  setenv("SLURM_ARRAY_TASK_COUNT", "3", 1);
+  EXPECT_EQ(ParseShard("env").Text(), "3/3");  // tasks 5, 6, 7 of an array --array=5-7
+  unsetenv("SLURM_ARRAY_TASK_COUNT");
+  EXPECT_THROW(ParseShard("env"), InputError);
+  EXPECT_EQ(ParseShard("env/4").Text(), "3/4");
+  for (const char* v : {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN"}) unsetenv(v);
+  setenv("JOB_COMPLETION_INDEX", "0", 1);
+  EXPECT_EQ(ParseShard("env/4").Text(), "1/4");
+  EXPECT_THROW(ParseShard("env"), InputError);  // Kubernetes gives no count
+  unsetenv("JOB_COMPLETION_INDEX");
+}
+
+}  // namespace
+}  // namespace hitf::harness
