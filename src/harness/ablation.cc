@@ -205,6 +205,9 @@ void WriteDecisions(const std::filesystem::path& out, const std::vector<Decision
   if (!jsonl || !csv) throw std::runtime_error("cannot write the decisions files in " + out.string());
 }
 
+/// A results folder's files (run.json, the decisions, summary.json and .md), then the folder in place.
+void WriteResults(StagedFolder& staged, const nlohmann::json& run, const std::vector<DecisionRow>& rows, const nlohmann::json& summary);
+
 std::string Fixed(double v, int digits) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(digits) << v;
@@ -677,11 +680,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const AblationProg
                               {"calibration", calibration_json},
                               {"config", options.ToJson()}, {"started", started}, {"finished", NowIso()}, {"wall_s", wall_s},
                               {"shard", options.shard.Text()}, {"summary_inputs", summary_inputs}, {"runs", runs}};
-  sim::WriteTextFile(out / "run.json", JsonText(run, 2) + "\n");
-  WriteDecisions(out, rows);
-  sim::WriteTextFile(out / "summary.json", JsonText(summary, 2) + "\n");
-  sim::WriteTextFile(out / "summary.md", SummaryMarkdown(summary));
-  staged.Commit();
+  WriteResults(staged, run, rows, summary);
   return summary;
 }
 
@@ -1048,12 +1047,23 @@ nlohmann::json MergeAblation(const std::vector<std::filesystem::path>& folders, 
   nlohmann::json summary = Summarize(inputs, rows, runs, sim::ObjectLibrary::LoadDefault());
   summary["wall_s"] = wall_s;
   summary["shards"] = parts.size();
+  WriteResults(staged, run, rows, summary);
+  return summary;
+}
+
+}  // namespace hitf::harness
+
+namespace hitf::harness {
+namespace {
+
+void WriteResults(StagedFolder& staged, const nlohmann::json& run, const std::vector<DecisionRow>& rows, const nlohmann::json& summary) {
+  const std::filesystem::path& out = staged.path();
   sim::WriteTextFile(out / "run.json", JsonText(run, 2) + "\n");
   WriteDecisions(out, rows);
   sim::WriteTextFile(out / "summary.json", JsonText(summary, 2) + "\n");
   sim::WriteTextFile(out / "summary.md", SummaryMarkdown(summary));
   staged.Commit();
-  return summary;
 }
 
+}  // namespace
 }  // namespace hitf::harness

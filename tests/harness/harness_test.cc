@@ -10,6 +10,7 @@
 
 #include "harness/harness.h"
 #include "tests/harness/run_command.h"
+#include "tests/harness/two_users.h"
 
 #include "tests/test_files.h"
 
@@ -205,14 +206,6 @@ TEST(Episode, TheSameSeedGivesTheSameDecisionsAndRatings) {
   auto reasoner = reasoning::MakeReasoner({});
   const auto c = RunEpisode(episode, users, o, *reasoner, library);
   EXPECT_NE(c.events, a.events);
-}
-
-// a users folder with one dev and one test user (copies of shipped ones)
-std::filesystem::path TwoUsers(const std::filesystem::path& dir) {
-  for (const char* split : {"dev", "test"}) std::filesystem::create_directories(dir / split);
-  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "dev" / "bob.json", dir / "dev" / "bob.json");
-  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "test" / "lena.json", dir / "test" / "lena.json");
-  return dir;
 }
 
 TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {

@@ -9,18 +9,11 @@
 
 #include "harness/harness.h"
 #include "tests/harness/run_command.h"
+#include "tests/harness/two_users.h"
 #include "tests/test_files.h"
 
 namespace hitf::harness {
 namespace {
-
-/// A users folder with one dev and one test user (copies of shipped ones).
-std::filesystem::path TwoUsers(const std::filesystem::path& dir) {
-  for (const char* split : {"dev", "test"}) std::filesystem::create_directories(dir / split);
-  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "dev" / "bob.json", dir / "dev" / "bob.json");
-  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "test" / "lena.json", dir / "test" / "lena.json");
-  return dir;
-}
 
 /// The quick paper run on two users with the oracle perception, identity and the kinematic
 /// executor: what the policy decides is all that differs between runs.

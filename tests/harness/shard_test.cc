@@ -7,17 +7,11 @@
 
 #include "harness/harness.h"
 #include "tests/harness/run_command.h"
+#include "tests/harness/two_users.h"
 #include "tests/test_files.h"
 
 namespace hitf::harness {
 namespace {
-
-std::filesystem::path TwoUsers(const std::filesystem::path& dir) {
-  for (const char* split : {"dev", "test"}) std::filesystem::create_directories(dir / split);
-  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "dev" / "bob.json", dir / "dev" / "bob.json");
-  std::filesystem::copy_file(DataRoot() / "scenes" / "users" / "test" / "lena.json", dir / "test" / "lena.json");
-  return dir;
-}
 
 std::string QuickRun(const std::filesystem::path& users, const std::filesystem::path& out, const std::string& extra) {
   return std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --perception oracle --identity oracle --executor kinematic --users " +
