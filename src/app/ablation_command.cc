@@ -91,7 +91,6 @@ int AblationCommand(int argc, char** argv, int first) {
   // progress on a terminal only: the runs, decisions, elapsed and remaining time on one line
   const bool tty = isatty(STDERR_FILENO);
   if (jobs > 1) {
-    if (o.make_policy) throw UsageError("--jobs needs a policy every worker can build");
     std::vector<std::string> pass;  // this command's arguments, less those each worker gets its own of
     for (int i = first; i < argc; ++i) {
       const std::string a = argv[i];
