@@ -1026,7 +1026,8 @@ nlohmann::json MergeAblation(const std::vector<std::filesystem::path>& folders, 
         fs::copy_file(log.path(), out / "policy" / (log.path().stem().stem().string() + "." + tag + ".stderr.log"));
       }
     }
-    for (const auto& [scene, c] : p.run.value("calibration", nlohmann::json::object()).items()) calibration[scene] = c;
+    const nlohmann::json fits = p.run.value("calibration", nlohmann::json::object());
+    for (const auto& [scene, c] : fits.items()) calibration[scene] = c;
     wall_s = std::max(wall_s, p.run.value("wall_s", 0.0));
     const std::string s = p.run.value("started", ""), f = p.run.value("finished", "");
     if (started.empty() || s < started) started = s;
