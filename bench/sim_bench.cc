@@ -65,5 +65,28 @@ BENCHMARK(BM_Render_RgbDepth)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseR
 BENCHMARK(BM_Render_Segmentation)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_Render_RgbDepthSegmentation)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
+// a new episode's first desk frame: a new world, then its renderer made afresh (a new GL context,
+// every shader compiled again) or rebound from the last episode's (Renderer::Rebind)
+void FirstFrameBench(benchmark::State& state, bool rebind) {
+  std::unique_ptr<Renderer> renderer;
+  for (auto _ : state) {
+    World world = DefaultWorld();
+    try {
+      renderer = rebind && renderer ? Renderer::Rebind(std::move(renderer), world)
+                                    : Renderer::Create(world, GlBackendFromEnvironment(GlBackend::kAuto));
+    } catch (const std::exception& e) {
+      state.SkipWithError(e.what());
+      return;
+    }
+    benchmark::DoNotOptimize(renderer->Render(world, "desk_rgbd", {true, true, true}));
+    if (!rebind) renderer.reset();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+void BM_FirstFrame_NewContext(benchmark::State& state) { FirstFrameBench(state, false); }
+void BM_FirstFrame_Rebind(benchmark::State& state) { FirstFrameBench(state, true); }
+BENCHMARK(BM_FirstFrame_NewContext)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+BENCHMARK(BM_FirstFrame_Rebind)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
+
 }  // namespace
 }  // namespace hitf::sim

@@ -80,7 +80,9 @@ struct Renderer::State {
   GlBackend backend = GlBackend::kNone;
   std::string description;
   const mjModel* model = nullptr;  // the World model this renderer is bound to
+  GlBackend requested = GlBackend::kAuto;  // what Create was asked for (Rebind falls back to it)
   std::unique_ptr<internal::GlContext> gl;
+  int gl_width = 0, gl_height = 0;  // the offscreen size the GL context was made for
   std::unique_ptr<internal::VisScene> scene;
   std::unique_ptr<internal::RenderContext> context;
   mjvOption option;
@@ -108,24 +110,47 @@ std::unique_ptr<Renderer> Renderer::Create(const World& world, GlBackend request
   if (requested != GlBackend::kNone) {
     try {
       st->gl = internal::CreateGlContext(requested, m->vis.global.offwidth, m->vis.global.offheight);
+      st->gl_width = m->vis.global.offwidth, st->gl_height = m->vis.global.offheight;
     } catch (const std::runtime_error& e) {
       if (requested != GlBackend::kAuto) throw;
       st->description = std::string("none (no GL context: ") + e.what() + ")";
     }
   }
+  st->requested = requested;
   if (st->gl) {
     st->backend = st->gl->backend();
     st->description = st->gl->description();
-    st->scene = std::make_unique<internal::VisScene>(m, 2000);
-    st->context = std::make_unique<internal::RenderContext>(m);
-    mjr_setBuffer(mjFB_OFFSCREEN, st->context->get());
-    if (st->context->get()->currentBuffer != mjFB_OFFSCREEN) {
-      throw std::runtime_error("the GL context has no offscreen framebuffer");
-    }
+    BindModel(*st, m);
   } else if (st->description.empty()) {
     st->description = "none (physics only)";
   }
   return std::unique_ptr<Renderer>(new Renderer(std::move(st)));
+}
+
+std::unique_ptr<Renderer> Renderer::Rebind(std::unique_ptr<Renderer> previous, const World& world) {
+  const mjModel* m = world.state_->model.get();
+  State& st = *previous->state_;
+  if (!st.gl || st.gl_width != m->vis.global.offwidth || st.gl_height != m->vis.global.offheight) {
+    const GlBackend requested = st.requested;
+    previous.reset();  // its GL context goes before the new one starts
+    return Create(world, requested);
+  }
+  if (!st.gl->MakeCurrent()) throw std::runtime_error("cannot make the GL context current");
+  st.context.reset();
+  st.scene.reset();
+  st.model = m;
+  st.face_revision = ~0ull;
+  BindModel(st, m);
+  return previous;
+}
+
+void Renderer::BindModel(State& st, const mjModel* m) {
+  st.scene = std::make_unique<internal::VisScene>(m, 2000);
+  st.context = std::make_unique<internal::RenderContext>(m);
+  mjr_setBuffer(mjFB_OFFSCREEN, st.context->get());
+  if (st.context->get()->currentBuffer != mjFB_OFFSCREEN) {
+    throw std::runtime_error("the GL context has no offscreen framebuffer");
+  }
 }
 
 GlBackend Renderer::backend() const { return state_->backend; }

@@ -492,6 +492,11 @@ struct Frame {
 class Renderer {
  public:
   static std::unique_ptr<Renderer> Create(const World& world, GlBackend requested);
+  /// A renderer for `world` that keeps `previous`'s GL context, and with it the driver's compiled
+  /// shaders: much cheaper than Create for the next episode of a worker (a fresh llvmpipe context
+  /// costs 0.2 - 0.5 s before its first frame). Falls back to Create when the offscreen size
+  /// differs or `previous` has no GL context. `previous` is consumed.
+  static std::unique_ptr<Renderer> Rebind(std::unique_ptr<Renderer> previous, const World& world);
   ~Renderer();
 
   GlBackend backend() const;
@@ -503,7 +508,33 @@ class Renderer {
  private:
   struct State;
   explicit Renderer(std::unique_ptr<State> state);
+  // the model's scene and mjrContext on the state's (current) GL context, offscreen buffer selected
+  static void BindModel(State& state, const mjModel_* model);
   std::unique_ptr<State> state_;
+};
+
+/// An MP4 (MPEG-4 part 2, through OpenCV's VideoWriter) of one camera of a world: one frame per
+/// Frame call, with optional lines of text over a dark band at the top (an overlay). Throws
+/// std::runtime_error when the file cannot be opened or the renderer has no GL context. The
+/// renderer must outlive the recorder; one thread at a time.
+class VideoRecorder {
+ public:
+  VideoRecorder(const std::filesystem::path& path, Renderer& renderer, const World& world, std::string camera, double fps);
+  ~VideoRecorder();
+  VideoRecorder(const VideoRecorder&) = delete;
+  VideoRecorder& operator=(const VideoRecorder&) = delete;
+  /// Renders the camera now and appends the frame, with `overlay` (one string per line) on it.
+  void Frame(const World& world, const std::vector<std::string>& overlay = {});
+  int frames() const { return frames_; }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  struct Writer;
+  Renderer& renderer_;
+  std::string camera_;
+  std::filesystem::path path_;
+  std::unique_ptr<Writer> writer_;
+  int frames_ = 0;
 };
 
 /// A structured-light depth camera's errors, applied to a rendered frame's depth. Axial noise grows

@@ -58,7 +58,7 @@ target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory hitf
 
 hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/text_benchmark_test.cc
   harness/perception_study_test.cc harness/identity_study_test.cc harness/policy_exec_test.cc harness/shard_test.cc)
-target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception hitf_memory opencv_imgcodecs)
+target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception hitf_memory opencv_imgcodecs opencv_videoio)
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>" HITF_NN_POLICY="$<TARGET_FILE:nearest_neighbour>")
 add_dependencies(hitf_harness_tests hitf nearest_neighbour)
 
@@ -69,4 +69,17 @@ target_link_libraries(hitf_planning_tests PRIVATE hitf_planning hitf_sim hitf_co
 if(TARGET hitf_python)
   add_test(NAME python_module COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${HITF_SOURCE_ROOT}/tests/python)
   set_tests_properties(python_module PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
+endif()
+
+# the plotting tool (tools/plot/plot_ablation) on copies of committed results folders
+add_test(NAME plot_tool COMMAND ${HITF_PLOT_PYTHON} -m pytest -q -p no:cacheprovider ${HITF_SOURCE_ROOT}/tests/tools)
+set_tests_properties(plot_tool PROPERTIES TIMEOUT 300)
+
+# the Slurm recipe end to end (tests/slurm): a single-node Slurm in a temporary folder runs a
+# 3-task array of tools/slurm/hitf_ablation.sbatch, merges it and compares it with the unsharded
+# run; skipped (77) unless root with slurm-wlm and munge installed. ctest -L slurm runs it alone.
+# Not in the sanitizer build: its slower binary would only retest the shard and merge code there.
+if(NOT HITF_SANITIZE)
+  add_test(NAME slurm_array COMMAND bash ${HITF_SOURCE_ROOT}/tests/slurm/run_slurm_test.sh $<TARGET_FILE:hitf>)
+  set_tests_properties(slurm_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE LABELS slurm)
 endif()

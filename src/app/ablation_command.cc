@@ -1,9 +1,16 @@
 // hitf ablation: S1/S2/S3 over the scripted episodes; the paper's Table 3 and a results folder.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "app/internal/ablation_jobs.h"
 #include "app/internal/args.h"
@@ -13,7 +20,45 @@
 #include "app/internal/perception_args.h"
 #include "harness/harness.h"
 
+extern "C" char** environ;
+
 namespace hitf::app {
+namespace {
+
+// the results folder's figures: tools/plot/plot_ablation (matplotlib) into OUT/plots/. A run is
+// never lost to its plots: a failure is reported on stderr with the tool's own message.
+void DrawPlots(const std::filesystem::path& out) {
+  const char* env = std::getenv("HITF_PLOT_PYTHON");
+  const std::string python = env && *env ? env : HITF_PLOT_PYTHON;
+  const std::string tool = (DataRoot() / "tools" / "plot" / "plot_ablation").string();
+  const std::filesystem::path log = out / "plots" / "plot.log";
+  std::filesystem::create_directories(log.parent_path());
+  std::vector<std::string> argv_strings = {python, tool, out.string(), "--out", (out / "plots").string()};
+  std::vector<char*> argv;
+  for (auto& a : argv_strings) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = -1;
+  const int rc = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  int status = -1;
+  if (rc == 0) waitpid(pid, &status, 0);
+  if (rc == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    std::cout << "plots: " << (out / "plots").string() << "\n";
+    return;
+  }
+  std::ifstream in(log);
+  std::stringstream said;
+  said << in.rdbuf();
+  std::cerr << "hitf: no plots (" << python << " " << tool << ": "
+            << (rc != 0 ? std::string("cannot start it: ") + std::strerror(rc) : said.str().empty() ? "failed" : said.str()) << ")\n";
+}
+
+}  // namespace
 
 int AblationCommand(int argc, char** argv, int first) {
   std::vector<OptionSpec> specs = {
@@ -34,6 +79,8 @@ int AblationCommand(int argc, char** argv, int first) {
       {"out", "DIR", "results folder", "out/ablation"},
       {"quick", "", "a smoke run for tests: 1 seed; paper: 1 trial per user; sessions: 2 sessions; tidy: the first 3 episodes", ""},
       {"pictures", "", "write overview PNGs before and after each tidy into OUT/pictures/", ""},
+      {"no-plots", "", "do not draw the results' PNGs (OUT/plots/, by tools/plot/plot_ablation with matplotlib)", ""},
+      {"video", "", "write an MP4 per episode run of the overview camera, with the user, step, decision and rating over it, into OUT/videos/CONFIG/", ""},
       {"jobs", "N", "worker processes, each running a share of the episode runs (results identical to --jobs 1; default: the number of cores)", ""},
       {"shard", "K/N|env|env/N", "run only the K-th of N disjoint slices of the config x seed x lighting x episode grid (env: from "
                                  "SLURM_ARRAY_TASK_ID / JOB_COMPLETION_INDEX); hitf merge combines the slices' folders", ""},
@@ -85,6 +132,9 @@ int AblationCommand(int argc, char** argv, int first) {
   o.out = args.Require("out");
   o.quick = args.Flag("quick");
   o.pictures = args.Flag("pictures");
+  o.video = args.Flag("video");
+  // a shard's folder (or a worker's) is plotted once merged
+  const bool plots = !args.Flag("no-plots") && !args.Get("shard") && !args.Get("progress-file");
   if (auto v = args.Get("shard")) o.shard = harness::ParseShard(*v);
   const long long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
   const int jobs = args.Get("jobs") ? int(args.Integer("jobs", 1, 1024)) : int(std::min(cores, 1024LL));
@@ -101,7 +151,9 @@ int AblationCommand(int argc, char** argv, int first) {
       }
       if (!dropped) pass.push_back(a);
     }
-    return RunAblationWorkers(pass, o, jobs, tty);
+    const int rc = RunAblationWorkers(pass, o, jobs, tty);
+    if (rc == 0 && plots) DrawPlots(o.out);
+    return rc;
   }
   const auto progress_file = args.Get("progress-file");
   const auto start = std::chrono::steady_clock::now();
@@ -120,12 +172,14 @@ int AblationCommand(int argc, char** argv, int first) {
   }
   if (tty) std::cerr << "\n";
   std::cout << harness::SummaryMarkdown(summary) << "results: " << o.out.string() << "\n";
+  if (plots) DrawPlots(o.out);
   return 0;
 }
 
 int MergeCommand(int argc, char** argv, int first) {
   std::vector<OptionSpec> specs = {
       {"out", "DIR", "the merged results folder", ""},
+      {"no-plots", "", "do not draw the merged results' PNGs (OUT/plots/)", ""},
   };
   specs.push_back(MaxInputOption());
   Args args(specs, argc, argv, first, 100000);
@@ -151,6 +205,7 @@ int MergeCommand(int argc, char** argv, int first) {
     RethrowKeepingOutput(out);
   }
   std::cout << harness::SummaryMarkdown(summary) << "results: " << out << "\n";
+  if (!args.Flag("no-plots")) DrawPlots(out);
   return 0;
 }
 

@@ -5,9 +5,6 @@
 #include <iostream>
 #include <limits>
 
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
-
 #include "app/internal/args.h"
 #include "app/internal/commands.h"
 #include "app/internal/study_args.h"
@@ -31,32 +28,6 @@ sim::World BuildWorld(const Args& args) {
   if (auto l = args.Get("lighting")) options.lighting = *l;
   return sim::World::Build(manifest, sim::ObjectLibrary::LoadDefault(), options);
 }
-
-// an MP4 of one camera, one frame per call
-class VideoRecorder {
- public:
-  VideoRecorder(const std::string& path, sim::Renderer& renderer, const sim::World& world, std::string camera, double fps)
-      : renderer_(renderer), camera_(std::move(camera)) {
-    const auto model = world.Camera(camera_);
-    writer_.open(path, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
-                 cv::Size(model.intrinsics.width, model.intrinsics.height));
-    if (!writer_.isOpened()) throw std::runtime_error("cannot write the video " + path + " (OpenCV's VideoWriter could not open it)");
-  }
-  void Frame(const sim::World& world) {
-    sim::Frame f = renderer_.Render(world, camera_, {true, false, false});
-    cv::Mat bgr;
-    cv::cvtColor(f.rgb, bgr, cv::COLOR_RGB2BGR);
-    writer_.write(bgr);
-    ++frames_;
-  }
-  int frames() const { return frames_; }
-
- private:
-  sim::Renderer& renderer_;
-  std::string camera_;
-  cv::VideoWriter writer_;
-  int frames_ = 0;
-};
 
 }  // namespace
 
@@ -101,11 +72,11 @@ int PickPlaceCommand(int argc, char** argv, int first) {
   config.seed = world.seed();
   auto executor = planning::MakeExecutor(args.Require("executor"), config);
   std::unique_ptr<sim::Renderer> renderer;
-  std::unique_ptr<VideoRecorder> video;
+  std::unique_ptr<sim::VideoRecorder> video;
   if (auto path = args.Get("video")) {
     renderer = sim::Renderer::Create(world, GlOf(args));
     if (renderer->backend() == sim::GlBackend::kNone) throw std::runtime_error("--video needs a GL backend: " + renderer->description());
-    video = std::make_unique<VideoRecorder>(*path, *renderer, world, "overview", 25);
+    video = std::make_unique<sim::VideoRecorder>(*path, *renderer, world, "overview", 25);
     executor->SetObserver([&](const sim::World& w) { video->Frame(w); }, 1.0 / 25);
   }
   planning::PlaceRequest request;

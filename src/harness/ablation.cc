@@ -239,7 +239,7 @@ nlohmann::json AblationOptions::ToJson() const {
           {"identity_models", identity_setup.models_dir.string()},
           {"sface_files", {{"detector", identity_setup.sface.detector.string()}, {"recognizer", identity_setup.sface.recognizer.string()}}},
           {"executor", executor},
-          {"out", out.string()}, {"quick", quick}, {"pictures", pictures}};
+          {"out", out.string()}, {"quick", quick}, {"pictures", pictures}, {"video", video}};
 }
 
 namespace {
@@ -596,6 +596,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const AblationProg
   // the policy under test: one per config (built when the config's first run comes)
   std::unique_ptr<reasoning::Reasoner> reasoner;
   size_t reasoner_variant = variants.size();
+  std::unique_ptr<sim::Renderer> gl_between_runs;  // one GL context for all of this process's runs
   for (size_t i : selected) {
     const GridRun& g = grid[i];
     const Variant& variant = variants[g.variant];
@@ -636,7 +637,8 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const AblationProg
     }
     ro.store_dir = out / "stores" / config_name;
     if (options.pictures) ro.pictures_dir = out / "pictures" / config_name;
-    auto result = RunEpisode(e, users, ro, *reasoner, library);
+    if (options.video) ro.video_dir = out / "videos" / config_name;
+    auto result = RunEpisode(e, users, ro, *reasoner, library, &gl_between_runs);
     runs.push_back({{"index", i}, {"episode", e.name}, {"config", config_name}, {"seed", seed},
                     {"lighting", lighting.value_or(e.lighting)}, {"decisions", result.decisions.size()},
                     {"sim_time_s", result.sim_time_s}, {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed},
@@ -1008,13 +1010,13 @@ nlohmann::json MergeAblation(const std::vector<std::filesystem::path>& folders, 
 
   StagedFolder staged(out_path, "run.json");
   const fs::path& out = staged.path();
-  // the stores, pictures and policy logs beside the results (the logs named by their shard)
+  // the stores, pictures, videos and policy logs beside the results (the logs named by their shard)
   nlohmann::json shards = nlohmann::json::array(), calibration = nlohmann::json::object();
   double wall_s = 0;
   std::string started, finished;
   for (size_t k = 0; k < parts.size(); ++k) {
     const Part& p = parts[k];
-    for (const char* sub : {"stores", "pictures"}) {
+    for (const char* sub : {"stores", "pictures", "videos"}) {
       if (fs::is_directory(p.dir / sub)) fs::copy(p.dir / sub, out / sub, fs::copy_options::recursive);
     }
     const std::string shard = p.run.value("shard", "1/1");

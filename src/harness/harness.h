@@ -183,6 +183,8 @@ struct RunOptions {
   double after_tidy_s = 4.0;            // simulated time the user watches after a tidy (past the stillness window)
   std::filesystem::path store_dir;      // where S3 keeps each run's β file
   std::filesystem::path pictures_dir;   // if set: overview pictures before and after each tidy
+  std::filesystem::path video_dir;      // if set: an MP4 of the overview camera per run, with an overlay (user, step, decision,
+                                        // rating): a frame per face-camera period (0.2 s), played at twice real time
   bool new_only = false;                // a tidy decides only this task's O_new (the paper protocol)
   bool baselines = true;                // also ask the oracle, random and majority baselines at every reasoner decision
   bool skip_idle_physics = true;        // while everything rests, simulated time advances without stepping (same world; faster)
@@ -251,8 +253,12 @@ planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene,
 
 /// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and
 /// std::runtime_error when no GL context can be had (the oracle perception renders).
+/// `renderer_between_runs`, when given, carries one GL context from run to run: the run rebinds
+/// the renderer it holds (if any) to its own world and leaves it there at the end, so a worker's
+/// episodes share one context and the driver's compiled shaders. One thread at a time.
 EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,
-                         reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library);
+                         reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library,
+                         std::unique_ptr<sim::Renderer>* renderer_between_runs = nullptr);
 
 // ---------------------------------------------------------------------------------------------
 // The ablation
@@ -296,6 +302,7 @@ struct AblationOptions {
   std::filesystem::path out;               // the results folder
   bool quick = false;                      // the first 3 episodes (paper: 1 trial per user), 1 seed
   bool pictures = false;                   // overview PNGs before and after each tidy, in out/pictures/
+  bool video = false;                      // an MP4 per episode run of the overview camera with an overlay, in out/videos/CONFIG/
   ShardSpec shard;                         // which runs of the grid this run makes (the rest: other shards, hitf merge)
   JsonLimits json_limits;                  // caps on the users' and episodes' files
   nlohmann::json ToJson() const;

@@ -1,5 +1,6 @@
 // Runs one scripted episode: the simulated users act in simulated time, the system observes at a
 // fixed period, and at each tidy trigger it decides and executes while the seated user rates.
+#include <cstdio>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -33,8 +34,8 @@ std::string Clock(double t) {
 class EpisodeRun {
  public:
   EpisodeRun(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,
-             reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library)
-      : script_(script), users_(users), options_(options), reasoner_(reasoner), library_(library),
+             reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library, std::unique_ptr<sim::Renderer>* renderer_between_runs)
+      : script_(script), users_(users), options_(options), reasoner_(reasoner), library_(library), renderer_between_runs_(renderer_between_runs),
         base_seed_(script.seed ^ (options.seed * 0x9E3779B97F4A7C15ull)), rng_(SubSeed(base_seed_, "harness.users")) {
     if (options_.baselines) {
       // the ceiling reads the seated user's hidden rules for the object being decided (set in Tidy)
@@ -57,7 +58,9 @@ class EpisodeRun {
     wo.lighting = options_.lighting.value_or(script_.lighting);
     wo.user_present = false;
     world_.emplace(sim::World::Build(manifest, library_, wo));
-    renderer_ = sim::Renderer::Create(*world_, sim::GlBackendFromEnvironment());
+    renderer_ = renderer_between_runs_ && *renderer_between_runs_
+                    ? sim::Renderer::Rebind(std::move(*renderer_between_runs_), *world_)
+                    : sim::Renderer::Create(*world_, sim::GlBackendFromEnvironment());
     result_.renderer = renderer_->description();
     perception_ = perception::MakePerception(options_.perception, PerceptionSetup());
     depth_noise_.emplace(sim::DepthNoiseOptions{.enabled = options_.depth_noise}, SubSeed(wo.seed, "harness.depth_noise"));
@@ -82,6 +85,7 @@ class EpisodeRun {
       for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
       store_.emplace(memory::Store::Open(path));
     }
+    StartVideo();
     StartIdentity();
     pipeline::PipelineOptions po;
     po.config = options_.config;
@@ -94,11 +98,16 @@ class EpisodeRun {
       // earlier sessions matter only to β; without one (S1, S2) they change nothing the run sees
       // (each visit draws from its own stream), so they are skipped
       if (script_.steps[i].earlier_session && !HasStore()) continue;
+      overlay_step_ = "step " + std::to_string(i + 1) + "/" + std::to_string(script_.steps.size()) + ": " + script_.steps[i].kind +
+                      (script_.steps[i].earlier_session ? " (earlier session)" : "");
       DoStep(int(i), script_.steps[i]);
     }
+    if (video_) VideoFrame();
+    video_.reset();  // the file is complete before the run returns
     result_.sim_time_s = world_->time_s();
     result_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     result_.snapshots_committed = pipeline_->snapshots_committed();
+    if (renderer_between_runs_) *renderer_between_runs_ = std::move(renderer_);
     return std::move(result_);
   }
 
@@ -151,6 +160,39 @@ class EpisodeRun {
     identity_->SetGallery(std::move(gallery));
   }
 
+  // the overview camera as an MP4 (RunOptions::video_dir), one frame per face-camera period of
+  // simulated time (0.2 s), during the arm's motions too, played at twice real time
+  void StartVideo() {
+    if (options_.video_dir.empty()) return;
+    std::filesystem::create_directories(options_.video_dir);
+    const auto path = SafeChildPath(options_.video_dir,
+                                    script_.name + "_seed" + std::to_string(options_.seed) + (options_.lighting ? "_" + *options_.lighting : "") + ".mp4",
+                                    "episode '" + script_.name + "' video");
+    video_.emplace(path, *renderer_, *world_, "overview", 2 * options_.face_rate_hz);
+    executor_->SetObserver([this](const sim::World&) { VideoFrame(); }, 1.0 / options_.face_rate_hz);
+  }
+
+  // one video frame with the overlay: config, episode and time; who sits and who the system
+  // believes sits; the step; the latest decision and its rating
+  void VideoFrame() {
+    char clock[32];
+    std::snprintf(clock, sizeof clock, "t = %.1f s", world_->time_s());
+    const std::string config = options_.config_label.empty() ? std::string(reasoning::AblationConfigName(options_.config)) : options_.config_label;
+    std::string who = "seated: " + seated_.value_or("nobody");
+    if (identity_) who += "   believed: " + identity_->active_user().value_or("nobody");
+    video_->Frame(*world_, {config + "   " + script_.name + " (seed " + std::to_string(options_.seed) + ")   " + clock, who, overlay_step_,
+                            overlay_decision_.empty() ? "no decision yet" : overlay_decision_, overlay_rating_});
+  }
+
+  // the video overlay's decision lines: the object, the region decided, what the arm did (so far)
+  // and the user's rating of the decision
+  void ShowDecision(const std::string& object, const DecisionRow& row, const UserProfile& rater) {
+    if (!video_) return;
+    overlay_decision_ = "decided: " + object + " -> " + (row.decided_region.empty() ? "nothing" : "region " + row.decided_region) + " (" +
+                        (row.status.empty() ? "placing" : row.status) + ")";
+    overlay_rating_ = "rated " + std::to_string(row.likert) + "/5: " + rater.user_id + " wants it in " + row.preferred_region;
+  }
+
   // one face-camera frame at the face rate: the seated person (or the empty seat) under this
   // frame's conditions, into the identifier's vote
   void WatchFace() {
@@ -160,7 +202,9 @@ class EpisodeRun {
     ++result_.face_frames;
   }
 
-  // steps physics, with a face frame every 1 / face_rate_hz of simulated time
+  // steps physics, with a face frame every 1 / face_rate_hz of simulated time, and a video frame
+  // then when recording (on the same beat, so that a video never changes how physics is stepped:
+  // idle skipping goes by these chunks)
   void StepWatchingFaces(int steps) {
     const int steps_per_face = std::max(1, int(std::lround(1.0 / (options_.face_rate_hz * world_->timestep_s()))));
     while (steps > 0) {
@@ -170,7 +214,10 @@ class EpisodeRun {
       else world_->Step(k);
       steps -= k;
       face_countdown_ -= k;
-      if (face_countdown_ == 0) WatchFace();
+      if (face_countdown_ == 0) {
+        WatchFace();
+        if (video_) VideoFrame();
+      }
     }
   }
 
@@ -478,6 +525,7 @@ class EpisodeRun {
       row.preferred_region = Letter(rater.PreferredRegion(info));
       RateDecision(d.decided_region, row);
       if (d.query) row.stratum = Inferable(object, obs, believed, rater) ? "inferable" : "not_inferable";
+      ShowDecision(object, row, rater);  // while the arm acts on it
       bool placed = false;
       if (d.target.found) {
         row.target_region = Letter(d.target.region);
@@ -513,6 +561,7 @@ class EpisodeRun {
       row.execution_distance = rating.distance;
       // the baselines at the same point, on the same query (rated, never executed)
       if (d.query && oracle_) AskBaselines(*d.query, row, index);
+      ShowDecision(object, row, rater);
       result_.decisions.push_back(std::move(row));
     }
     for (const auto& object : expected) result_.decisions.push_back(MissedRow(index, rater, object));
@@ -658,6 +707,7 @@ class EpisodeRun {
   const RunOptions& options_;
   reasoning::Reasoner& reasoner_;
   const sim::ObjectLibrary& library_;
+  std::unique_ptr<sim::Renderer>* renderer_between_runs_;  // where the renderer comes from and goes back to (or null)
   uint64_t base_seed_;
   std::mt19937_64 rng_;
   std::unique_ptr<reasoning::Reasoner> oracle_, majority_;  // the baselines (when options.baselines)
@@ -678,6 +728,8 @@ class EpisodeRun {
   bool identity_sees_faces_ = false;  // false: the oracle (no face frames rendered)
   std::mt19937_64 face_rng_;          // the face conditions of each face frame
   int face_countdown_ = 0;            // physics steps to the next face frame
+  std::optional<sim::VideoRecorder> video_;  // the run's video (RunOptions::video_dir), with its overlay:
+  std::string overlay_step_, overlay_decision_, overlay_rating_;  // the step being done, the latest decision and its rating
   std::unique_ptr<planning::Executor> executor_;
   std::optional<Eigen::Isometry3d> desk_camera_pose_;  // calibrated (the arm), or the true one (kinematic)
   std::optional<memory::Store> store_;
@@ -777,8 +829,9 @@ planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene,
 }
 
 EpisodeResult RunEpisode(const EpisodeScript& script, const std::map<std::string, UserProfile>& users, const RunOptions& options,
-                         reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library) {
-  return EpisodeRun(script, users, options, reasoner, library).Run();
+                         reasoning::Reasoner& reasoner, const sim::ObjectLibrary& library,
+                         std::unique_ptr<sim::Renderer>* renderer_between_runs) {
+  return EpisodeRun(script, users, options, reasoner, library, renderer_between_runs).Run();
 }
 
 }  // namespace hitf::harness

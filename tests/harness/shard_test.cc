@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <opencv2/videoio.hpp>
 
 #include "harness/harness.h"
 #include "tests/harness/run_command.h"
@@ -98,6 +99,7 @@ TEST_F(Sharding, JobsGiveTheSameResultsAsOneProcess) {
   ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "jobs", "--jobs 2"), output), 0) << output;
   EXPECT_EQ(WithoutClocks(ReadJsonFile(dir / "jobs" / "summary.json")), WithoutClocks(ReadJsonFile(dir / "whole" / "summary.json")));
   EXPECT_EQ(Decisions(dir / "jobs"), Decisions(dir / "whole"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "jobs" / "plots" / "satisfaction.png")) << output;  // drawn once, after the merge
   // no scratch left beside the results
   for (const auto& f : std::filesystem::directory_iterator(dir)) EXPECT_EQ(f.path().filename().string().find(".jobs-"), std::string::npos) << f.path();
   // a worker's error is the command's error
@@ -105,6 +107,29 @@ TEST_F(Sharding, JobsGiveTheSameResultsAsOneProcess) {
   EXPECT_EQ(RunCommand(QuickRun(dir / "no_users", dir / "bad", "--jobs 2"), output), 2) << output;
   EXPECT_NE(output.find("no_users"), std::string::npos) << output;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
+}
+
+// --video: an MP4 per run (merged from the workers' folders), one frame per 0.2 s of simulated
+// time, and the same decisions and ratings as without it
+TEST_F(Sharding, VideoPerRunChangesNothing) {
+  const auto& dir = *dir_;
+  std::string output;
+  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "video", "--jobs 2 --video"), output), 0) << output;
+  EXPECT_EQ(Decisions(dir / "video"), Decisions(dir / "whole"));
+  const auto run = ReadJsonFile(dir / "video" / "run.json");
+  ASSERT_FALSE(run.at("runs").empty());
+  for (const auto& r : run.at("runs")) {
+    const auto path = dir / "video" / "videos" / r.at("config").get<std::string>() /
+                      (r.at("episode").get<std::string>() + "_seed" + std::to_string(r.at("seed").get<int>()) + ".mp4");
+    cv::VideoCapture video(path.string());
+    ASSERT_TRUE(video.isOpened()) << path;
+    EXPECT_EQ(video.get(cv::CAP_PROP_FRAME_WIDTH), 640) << path;
+    const double frames = video.get(cv::CAP_PROP_FRAME_COUNT), expected = r.at("sim_time_s").get<double>() / 0.2;
+    EXPECT_NEAR(frames, expected, 0.05 * expected + 3) << path;
+    cv::Mat first;
+    ASSERT_TRUE(video.read(first)) << path;
+    EXPECT_GT(cv::mean(first)[0], 5) << path << ": a black frame";
+  }
 }
 
 TEST_F(Sharding, MergeRefusesFoldersThatAreNotShardsOfOneGrid) {
