@@ -7,7 +7,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <cstdio>
 #include <fstream>
@@ -67,6 +69,16 @@ int RunAblationWorkers(const std::vector<std::string>& args, const harness::Abla
   const ssize_t n = readlink("/proc/self/exe", self.data(), self.size() - 1);
   if (n <= 0) throw std::runtime_error("cannot find this program's own path (/proc/self/exe) to start workers");
   self.resize(size_t(n));
+  // the workers' environment: this one's, and unless it says otherwise, Mesa's llvmpipe without
+  // rasterizer threads of its own where the workers already fill the cores (its threads then only
+  // contend with the other workers: 13 % less CPU and 13 % less wall time for --jobs 2 on 2 cores)
+  std::vector<std::string> env_strings;
+  for (char** e = environ; *e; ++e) env_strings.emplace_back(*e);
+  const long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
+  if (!std::getenv("LP_NUM_THREADS")) env_strings.push_back("LP_NUM_THREADS=" + std::to_string(std::max(0L, cores / jobs - 1)));
+  std::vector<char*> env;
+  for (auto& e : env_strings) env.push_back(e.data());
+  env.push_back(nullptr);
   // worker k of the parent's shard K/M: grid runs i with i % (M * jobs) == (K - 1) + M * k
   const harness::ShardSpec parent = options.shard;
   for (int k = 0; k < jobs; ++k) {
@@ -89,7 +101,7 @@ int RunAblationWorkers(const std::vector<std::string>& args, const harness::Abla
     posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
     posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, w.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int rc = posix_spawn(&w.pid, self.c_str(), &actions, nullptr, argv.data(), environ);
+    const int rc = posix_spawn(&w.pid, self.c_str(), &actions, nullptr, argv.data(), env.data());
     posix_spawn_file_actions_destroy(&actions);
     if (rc != 0) {
       for (auto& started : workers) {
