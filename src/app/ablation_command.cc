@@ -1,6 +1,4 @@
 // hitf ablation: S1/S2/S3 over the scripted episodes; the paper's Table 3 and a results folder.
-#include <fcntl.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,18 +31,8 @@ void DrawPlots(const std::filesystem::path& out) {
   const std::string tool = (DataRoot() / "tools" / "plot" / "plot_ablation").string();
   const std::filesystem::path log = out / "plots" / "plot.log";
   std::filesystem::create_directories(log.parent_path());
-  std::vector<std::string> argv_strings = {python, tool, out.string(), "--out", (out / "plots").string()};
-  std::vector<char*> argv;
-  for (auto& a : argv_strings) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   pid_t pid = -1;
-  const int rc = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
+  const int rc = SpawnWithFiles({python, tool, out.string(), "--out", (out / "plots").string()}, environ, log, log, &pid);
   int status = -1;
   if (rc == 0) waitpid(pid, &status, 0);
   if (rc == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0) {

@@ -51,6 +51,22 @@ void WriteProgressFile(const std::filesystem::path& file, const harness::Ablatio
   std::filesystem::rename(tmp, file, ec);  // a reader sees the old line or the new one, never half of one
 }
 
+int SpawnWithFiles(std::vector<std::string> argv, char* const* env, const std::filesystem::path& stdout_file,
+                   const std::filesystem::path& stderr_file, pid_t* pid) {
+  std::vector<char*> args;
+  for (auto& a : argv) args.push_back(a.data());
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (stderr_file == stdout_file) posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  else posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int rc = posix_spawnp(pid, args[0], &actions, nullptr, args.data(), env);
+  posix_spawn_file_actions_destroy(&actions);
+  return rc;
+}
+
 int RunAblationWorkers(const std::vector<std::string>& args, const harness::AblationOptions& options, int jobs, bool tty) {
   namespace fs = std::filesystem;
   const auto start = Clock::now();
@@ -93,16 +109,7 @@ int RunAblationWorkers(const std::vector<std::string>& args, const harness::Abla
                                      shard.Text(), std::string("--progress-file"), w.progress.string()}) {
       argv_strings.push_back(extra);
     }
-    std::vector<char*> argv;
-    for (auto& a : argv_strings) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, w.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int rc = posix_spawn(&w.pid, self.c_str(), &actions, nullptr, argv.data(), env.data());
-    posix_spawn_file_actions_destroy(&actions);
+    const int rc = SpawnWithFiles(std::move(argv_strings), env.data(), "/dev/null", w.log, &w.pid);
     if (rc != 0) {
       for (auto& started : workers) {
         if (started.pid > 0) kill(started.pid, SIGTERM), waitpid(started.pid, nullptr, 0);

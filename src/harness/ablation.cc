@@ -523,8 +523,11 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const AblationProg
       }
     }
   }
-  // the policy under test, one per config: no cache or policy process carries one config's
-  // evidence into another's (an exec policy's stderr goes to OUT/policy/CONFIG.stderr.log)
+  // the policy under test: a built-in backend afresh for every run, so that no cache carries one
+  // run's queries into another's and a run decides the same in any shard, worker or order (the
+  // embedded reasoner numbers the features it meets in the order it meets them, and breaks ties
+  // by those numbers); an exec policy or a caller's callable once per config, a process being
+  // costly to start (its stderr goes to OUT/policy/CONFIG.stderr.log)
   auto make_policy = [&](const std::filesystem::path& stderr_log) {
     if (options.make_policy) return options.make_policy();
     reasoning::ReasonerOptions o = options.reasoner;
@@ -596,6 +599,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const AblationProg
   // the policy under test: one per config (built when the config's first run comes)
   std::unique_ptr<reasoning::Reasoner> reasoner;
   size_t reasoner_variant = variants.size();
+  const bool policy_per_config = options.make_policy || options.reasoner.backend == "exec";
   std::unique_ptr<sim::Renderer> gl_between_runs;  // one GL context for all of this process's runs
   for (size_t i : selected) {
     const GridRun& g = grid[i];
@@ -604,7 +608,7 @@ nlohmann::json RunAblation(const AblationOptions& options_in, const AblationProg
     const int seed = g.seed;
     const auto& lighting = lightings[g.lighting];
     const EpisodeScript& e = per_seed[size_t(seed)][g.episode];
-    if (reasoner_variant != g.variant) {
+    if (reasoner_variant != g.variant || !policy_per_config) {
       std::filesystem::path policy_log;
       if (options.reasoner.backend == "exec" && !options.make_policy) {
         std::filesystem::create_directories(out / "policy");

@@ -1,6 +1,8 @@
 // hitf ablation's worker processes (--jobs) and its progress line. Private to src/app.
 #pragma once
 
+#include <sys/types.h>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -14,6 +16,12 @@ std::string ProgressLine(const harness::AblationProgress& progress, double elaps
 
 /// Writes "runs_done runs_total decisions" to `file` atomically (a worker's progress for --jobs).
 void WriteProgressFile(const std::filesystem::path& file, const harness::AblationProgress& progress);
+
+/// Starts `argv` (argv[0] looked up on PATH when it has no slash) with `env`, stdin from /dev/null,
+/// stdout into `stdout_file` and stderr into `stderr_file` (the same file: both into it; files are
+/// truncated). Returns 0 and sets `pid`, or the errno of posix_spawnp.
+int SpawnWithFiles(std::vector<std::string> argv, char* const* env, const std::filesystem::path& stdout_file,
+                   const std::filesystem::path& stderr_file, pid_t* pid);
 
 /// Runs `options` as `jobs` worker processes of this binary (`hitf ablation ARGS --shard k/jobs
 /// --out SCRATCH/worker-k`; ARGS: the command's own arguments without --out, --jobs, --shard and
