@@ -7,6 +7,7 @@ extern "C" {
 #include <cctype>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <set>
 
@@ -17,10 +18,18 @@ namespace hitf::reasoning::internal {
 namespace {
 
 // libwordnet keeps its open files and result buffers in globals; every call into it goes through
-// this one process-wide lock (the only process state in this module, owed to the C library).
+// this one process-wide lock. That, and the one lexicon per folder below, are the only process
+// state in this module, owed to the C library.
 std::mutex& WordNetLock() {
   static std::mutex lock;
   return lock;
+}
+
+// The lexicon opened on each folder, shared by every caller for the process's life: its caches are
+// pure functions of the database, so a policy made afresh per run need not fill them again.
+std::map<std::string, std::shared_ptr<Lexicon>>& OpenLexicons() {
+  static std::map<std::string, std::shared_ptr<Lexicon>> lexicons;
+  return lexicons;
 }
 
 // function words and gloss boilerplate that say nothing about what a thing is or does
@@ -111,7 +120,9 @@ std::shared_ptr<Lexicon> Lexicon::Open() {
                      "WordNet database not found (install the Debian package wordnet-base, or point WNSEARCHDIR at a WordNet 3.0 dict folder)");
   }
   if (!OpenDB && wninit() != 0) throw InputError(folder, "", "libwordnet could not open the WordNet database");
-  return std::shared_ptr<Lexicon>(new Lexicon(folder));
+  auto& shared = OpenLexicons()[folder];
+  if (!shared) shared = std::shared_ptr<Lexicon>(new Lexicon(folder));
+  return shared;
 }
 
 const std::vector<uint32_t>& Lexicon::Closure(uint32_t offset) {

@@ -31,12 +31,13 @@ struct LexicalEntry {
   std::vector<int> sense_domains;      // senses[i].domain, for each i
 };
 
-/// The WordNet noun database, opened once per process. Lookups are cached per instance and are
-/// thread-safe (libwordnet keeps global state; one process-wide lock guards every call into it).
+/// The WordNet noun database, opened once per process. Lookups are cached and are thread-safe
+/// (libwordnet keeps global state; one process-wide lock guards every call into it).
 class Lexicon {
  public:
-  /// Opens WordNet at libwordnet's path ($WNSEARCHDIR, else /usr/share/wordnet); InputError
-  /// naming the folder and the package (wordnet-base) when it is missing.
+  /// The lexicon of WordNet at libwordnet's path ($WNSEARCHDIR, else /usr/share/wordnet): one
+  /// instance per folder, shared by every caller with its caches; InputError naming the folder
+  /// and the package (wordnet-base) when it is missing.
   static std::shared_ptr<Lexicon> Open();
   /// The entry for an object name (cached).
   const LexicalEntry& Lookup(std::string_view name);
