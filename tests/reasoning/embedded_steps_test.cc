@@ -1,8 +1,14 @@
 // The embedded reasoner's steps one at a time (internal/embedded.h): evidence, counts, family
-// reliability, scores, choice, neighbour and explanation.
+// reliability, scores, choice, neighbour and explanation; and the one lexicon every caller shares.
+#include <cstdlib>
+#include <filesystem>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
+#include "common/common.h"
 #include "reasoning/internal/embedded.h"
+#include "reasoning/internal/lexicon.h"
 
 namespace hitf::reasoning::internal {
 namespace {
@@ -192,6 +198,33 @@ TEST_F(EmbeddedSteps, TheNeighbourAndTheExplanationNameWhatDecided) {
   EXPECT_NE(x.analysis.find("6 placed objects over 2 locations"), std::string::npos) << x.analysis;
   EXPECT_NE(x.analysis.find("best explained by color"), std::string::npos) << x.analysis;
   EXPECT_NE(x.rationale.find("goes to B because both have color blue with the pencil"), std::string::npos) << x.rationale;
+}
+
+// every policy of a process (made afresh per run) shares one lexicon and what it has looked up;
+// a folder without WordNet is still refused, naming it
+TEST(Lexicon, EveryCallerSharesOneLexiconAndAMissingDatabaseIsRefused) {
+  const auto first = Lexicon::Open(), second = Lexicon::Open();
+  ASSERT_EQ(first.get(), second.get());
+  const LexicalEntry& mug = first->Lookup("red mug");
+  EXPECT_EQ(mug.lemma, "mug");
+  EXPECT_EQ(mug.modifiers, std::vector<std::string>{"red"});
+  EXPECT_EQ(&second->Lookup("red mug"), &mug);
+
+  const auto empty = std::filesystem::temp_directory_path() / ("hitf_no_wordnet_" + std::to_string(getpid()));
+  std::filesystem::create_directories(empty);
+  const char* before = std::getenv("WNSEARCHDIR");
+  const std::string saved = before ? before : "";
+  setenv("WNSEARCHDIR", empty.c_str(), 1);
+  try {
+    Lexicon::Open();
+    ADD_FAILURE() << "a folder without data.noun was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(empty.string()), std::string::npos) << e.what();
+  }
+  if (before) setenv("WNSEARCHDIR", saved.c_str(), 1);
+  else unsetenv("WNSEARCHDIR");
+  std::filesystem::remove_all(empty);
+  EXPECT_EQ(Lexicon::Open().get(), first.get());
 }
 
 }  // namespace
