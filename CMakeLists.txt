@@ -3,7 +3,7 @@ project(hitf_sim VERSION 0.1.0 LANGUAGES C CXX)
 
 # HITF-Sim: a headless MuJoCo harness for identity-conditioned desk tidying.
 # One library target per module; modules depend downward only:
-#   hitf_geometry, hitf_common <- hitf_sim, hitf_memory <- hitf_reasoning, hitf_perception, hitf_identity,
+#   hitf_geometry, hitf_common, hitf_stats <- hitf_sim, hitf_memory <- hitf_reasoning, hitf_perception, hitf_identity,
 #   hitf_planning <- hitf_pipeline <- hitf_harness <- hitf_app (CLI)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -63,6 +63,7 @@ endif()
 
 add_subdirectory(src/common)
 add_subdirectory(src/geometry)
+add_subdirectory(src/stats)
 add_subdirectory(sim)
 add_subdirectory(src/dnn)
 add_subdirectory(src/memory)
@@ -72,7 +73,7 @@ add_subdirectory(src/identity)
 add_subdirectory(src/planning)
 add_subdirectory(src/pipeline)
 add_subdirectory(src/harness)
-# the interpreter of tools/plot/plot_ablation: Debian's, where python3-matplotlib is (another python3
+# the interpreter of tools/plot/ablation: Debian's, where python3-matplotlib is (another python3
 # first on PATH may lack it)
 if(EXISTS /usr/bin/python3)
   set(HITF_PLOT_PYTHON /usr/bin/python3)

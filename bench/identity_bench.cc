@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "harness/harness.h"
+#include "harness/faces.h"
 #include "identity/identity.h"
 #include "sim/sim.h"
 

@@ -2,7 +2,7 @@
 // the CNN through OpenCV DNN) and the oracle, on the default desk's ten objects with depth noise.
 #include <benchmark/benchmark.h>
 
-#include "harness/harness.h"
+#include "harness/episode.h"
 #include "perception/internal/desk_vision.h"
 #include "perception/perception.h"
 #include "sim/sim.h"

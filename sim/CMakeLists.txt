@@ -4,6 +4,7 @@ add_library(hitf_sim
   scene_manifest.cc
   face.cc
   world.cc
+  world_objects.cc
   arm.cc
   gl_context.cc
   renderer.cc

@@ -14,27 +14,9 @@ Eigen::Vector3d Vec3(const JsonReader& r, std::string_view key) {
   return {v[0], v[1], v[2]};
 }
 
-}  // namespace
-
-SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
-  const nlohmann::json json = ReadJsonFile(path);
-  JsonReader root(json, path.string());
-  root.RejectUnknownKeys({"name", "description", "mjcf", "desk", "region_grid", "cameras", "lighting", "arm",
-                          "user", "objects"});
-  SceneManifest m;
-  m.manifest_path = path;
-  m.name = root.String("name");
-  m.description = root.String("description", "");
-  m.mjcf_path = path.parent_path() / root.String("mjcf");
-
-  JsonReader desk = root.Child("desk");
-  desk.RejectUnknownKeys({"center_xy_m", "size_xy_m", "top_z_m"});
-  m.desk.center_xy_m = Vec2(desk, "center_xy_m");
-  m.desk.size_xy_m = Vec2(desk, "size_xy_m");
-  m.desk.top_z_m = desk.Number("top_z_m");
-  if (m.desk.size_xy_m.minCoeff() <= 0) desk.Fail("size_xy_m", "must be positive");
-
-  // the lettered grid: rows from the user's side (y max) to the robot's side, columns x min -> max
+// the desk's lettered regions from the manifest's region_grid: rows from the user's side (y max)
+// to the robot's side, columns x min -> max
+void ReadRegionGrid(const JsonReader& root, SceneManifest& m) {
   JsonReader grid = root.Child("region_grid");
   grid.RejectUnknownKeys({"_doc", "rows"});
   const auto& rows = grid.Child("rows").value();
@@ -60,18 +42,10 @@ SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
   }
   std::sort(m.desk.regions.begin(), m.desk.regions.end(),
             [](const DeskRegion& a, const DeskRegion& b) { return a.letter < b.letter; });
+}
 
-  JsonReader cams = root.Child("cameras");
-  for (const auto& [name, unused] : cams.value().items()) {
-    JsonReader c = cams.Child(name);
-    c.RejectUnknownKeys({"width", "height"});
-    const int64_t w = c.Integer("width"), h = c.Integer("height");
-    if (w < 16 || w > 4096) c.Fail("width", "must lie in [16, 4096] pixels");
-    if (h < 16 || h > 4096) c.Fail("height", "must lie in [16, 4096] pixels");
-    m.camera_sizes[name] = {int(w), int(h)};
-  }
-  if (m.camera_sizes.empty()) root.Fail("cameras", "at least one camera is needed");
-
+// the lighting presets and the default one
+void ReadLighting(const JsonReader& root, SceneManifest& m) {
   JsonReader light = root.Child("lighting");
   light.RejectUnknownKeys({"default", "presets"});
   JsonReader presets = light.Child("presets");
@@ -96,6 +70,57 @@ SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
   }
   m.default_lighting = light.String("default");
   if (!m.lighting_presets.count(m.default_lighting)) light.Fail("default", "names no preset");
+}
+
+// the scene's default objects, with their optional fixed poses
+void ReadObjects(const JsonReader& root, SceneManifest& m) {
+  JsonReader objects = root.Child("objects");
+  if (!objects.value().is_array()) root.Fail("objects", "expected an array");
+  for (size_t i = 0; i < objects.value().size(); ++i) {
+    JsonReader o = objects.Element(i);
+    o.RejectUnknownKeys({"name", "xy_m", "yaw_deg"});
+    ObjectPlacement p;
+    p.name = o.String("name");
+    if (o.Has("xy_m")) p.xy_m = Vec2(o, "xy_m");
+    if (o.Has("yaw_deg")) p.yaw_deg = o.Number("yaw_deg");
+    m.objects.push_back(p);
+  }
+}
+
+}  // namespace
+
+SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
+  const nlohmann::json json = ReadJsonFile(path);
+  JsonReader root(json, path.string());
+  root.RejectUnknownKeys({"name", "description", "mjcf", "desk", "region_grid", "cameras", "lighting", "arm",
+                          "user", "objects"});
+  SceneManifest m;
+  m.manifest_path = path;
+  m.name = root.String("name");
+  m.description = root.String("description", "");
+  m.mjcf_path = path.parent_path() / root.String("mjcf");
+
+  JsonReader desk = root.Child("desk");
+  desk.RejectUnknownKeys({"center_xy_m", "size_xy_m", "top_z_m"});
+  m.desk.center_xy_m = Vec2(desk, "center_xy_m");
+  m.desk.size_xy_m = Vec2(desk, "size_xy_m");
+  m.desk.top_z_m = desk.Number("top_z_m");
+  if (m.desk.size_xy_m.minCoeff() <= 0) desk.Fail("size_xy_m", "must be positive");
+
+  ReadRegionGrid(root, m);
+
+  JsonReader cams = root.Child("cameras");
+  for (const auto& [name, unused] : cams.value().items()) {
+    JsonReader c = cams.Child(name);
+    c.RejectUnknownKeys({"width", "height"});
+    const int64_t w = c.Integer("width"), h = c.Integer("height");
+    if (w < 16 || w > 4096) c.Fail("width", "must lie in [16, 4096] pixels");
+    if (h < 16 || h > 4096) c.Fail("height", "must lie in [16, 4096] pixels");
+    m.camera_sizes[name] = {int(w), int(h)};
+  }
+  if (m.camera_sizes.empty()) root.Fail("cameras", "at least one camera is needed");
+
+  ReadLighting(root, m);
 
   JsonReader arm = root.Child("arm");
   arm.RejectUnknownKeys({"home_deg", "gripper_open_m"});
@@ -108,17 +133,7 @@ SceneManifest SceneManifest::FromJsonFile(const std::filesystem::path& path) {
   m.user_seat_xyz_m = Vec3(user, "seat_xyz_m");
   m.user_away_xyz_m = Vec3(user, "away_xyz_m");
 
-  JsonReader objects = root.Child("objects");
-  if (!objects.value().is_array()) root.Fail("objects", "expected an array");
-  for (size_t i = 0; i < objects.value().size(); ++i) {
-    JsonReader o = objects.Element(i);
-    o.RejectUnknownKeys({"name", "xy_m", "yaw_deg"});
-    ObjectPlacement p;
-    p.name = o.String("name");
-    if (o.Has("xy_m")) p.xy_m = Vec2(o, "xy_m");
-    if (o.Has("yaw_deg")) p.yaw_deg = o.Number("yaw_deg");
-    m.objects.push_back(p);
-  }
+  ReadObjects(root, m);
   return m;
 }
 

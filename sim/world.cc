@@ -1,6 +1,6 @@
+#include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <random>
 #include <sstream>
 
 #include <cstdio>
@@ -9,6 +9,7 @@
 #include <mujoco/mujoco.h>
 #include <opencv2/imgproc.hpp>
 
+#include "sim/internal/world_objects.h"
 #include "sim/internal/world_state.h"
 
 namespace hitf::sim {
@@ -24,186 +25,6 @@ std::string ReadText(const std::filesystem::path& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-std::string Fmt(double v) {
-  std::ostringstream s;
-  s.precision(9);
-  s << v;
-  return s.str();
-}
-
-double PartVolume(const ObjectPart& p) {
-  const auto& s = p.size;
-  if (p.geom_type == "box") return 8 * s[0] * s[1] * s[2];
-  if (p.geom_type == "cylinder") return M_PI * s[0] * s[0] * 2 * s[1];
-  if (p.geom_type == "capsule") return M_PI * s[0] * s[0] * 2 * s[1] + 4.0 / 3.0 * M_PI * std::pow(s[0], 3);
-  if (p.geom_type == "ellipsoid") return 4.0 / 3.0 * M_PI * s[0] * s[1] * s[2];
-  return 4.0 / 3.0 * M_PI * std::pow(s[0], 3);
-}
-
-std::string MaterialName(const std::string& object, const ObjectPart& p) {
-  return "obj/" + object + "/" + p.color + "_" + p.material;
-}
-
-// materials for one object's parts (one per distinct colour/material pair)
-std::string ObjectAssetsXml(const ObjectInfo& info, const ObjectLibrary& lib) {
-  std::ostringstream xml;
-  std::vector<std::string> seen;
-  for (const auto& p : info.parts) {
-    const std::string name = MaterialName(info.name, p);
-    if (std::find(seen.begin(), seen.end(), name) != seen.end()) continue;
-    seen.push_back(name);
-    const Rgb& c = lib.colors().at(p.color);
-    const MaterialLook& look = lib.materials().at(p.material);
-    xml << "    <material name=\"" << name << "\" rgba=\"" << c[0] << " " << c[1] << " " << c[2] << " "
-        << look.alpha << "\" specular=\"" << look.specular << "\" shininess=\"" << look.shininess
-        << "\" reflectance=\"" << look.reflectance << "\"/>\n";
-  }
-  return xml.str();
-}
-
-// a free body for one object: its origin at the footprint centre, resting on the desk top
-std::string ObjectBodyXml(const ObjectInfo& info, const ObjectLibrary& lib, const Eigen::Vector3d& pos,
-                          double yaw_rad) {
-  double total_volume = 0;
-  for (const auto& p : info.parts) total_volume += PartVolume(p);
-  std::ostringstream xml;
-  xml << "    <body name=\"obj/" << info.name << "\" pos=\"" << Fmt(pos.x()) << " " << Fmt(pos.y()) << " "
-      << Fmt(pos.z()) << "\" euler=\"0 0 " << Fmt(yaw_rad / kDeg) << "\">\n";
-  xml << "      <freejoint name=\"obj/" << info.name << "\"/>\n";
-  for (size_t i = 0; i < info.parts.size(); ++i) {
-    const ObjectPart& p = info.parts[i];
-    const double mass = info.mass_kg * PartVolume(p) / total_volume;
-    xml << "      <geom name=\"obj/" << info.name << "/" << i << "\" type=\"" << p.geom_type << "\" size=\"";
-    const size_t n = p.geom_type == "box" || p.geom_type == "ellipsoid" ? 3 : p.geom_type == "sphere" ? 1 : 2;
-    for (size_t k = 0; k < n; ++k) xml << (k ? " " : "") << Fmt(p.size[k]);
-    xml << "\" pos=\"" << Fmt(p.pos_m[0]) << " " << Fmt(p.pos_m[1]) << " " << Fmt(p.pos_m[2]) << "\"";
-    if (p.euler_deg != std::array<double, 3>{0, 0, 0}) {
-      xml << " euler=\"" << Fmt(p.euler_deg[0]) << " " << Fmt(p.euler_deg[1]) << " " << Fmt(p.euler_deg[2]) << "\"";
-    }
-    xml << " mass=\"" << Fmt(mass) << "\" contype=\"0\" conaffinity=\"0\" material=\"" << MaterialName(info.name, p)
-        << "\"/>\n";
-  }
-  // the contact proxy: the object's bounding box, invisible (group 3), massless
-  const double friction = lib.materials().at(info.material).friction;
-  xml << "      <geom name=\"obj/" << info.name << "/collision\" type=\"box\" size=\"" << Fmt(info.size_m[0] / 2) << " "
-      << Fmt(info.size_m[1] / 2) << " " << Fmt(info.size_m[2] / 2) << "\" pos=\"" << Fmt(info.bbox_center_m[0]) << " "
-      << Fmt(info.bbox_center_m[1]) << " " << Fmt(info.bbox_center_m[2]) << "\" density=\"0\" group=\"3\" rgba=\"0 0 0 0\""
-      << " friction=\"" << Fmt(friction) << " 0.005 0.0001\" condim=\"3\"/>\n";
-  xml << "    </body>\n";
-  return xml.str();
-}
-
-struct PlacedObject {
-  const ObjectInfo* info = nullptr;
-  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
-  double yaw = 0;
-  bool parked = false;  // off the desk at its ParkSpot
-};
-
-// the four xy corners of an object's contact box at a pose (world frame)
-std::array<Eigen::Vector2d, 4> FootprintCorners(const ObjectInfo& info, const Eigen::Vector2d& xy, double yaw) {
-  const Eigen::Rotation2Dd r(yaw);
-  const Eigen::Vector2d c(info.bbox_center_m[0], info.bbox_center_m[1]);
-  const Eigen::Vector2d h(info.size_m[0] / 2, info.size_m[1] / 2);
-  std::array<Eigen::Vector2d, 4> out;
-  const double sx[4] = {-1, 1, 1, -1}, sy[4] = {-1, -1, 1, 1};
-  for (int k = 0; k < 4; ++k) out[k] = xy + r * (c + Eigen::Vector2d(sx[k] * h.x(), sy[k] * h.y()));
-  return out;
-}
-
-// separating-axis test of two convex quadrilaterals, `clearance` apart at least
-bool FootprintsOverlap(const std::array<Eigen::Vector2d, 4>& a, const std::array<Eigen::Vector2d, 4>& b,
-                       double clearance) {
-  for (const auto* poly : {&a, &b}) {
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector2d edge = (*poly)[(k + 1) % 4] - (*poly)[k];
-      const Eigen::Vector2d axis = Eigen::Vector2d(-edge.y(), edge.x()).normalized();
-      double amin = 1e9, amax = -1e9, bmin = 1e9, bmax = -1e9;
-      for (const auto& p : a) amin = std::min(amin, axis.dot(p)), amax = std::max(amax, axis.dot(p));
-      for (const auto& p : b) bmin = std::min(bmin, axis.dot(p)), bmax = std::max(bmax, axis.dot(p));
-      if (amax + clearance <= bmin || bmax + clearance <= amin) return false;
-    }
-  }
-  return true;
-}
-
-// where the i-th object of a world waits off the desk: a row of spots 0.5 m apart on the floor,
-// 6 m behind the robot
-Eigen::Vector3d ParkSpot(size_t i) { return {-3.0 + 0.5 * double(i), -6.0, 0.002}; }
-
-bool FootprintOnDesk(const std::array<Eigen::Vector2d, 4>& corners, const Desk& desk) {
-  return std::all_of(corners.begin(), corners.end(), [&](const Eigen::Vector2d& p) { return desk.Contains(p.x(), p.y()); });
-}
-
-// fixed poses first (checked), then collision-free samples on the desk top from the layout RNG;
-// `where` names the source of `wanted` in errors
-std::vector<PlacedObject> LayOut(const Desk& desk, const ObjectLibrary& lib, const std::vector<ObjectPlacement>& wanted,
-                                 uint64_t seed, const std::string& where) {
-  std::mt19937_64 rng(SubSeed(seed, "world.layout"));
-  std::vector<PlacedObject> placed(wanted.size());
-  std::vector<std::array<Eigen::Vector2d, 4>> corners(wanted.size());
-  std::vector<bool> done(wanted.size(), false);
-  constexpr double kClearance = 0.01;
-  auto field = [](size_t i) { return "objects[" + std::to_string(i) + "]"; };
-  for (size_t i = 0; i < wanted.size(); ++i) {
-    const ObjectInfo* info = lib.Find(wanted[i].name);
-    if (!info) {
-      throw InputError(where, field(i), "unknown object '" + wanted[i].name + "' (closest: " +
-                                            JoinNames(lib.ClosestNames(wanted[i].name, 3)) + "; `hitf objects` lists all)");
-    }
-    for (size_t j = 0; j < i; ++j) {
-      if (wanted[j].name == wanted[i].name) throw InputError(where, field(i), "object '" + wanted[i].name + "' is listed twice");
-    }
-    placed[i].info = info;
-    placed[i].yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : 0.0;
-    if (wanted[i].parked) {
-      if (wanted[i].xy_m) throw InputError(where, field(i), "a parked object has no pose on the desk");
-      placed[i].parked = true;
-      placed[i].yaw = 0;
-      continue;
-    }
-    if (!wanted[i].xy_m) continue;
-    placed[i].xy = *wanted[i].xy_m;
-    corners[i] = FootprintCorners(*info, placed[i].xy, placed[i].yaw);
-    if (!FootprintOnDesk(corners[i], desk)) {
-      throw InputError(where, field(i), "'" + info->name + "' at this pose does not lie wholly on the desk top");
-    }
-    for (size_t j = 0; j < i; ++j) {
-      if (done[j] && FootprintsOverlap(corners[i], corners[j], 0.0)) {
-        throw InputError(where, field(i), "'" + info->name + "' overlaps '" + placed[j].info->name + "' at their fixed poses");
-      }
-    }
-    done[i] = true;
-  }
-  const Eigen::Vector2d half = 0.5 * desk.size_xy_m;
-  std::uniform_real_distribution<double> ux(-half.x(), half.x()), uy(-half.y(), half.y()), uyaw(-M_PI, M_PI);
-  for (size_t i = 0; i < wanted.size(); ++i) {
-    if (done[i] || placed[i].parked) continue;
-    bool ok = false;
-    for (int attempt = 0; attempt < 5000 && !ok; ++attempt) {
-      const Eigen::Vector2d xy = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
-      const double sampled_yaw = uyaw(rng);
-      const double yaw = wanted[i].yaw_deg ? *wanted[i].yaw_deg * kDeg : sampled_yaw;
-      const auto c = FootprintCorners(*placed[i].info, xy, yaw);
-      ok = FootprintOnDesk(c, desk);
-      for (size_t j = 0; j < wanted.size() && ok; ++j) {
-        if (j != i && done[j]) ok = !FootprintsOverlap(c, corners[j], kClearance);
-      }
-      if (ok) {
-        placed[i].xy = xy;
-        placed[i].yaw = yaw;
-        corners[i] = c;
-      }
-    }
-    if (!ok) {
-      throw InputError(where, field(i), "cannot place '" + placed[i].info->name +
-                                            "' without overlapping others: the desk is too crowded");
-    }
-    done[i] = true;
-  }
-  return placed;
 }
 
 int RequireId(const mjModel* m, int type, const std::string& name, const SceneManifest& manifest) {
@@ -240,6 +61,86 @@ void CheckManifestAgainstModel(const SceneManifest& manifest, const mjModel* m, 
   const int f = ids.finger_left_joint;
   if (manifest.gripper_open_m < m->jnt_range[2 * f] || manifest.gripper_open_m > m->jnt_range[2 * f + 1]) {
     throw InputError(where, "arm.gripper_open_m", "outside the finger joint's range in the MJCF");
+  }
+}
+
+// the MJCF: the scene file with the objects' assets and bodies spliced in at its markers; the
+// objects' names, in build order, into `object_names`
+std::string ComposeMjcf(const SceneManifest& manifest, const ObjectLibrary& library,
+                        const std::vector<internal::PlacedObject>& placed, std::vector<std::string>* object_names) {
+  std::string xml = ReadText(manifest.mjcf_path);
+  const size_t at_assets = xml.find(kAssetsMarker), at_objects = xml.find(kObjectsMarker);
+  if (at_assets == std::string::npos || at_objects == std::string::npos) {
+    // an MJCF syntax or schema error is the more useful message when there is one
+    char error[1024] = "";
+    internal::ModelPtr raw(mj_loadXML(manifest.mjcf_path.string().c_str(), nullptr, error, sizeof(error)));
+    if (!raw) throw InputError(manifest.mjcf_path.string(), "", std::string("MJCF error: ") + error);
+    throw InputError(manifest.mjcf_path.string(), at_assets == std::string::npos ? "asset" : "worldbody",
+                     std::string("missing the marker comment ") +
+                         (at_assets == std::string::npos ? kAssetsMarker : kObjectsMarker));
+  }
+  std::string assets, bodies;
+  for (size_t i = 0; i < placed.size(); ++i) {
+    const auto& p = placed[i];
+    object_names->push_back(p.info->name);
+    assets += internal::ObjectAssetsXml(*p.info, library);
+    const Eigen::Vector3d at = p.parked ? internal::ParkSpot(i) : Eigen::Vector3d(p.xy.x(), p.xy.y(), manifest.desk.top_z_m + 0.0005);
+    bodies += internal::ObjectBodyXml(*p.info, library, at, p.yaw);
+  }
+  // splice onto the markers' own lines, so MuJoCo's line numbers still match the scene file;
+  // the later marker goes first so the earlier offset stays valid
+  std::replace(assets.begin(), assets.end(), '\n', ' ');
+  std::replace(bodies.begin(), bodies.end(), '\n', ' ');
+  if (at_objects > at_assets) {
+    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, bodies);
+    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, assets);
+  } else {
+    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, assets);
+    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, bodies);
+  }
+  return xml;
+}
+
+// compiles the MJCF from memory (<include> files resolve relative to the scene file's folder at
+// `path`), its contact buffers sized for `n_objects` objects
+internal::ModelPtr CompileMjcf(const std::string& path, const std::string& xml, int n_objects) {
+  internal::Vfs vfs;
+  if (mj_makeEmptyFileVFS(vfs.get(), path.c_str(), int(xml.size())) != 0) {
+    throw std::runtime_error("cannot allocate MuJoCo VFS file for " + path);
+  }
+  std::memcpy(vfs.get()->filedata[vfs.get()->nfile - 1], xml.data(), xml.size());
+  char error[1024] = "";
+  internal::ModelPtr model(mj_loadXML(path.c_str(), vfs.get(), error, sizeof(error)));
+  if (!model) throw InputError(path, "", std::string("MJCF error: ") + error);
+  // every object resting somewhere (parked ones on the floor) holds a few contacts: the buffers grow
+  // with the object count, so a scene holding the whole library stays stable
+  mjModel* mm = model.get();
+  const int n = n_objects;
+  mm->nconmax = std::max(mm->nconmax, 100 + 12 * n);
+  mm->njmax = std::max(mm->njmax, 200 + 48 * n);
+  return model;
+}
+
+// segmentation labels: fixed classes, then one per object; and each geom's label index
+void LabelGeoms(const mjModel* m, const SceneIds& ids, const std::vector<std::string>& object_names,
+                std::vector<std::string>* labels, std::vector<int>* geom_label) {
+  *labels = {"background", "floor", "desk", "arm", "user", "room"};
+  for (const auto& n : object_names) labels->push_back(n);
+  geom_label->assign(m->ngeom, 0);
+  for (int g = 0; g < m->ngeom; ++g) {
+    const int body = m->geom_bodyid[g];
+    const char* geom_name = mj_id2name(m, mjOBJ_GEOM, g);
+    const char* body_name = mj_id2name(m, mjOBJ_BODY, body);
+    const std::string bn = body_name ? body_name : "";
+    int label = 5;  // room: walls, chair, anything else static
+    if (geom_name && std::string(geom_name) == "floor") label = 1;
+    else if (bn == "desk") label = 2;
+    else if (bn.rfind("arm/", 0) == 0) label = 3;
+    else if (bn.rfind("user", 0) == 0) label = 4;  // user, user_head, user_hand, user_cup
+    for (size_t i = 0; i < ids.object_bodies.size(); ++i) {
+      if (ids.object_bodies[i] == body) label = int(6 + i);
+    }
+    (*geom_label)[g] = label;
   }
 }
 
@@ -324,61 +225,14 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
   st->seed = options.seed;
 
   const bool requested = !options.objects.empty();
-  const std::vector<PlacedObject> placed =
-      LayOut(manifest.desk, library, requested ? options.objects : manifest.objects, options.seed,
-             requested ? "requested objects" : manifest.manifest_path.string());
-
-  // compose the MJCF: the scene file with object assets and bodies spliced in at its markers
-  std::string xml = ReadText(manifest.mjcf_path);
-  const size_t at_assets = xml.find(kAssetsMarker), at_objects = xml.find(kObjectsMarker);
-  if (at_assets == std::string::npos || at_objects == std::string::npos) {
-    // an MJCF syntax or schema error is the more useful message when there is one
-    char error[1024] = "";
-    internal::ModelPtr raw(mj_loadXML(manifest.mjcf_path.string().c_str(), nullptr, error, sizeof(error)));
-    if (!raw) throw InputError(manifest.mjcf_path.string(), "", std::string("MJCF error: ") + error);
-    throw InputError(manifest.mjcf_path.string(), at_assets == std::string::npos ? "asset" : "worldbody",
-                     std::string("missing the marker comment ") +
-                         (at_assets == std::string::npos ? kAssetsMarker : kObjectsMarker));
-  }
-  std::string assets, bodies;
-  for (size_t i = 0; i < placed.size(); ++i) {
-    const auto& p = placed[i];
-    st->object_names.push_back(p.info->name);
-    assets += ObjectAssetsXml(*p.info, library);
-    const Eigen::Vector3d at = p.parked ? ParkSpot(i) : Eigen::Vector3d(p.xy.x(), p.xy.y(), manifest.desk.top_z_m + 0.0005);
-    bodies += ObjectBodyXml(*p.info, library, at, p.yaw);
-  }
-  // splice onto the markers' own lines, so MuJoCo's line numbers still match the scene file;
-  // the later marker goes first so the earlier offset stays valid
-  std::replace(assets.begin(), assets.end(), '\n', ' ');
-  std::replace(bodies.begin(), bodies.end(), '\n', ' ');
-  if (at_objects > at_assets) {
-    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, bodies);
-    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, assets);
-  } else {
-    xml.insert(at_assets + sizeof(kAssetsMarker) - 1, assets);
-    xml.insert(at_objects + sizeof(kObjectsMarker) - 1, bodies);
-  }
+  const std::vector<internal::PlacedObject> placed =
+      internal::LayOut(manifest.desk, library, requested ? options.objects : manifest.objects, options.seed,
+                       requested ? "requested objects" : manifest.manifest_path.string());
+  const std::string xml = ComposeMjcf(manifest, library, placed, &st->object_names);
   st->mjcf = xml;
 
-  // compile from memory; <include> files resolve relative to the scene file's folder
-  internal::Vfs vfs;
   const std::string path = manifest.mjcf_path.string();
-  if (mj_makeEmptyFileVFS(vfs.get(), path.c_str(), int(xml.size())) != 0) {
-    throw std::runtime_error("cannot allocate MuJoCo VFS file for " + path);
-  }
-  std::memcpy(vfs.get()->filedata[vfs.get()->nfile - 1], xml.data(), xml.size());
-  char error[1024] = "";
-  st->model.reset(mj_loadXML(path.c_str(), vfs.get(), error, sizeof(error)));
-  if (!st->model) throw InputError(path, "", std::string("MJCF error: ") + error);
-  // every object resting somewhere (parked ones on the floor) holds a few contacts: the buffers grow
-  // with the object count, so a scene holding the whole library stays stable
-  {
-    mjModel* mm = st->model.get();
-    const int n = int(st->object_names.size());
-    mm->nconmax = std::max(mm->nconmax, 100 + 12 * n);
-    mm->njmax = std::max(mm->njmax, 200 + 48 * n);
-  }
+  st->model = CompileMjcf(path, xml, int(st->object_names.size()));
   const mjModel* m = st->model.get();
   st->ids = SceneIds::FromModel(m, manifest, st->object_names);
   if (const int mat = m->geom_matid[st->ids.desk_top_geom]; mat >= 0) {
@@ -387,26 +241,7 @@ World World::Build(const SceneManifest& manifest, const ObjectLibrary& library, 
   }
   st->data.reset(mj_makeData(m));
   if (!st->data) throw std::runtime_error("mj_makeData failed for " + path);
-
-  // segmentation labels: fixed classes, then one per object
-  st->labels = {"background", "floor", "desk", "arm", "user", "room"};
-  for (const auto& n : st->object_names) st->labels.push_back(n);
-  st->geom_label.assign(m->ngeom, 0);
-  for (int g = 0; g < m->ngeom; ++g) {
-    const int body = m->geom_bodyid[g];
-    const char* geom_name = mj_id2name(m, mjOBJ_GEOM, g);
-    const char* body_name = mj_id2name(m, mjOBJ_BODY, body);
-    const std::string bn = body_name ? body_name : "";
-    int label = 5;  // room: walls, chair, anything else static
-    if (geom_name && std::string(geom_name) == "floor") label = 1;
-    else if (bn == "desk") label = 2;
-    else if (bn.rfind("arm/", 0) == 0) label = 3;
-    else if (bn.rfind("user", 0) == 0) label = 4;  // user, user_head, user_hand, user_cup
-    for (size_t i = 0; i < st->ids.object_bodies.size(); ++i) {
-      if (st->ids.object_bodies[i] == body) label = int(6 + i);
-    }
-    st->geom_label[g] = label;
-  }
+  LabelGeoms(m, st->ids, st->object_names, &st->labels, &st->geom_label);
 
   World world(std::move(st));
   world.SetLighting(options.lighting.empty() ? manifest.default_lighting : options.lighting);
@@ -487,79 +322,6 @@ bool World::StepUnlessAtRest(int steps, double rest_speed, double rest_accel) {
   for (int w = 0; w < mjNWARNING; ++w) warnings_after += d->warning[w].number;
   if (!rest_before || !AtRest()) ++state_->revision;
   return warnings_after == warnings_before;
-}
-
-ObjectState World::ObjectStateOf(std::string_view name) const {
-  const size_t i = IndexOf(name);
-  const int body = state_->ids.object_bodies[i];
-  const mjData* d = state_->data.get();
-  ObjectState s;
-  s.name = state_->object_names[i];
-  s.position_world_m = {d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]};
-  s.orientation_world = Eigen::Quaterniond(d->xquat[4 * body], d->xquat[4 * body + 1], d->xquat[4 * body + 2],
-                                           d->xquat[4 * body + 3]);
-  const Eigen::Matrix3d r = s.orientation_world.toRotationMatrix();
-  s.yaw_rad = std::atan2(r(1, 0), r(0, 0));
-  s.upright = r(2, 2) >= std::cos(30 * kDeg);
-  const Desk& desk = state_->manifest.desk;
-  const ObjectInfo& info = *state_->library.Find(s.name);
-  const double height = s.position_world_m.z() - desk.top_z_m;
-  const double tallest = std::max({info.size_m[0], info.size_m[1], info.size_m[2]});
-  s.on_desk = desk.Contains(s.position_world_m.x(), s.position_world_m.y()) && height > -0.02 && height < tallest + 0.02;
-  // the region is where the footprint's centre lies (what a camera sees), not the body origin
-  const Eigen::Vector2d centre = info.FootprintAt(s.position_world_m.head<2>(), s.yaw_rad).center_xy_m;
-  if (s.on_desk) s.region = desk.RegionAt(centre.x(), centre.y());
-  return s;
-}
-
-std::vector<ObjectState> World::ObjectStates() const {
-  std::vector<ObjectState> out;
-  for (const auto& n : state_->object_names) out.push_back(ObjectStateOf(n));
-  return out;
-}
-
-std::vector<std::pair<std::string, Footprint>> World::FootprintsOnDesk(std::string_view except) const {
-  std::vector<std::pair<std::string, Footprint>> out;
-  for (const auto& s : ObjectStates()) {
-    if (s.name == except || !s.on_desk) continue;
-    out.emplace_back(s.name, state_->library.Get(s.name).FootprintAt(s.position_world_m.head<2>(), s.yaw_rad));
-  }
-  return out;
-}
-
-size_t World::IndexOf(std::string_view name) const {
-  const auto& names = state_->object_names;
-  const auto it = std::find(names.begin(), names.end(), name);
-  if (it == names.end()) {
-    throw InputError(state_->manifest.name, "object", "no object '" + std::string(name) + "' in this scene");
-  }
-  return size_t(it - names.begin());
-}
-
-void World::SetAtRest(size_t i, const Eigen::Vector3d& position_m, double yaw_rad) {
-  ++state_->revision;
-  const mjModel* m = state_->model.get();
-  mjData* d = state_->data.get();
-  mjtNum* q = d->qpos + state_->ids.object_qpos[i];
-  q[0] = position_m.x();
-  q[1] = position_m.y();
-  q[2] = position_m.z();
-  q[3] = std::cos(yaw_rad / 2);
-  q[4] = 0;
-  q[5] = 0;
-  q[6] = std::sin(yaw_rad / 2);
-  const int dof = m->jnt_dofadr[m->body_jntadr[state_->ids.object_bodies[i]]];
-  for (int k = 0; k < 6; ++k) d->qvel[dof + k] = 0;
-  mj_forward(m, d);
-}
-
-void World::SetObjectPose(std::string_view name, const Eigen::Vector2d& xy_m, double yaw_rad) {
-  SetAtRest(IndexOf(name), {xy_m.x(), xy_m.y(), state_->manifest.desk.top_z_m + 0.0005}, yaw_rad);
-}
-
-void World::ParkObject(std::string_view name) {
-  const size_t i = IndexOf(name);
-  SetAtRest(i, ParkSpot(i), 0);
 }
 
 void World::SetLighting(std::string_view preset) {

@@ -1,4 +1,4 @@
-// The World's private state, shared by world.cc and renderer.cc.
+// The World's private state, shared by the sim module's world, world_objects, arm and renderer sources.
 #pragma once
 
 #include <string>

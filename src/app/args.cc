@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <iostream>
 #include <sstream>
 
 namespace hitf::app {
@@ -172,6 +173,16 @@ std::string HelpText(const std::string& usage, const std::string& summary, const
   }
   out << "  --help                      this text\n";
   return out.str();
+}
+
+int RunCommand(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional, const CommandHelp& help,
+               const std::function<int(const Args& args)>& body) {
+  const Args args(specs, argc, argv, first, max_positional);
+  if (args.help()) {
+    std::cout << HelpText(help.usage, help.summary, specs);
+    return 0;
+  }
+  return body(args);
 }
 
 }  // namespace hitf::app

@@ -20,8 +20,8 @@ std::vector<OptionSpec> ReasonerOptionSpecs() {
   };
 }
 
-reasoning::ReasonerOptions ReasonerOptionsFromArgs(const Args& args) {
-  reasoning::ReasonerOptions options;
+reasoning::ReasonerOptions ReasonerOptionsFromArgs(const Args& args, const reasoning::ReasonerOptions& base) {
+  reasoning::ReasonerOptions options = base;
   const JsonLimits limits = JsonLimitsFromArgs(args);
   if (auto file = args.Get("reasoner-config")) options = reasoning::ReasonerOptions::FromJson(ReadJsonFile(*file, limits), *file);
   options.json_limits = limits;

@@ -6,6 +6,8 @@
 
 #include <iostream>
 
+#include "common/common.h"
+
 extern char** environ;
 
 namespace hitf::app {

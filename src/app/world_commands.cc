@@ -88,83 +88,78 @@ int RenderCommand(int argc, char** argv, int first) {
       {"gl", "BACKEND", "auto | egl | osmesa (or $HITF_GL)", ""},
       {"out", "DIR", "output folder (created, or replaced whole if it holds an earlier render.json)", ""},
   };
-  Args args(specs, argc, argv, first);
-  if (args.help()) {
-    std::cout << HelpText("hitf render [--scene NAME|PATH] [--camera NAME] [--lighting bright|dim] [--seed N] --out DIR",
-                          "Builds the scene, lets it settle and writes rgb.png, depth.png (uint16 mm), depth.npy\n"
-                          "(float32 m), seg.png, seg.json (label id -> name), camera.json (K, T_world_cam) and\n"
-                          "render.json (versions, GL backend, ground truth) into DIR.",
-                          specs);
-    return 0;
-  }
-  const std::string out = args.Require("out");
-  try {
-    return RenderInto(args, out);
-  } catch (const std::exception&) {
-    RethrowKeepingOutput(out);
-  }
+  return RunCommand(specs, argc, argv, first, 0, {"hitf render [--scene NAME|PATH] [--camera NAME] [--lighting bright|dim] [--seed N] --out DIR",
+      "Builds the scene, lets it settle and writes rgb.png, depth.png (uint16 mm), depth.npy\n"
+      "(float32 m), seg.png, seg.json (label id -> name), camera.json (K, T_world_cam) and\n"
+      "render.json (versions, GL backend, ground truth) into DIR."},
+      [&](const Args& args) -> int {
+    const std::string out = args.Require("out");
+    try {
+      return RenderInto(args, out);
+    } catch (const std::exception&) {
+      RethrowKeepingOutput(out);
+    }
+  });
 }
 
 int ObjectsCommand(int argc, char** argv, int first) {
   const std::vector<OptionSpec> specs = {{"json", "", "machine-readable output", ""}};
-  Args args(specs, argc, argv, first);
-  if (args.help()) {
-    std::cout << HelpText("hitf objects [--json]", "Lists the object library (scenes/objects/library.json).", specs);
-    return 0;
-  }
-  const sim::ObjectLibrary library = sim::ObjectLibrary::LoadDefault();
-  if (args.Flag("json")) {
-    nlohmann::json out = nlohmann::json::array();
-    for (const auto& o : library.objects()) {
-      out.push_back({{"name", o.name},
-                     {"category", o.category},
-                     {"color", o.color},
-                     {"accent_color", o.accent_color},
-                     {"shape", o.shape},
-                     {"material", o.material},
-                     {"function", o.function},
-                     {"size_m", o.size_m},
-                     {"mass_kg", o.mass_kg},
-                     {"parts", o.parts.size()}});
+  return RunCommand(specs, argc, argv, first, 0, {"hitf objects [--json]",
+      "Lists the object library (scenes/objects/library.json)."},
+      [&](const Args& args) -> int {
+    const sim::ObjectLibrary library = sim::ObjectLibrary::LoadDefault();
+    if (args.Flag("json")) {
+      nlohmann::json out = nlohmann::json::array();
+      for (const auto& o : library.objects()) {
+        out.push_back({{"name", o.name},
+                       {"category", o.category},
+                       {"color", o.color},
+                       {"accent_color", o.accent_color},
+                       {"shape", o.shape},
+                       {"material", o.material},
+                       {"function", o.function},
+                       {"size_m", o.size_m},
+                       {"mass_kg", o.mass_kg},
+                       {"parts", o.parts.size()}});
+      }
+      std::cout << JsonText(out, 2) << "\n";
+      return 0;
     }
-    std::cout << JsonText(out, 2) << "\n";
+    std::cout << std::left << std::setw(28) << "name" << std::setw(14) << "category" << std::setw(8) << "color"
+              << std::setw(13) << "shape" << std::setw(9) << "material" << std::setw(14) << "function"
+              << "size cm (x y z)    mass g\n";
+    for (const auto& o : library.objects()) {
+      std::ostringstream size;
+      size << std::fixed << std::setprecision(1) << o.size_m[0] * 100 << " " << o.size_m[1] * 100 << " " << o.size_m[2] * 100;
+      std::cout << std::left << std::setw(28) << o.name << std::setw(14) << o.category << std::setw(8) << o.color
+                << std::setw(13) << o.shape << std::setw(9) << o.material << std::setw(14) << o.function << std::setw(19)
+                << size.str() << int(std::lround(o.mass_kg * 1000)) << "\n";
+    }
+    std::cout << library.objects().size() << " objects\n";
     return 0;
-  }
-  std::cout << std::left << std::setw(28) << "name" << std::setw(14) << "category" << std::setw(8) << "color"
-            << std::setw(13) << "shape" << std::setw(9) << "material" << std::setw(14) << "function"
-            << "size cm (x y z)    mass g\n";
-  for (const auto& o : library.objects()) {
-    std::ostringstream size;
-    size << std::fixed << std::setprecision(1) << o.size_m[0] * 100 << " " << o.size_m[1] * 100 << " " << o.size_m[2] * 100;
-    std::cout << std::left << std::setw(28) << o.name << std::setw(14) << o.category << std::setw(8) << o.color
-              << std::setw(13) << o.shape << std::setw(9) << o.material << std::setw(14) << o.function << std::setw(19)
-              << size.str() << int(std::lround(o.mass_kg * 1000)) << "\n";
-  }
-  std::cout << library.objects().size() << " objects\n";
-  return 0;
+  });
 }
 
 int ScenesCommand(int argc, char** argv, int first) {
   const std::vector<OptionSpec> specs = {{"json", "", "machine-readable output", ""}};
-  Args args(specs, argc, argv, first);
-  if (args.help()) {
-    std::cout << HelpText("hitf scenes [--json]", "Lists the shipped scenes (scenes/*.json).", specs);
-    return 0;
-  }
-  nlohmann::json out = nlohmann::json::array();
-  for (const auto& name : sim::SceneManifest::ShippedSceneNames()) {
-    const auto m = sim::SceneManifest::FromJsonFile(DataRoot() / "scenes" / (name + ".json"));
-    nlohmann::json j = m.ToJson();
-    j["description"] = m.description;
-    out.push_back(j);
-    if (!args.Flag("json")) {
-      std::cout << m.name << ": " << m.description << "\n  cameras: " << JoinNames(KeysOf(m.camera_sizes))
-                << "; lighting: " << JoinNames(KeysOf(m.lighting_presets))
-                << "; default objects: " << m.objects.size() << "\n";
+  return RunCommand(specs, argc, argv, first, 0, {"hitf scenes [--json]",
+      "Lists the shipped scenes (scenes/*.json)."},
+      [&](const Args& args) -> int {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& name : sim::SceneManifest::ShippedSceneNames()) {
+      const auto m = sim::SceneManifest::FromJsonFile(DataRoot() / "scenes" / (name + ".json"));
+      nlohmann::json j = m.ToJson();
+      j["description"] = m.description;
+      out.push_back(j);
+      if (!args.Flag("json")) {
+        std::cout << m.name << ": " << m.description << "\n  cameras: " << JoinNames(KeysOf(m.camera_sizes))
+                  << "; lighting: " << JoinNames(KeysOf(m.lighting_presets))
+                  << "; default objects: " << m.objects.size() << "\n";
+      }
     }
-  }
-  if (args.Flag("json")) std::cout << JsonText(out, 2) << "\n";
-  return 0;
+    if (args.Flag("json")) std::cout << JsonText(out, 2) << "\n";
+    return 0;
+  });
 }
 
 }  // namespace hitf::app

@@ -1,6 +1,7 @@
 // The backend-independent parts of identity: the matcher, the temporal vote, the face crop and the
 // factory table.
 #include "identity/identity.h"
+#include "common/enum_table.h"
 
 #include <algorithm>
 #include <chrono>
@@ -14,21 +15,12 @@
 
 namespace hitf::identity {
 
-Metric ParseMetric(std::string_view name, const std::string& field) {
-  if (name == "cosine") return Metric::kCosine;
-  if (name == "euclidean") return Metric::kEuclidean;
-  if (name == "euclidean_l2") return Metric::kEuclideanL2;
-  throw InputError(field, "", "unknown metric '" + std::string(name) + "' (valid: cosine, euclidean, euclidean_l2)");
-}
+constexpr auto kMetricNames =
+    MakeEnumTable<Metric>({{Metric::kCosine, "cosine"}, {Metric::kEuclidean, "euclidean"}, {Metric::kEuclideanL2, "euclidean_l2"}});
 
-std::string_view MetricName(Metric metric) {
-  switch (metric) {
-    case Metric::kCosine: return "cosine";
-    case Metric::kEuclidean: return "euclidean";
-    case Metric::kEuclideanL2: return "euclidean_l2";
-  }
-  return "cosine";
-}
+Metric ParseMetric(std::string_view name, const std::string& field) { return kMetricNames.Parse(name, field, "", "metric"); }
+
+std::string_view MetricName(Metric metric) { return kMetricNames.Name(metric); }
 
 double CompareEmbeddings(Metric metric, const std::vector<float>& a, const std::vector<float>& b) {
   if (a.size() != b.size()) throw std::invalid_argument("CompareEmbeddings: lengths differ");
@@ -189,12 +181,20 @@ namespace {
 struct Backend {
   const char* name;
   std::unique_ptr<Identifier> (*make)(const IdentitySetup&);
+  bool needs_ground_truth;  // IdentitySetup::truth must be given; it sees no faces
 };
 constexpr Backend kBackends[] = {
-    {"embedded", internal::MakeEmbeddedIdentifier},
-    {"sface", internal::MakeSfaceIdentifier},
-    {"oracle", internal::MakeOracleIdentifier},
+    {"embedded", internal::MakeEmbeddedIdentifier, false},
+    {"sface", internal::MakeSfaceIdentifier, false},
+    {"oracle", internal::MakeOracleIdentifier, true},
 };
+
+const Backend& BackendNamed(std::string_view name) {
+  for (const auto& b : kBackends) {
+    if (name == b.name) return b;
+  }
+  throw InputError("--identity", "", "unknown identity backend '" + std::string(name) + "' (valid: " + JoinNames(IdentifierBackendNames()) + ")");
+}
 
 }  // namespace
 
@@ -206,11 +206,8 @@ std::vector<std::string> IdentifierBackendNames() {
 
 std::string DefaultIdentityBackend() { return kBackends[0].name; }
 
-std::unique_ptr<Identifier> MakeIdentifier(std::string_view name, const IdentitySetup& setup) {
-  for (const auto& b : kBackends) {
-    if (name == b.name) return b.make(setup);
-  }
-  throw InputError("--identity", "", "unknown identity backend '" + std::string(name) + "' (valid: " + JoinNames(IdentifierBackendNames()) + ")");
-}
+std::unique_ptr<Identifier> MakeIdentifier(std::string_view name, const IdentitySetup& setup) { return BackendNamed(name).make(setup); }
+
+bool IdentityNeedsGroundTruth(std::string_view name) { return BackendNamed(name).needs_ground_truth; }
 
 }  // namespace hitf::identity

@@ -177,6 +177,9 @@ std::vector<std::string> IdentifierBackendNames();
 std::string DefaultIdentityBackend();
 /// Builds a backend by name; InputError naming the valid ones, or naming a bad model file.
 std::unique_ptr<Identifier> MakeIdentifier(std::string_view name, const IdentitySetup& setup = {});
+/// Whether the named backend is an oracle that reads who sits (IdentitySetup::truth) and looks at
+/// no face frames; InputError for an unknown name.
+bool IdentityNeedsGroundTruth(std::string_view name);
 
 // ---------------------------------------------------------------------------------------------
 // The embedded backend's image conventions (shared with the training-data writer)

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "memory/internal/database.h"
+#include "common/enum_table.h"
 #include "memory/memory.h"
 
 namespace hitf::memory {
@@ -149,23 +150,14 @@ nlohmann::json RecordJson(const Record& r) {
   return jr;
 }
 
-std::string_view ActionTypeName(ActionType type) {
-  switch (type) {
-    case ActionType::kSceneSnapshot: return "scene_snapshot";
-    case ActionType::kPlacement: return "placement";
-    case ActionType::kRobotAction: return "robot_action";
-    case ActionType::kRating: return "rating";
-  }
-  return "scene_snapshot";
-}
+constexpr auto kActionTypeNames = MakeEnumTable<ActionType>({{ActionType::kSceneSnapshot, "scene_snapshot"},
+                                                              {ActionType::kPlacement, "placement"},
+                                                              {ActionType::kRobotAction, "robot_action"},
+                                                              {ActionType::kRating, "rating"}});
 
-ActionType ParseActionType(std::string_view name) {
-  for (ActionType t : {ActionType::kSceneSnapshot, ActionType::kPlacement, ActionType::kRobotAction, ActionType::kRating}) {
-    if (ActionTypeName(t) == name) return t;
-  }
-  throw InputError("action_type", "", "unknown action type '" + std::string(name) +
-                                          "' (valid: scene_snapshot, placement, robot_action, rating)");
-}
+std::string_view ActionTypeName(ActionType type) { return kActionTypeNames.Name(type); }
+
+ActionType ParseActionType(std::string_view name) { return kActionTypeNames.Parse(name, "action_type", "", "action type"); }
 
 struct Store::Impl {
   std::filesystem::path path;

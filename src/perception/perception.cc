@@ -10,12 +10,20 @@ namespace {
 struct Backend {
   const char* name;
   std::unique_ptr<Perception> (*make)(const PerceptionSetup&);
+  bool needs_ground_truth;  // PerceptionSetup::truth must be given
 };
 constexpr Backend kBackends[] = {
-    {"embedded", internal::MakeEmbeddedPerception},
-    {"onnx", internal::MakeOnnxPerception},
-    {"oracle", internal::MakeOraclePerception},
+    {"embedded", internal::MakeEmbeddedPerception, false},
+    {"onnx", internal::MakeOnnxPerception, false},
+    {"oracle", internal::MakeOraclePerception, true},
 };
+
+const Backend& BackendNamed(std::string_view name) {
+  for (const auto& b : kBackends) {
+    if (name == b.name) return b;
+  }
+  throw InputError("--perception", "", "unknown perception backend '" + std::string(name) + "' (valid: " + JoinNames(PerceptionBackendNames()) + ")");
+}
 
 }  // namespace
 
@@ -27,11 +35,8 @@ std::vector<std::string> PerceptionBackendNames() {
 
 std::string DefaultPerceptionBackend() { return kBackends[0].name; }
 
-std::unique_ptr<Perception> MakePerception(std::string_view name, const PerceptionSetup& setup) {
-  for (const auto& b : kBackends) {
-    if (name == b.name) return b.make(setup);
-  }
-  throw InputError("--perception", "", "unknown perception backend '" + std::string(name) + "' (valid: " + JoinNames(PerceptionBackendNames()) + ")");
-}
+std::unique_ptr<Perception> MakePerception(std::string_view name, const PerceptionSetup& setup) { return BackendNamed(name).make(setup); }
+
+bool PerceptionNeedsGroundTruth(std::string_view name) { return BackendNamed(name).needs_ground_truth; }
 
 }  // namespace hitf::perception

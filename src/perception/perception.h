@@ -132,5 +132,8 @@ std::string DefaultPerceptionBackend();
 /// Builds a backend by name; InputError naming the valid ones for an unknown name, naming the file
 /// and the reason for a missing or malformed model file, and for an oracle without truth.
 std::unique_ptr<Perception> MakePerception(std::string_view name, const PerceptionSetup& setup);
+/// Whether the named backend is an oracle that reads ground truth (PerceptionSetup::truth), which
+/// only a harness that owns the world can give; InputError for an unknown name.
+bool PerceptionNeedsGroundTruth(std::string_view name);
 
 }  // namespace hitf::perception

@@ -1,4 +1,5 @@
 #include "pipeline/pipeline.h"
+#include "common/enum_table.h"
 
 #include <algorithm>
 #include <chrono>
@@ -33,17 +34,32 @@ const perception::Detection* FindDetection(const std::vector<perception::Detecti
   return nullptr;
 }
 
+// the evidence: every object the user was seen with (no caps), once per sighting in a desk
+// region, oldest object first and its usual region last; reasoning summarizes it (one summary
+// for the prompt and the embedded reasoner alike)
+void AppendHistory(const memory::HistorySummary& all, std::vector<reasoning::ObjectView>* history) {
+  for (auto o = all.objects.rbegin(); o != all.objects.rend(); ++o) {
+    // named by the class word like the desk's objects; the library name stays in β
+    auto tags = o->tags;
+    const auto cls = tags.find(kClassTag);
+    reasoning::ObjectView view{cls != tags.end() ? cls->second : std::string("object"), {}, ""};
+    if (cls != tags.end()) tags.erase(cls);
+    view.tags = std::move(tags);
+    for (auto r = o->regions.rbegin(); r != o->regions.rend(); ++r) {
+      view.location = std::string(1, r->region);
+      for (int k = 0; k < r->count; ++k) history->push_back(view);
+    }
+  }
+}
+
 }  // namespace
 
-std::string_view SceneEventKindName(SceneEventKind kind) {
-  switch (kind) {
-    case SceneEventKind::kInitial: return "O_initial";
-    case SceneEventKind::kNew: return "O_new";
-    case SceneEventKind::kMoved: return "O_moved";
-    case SceneEventKind::kChanged: return "I_changed";
-  }
-  return "?";
-}
+constexpr auto kSceneEventKindNames = MakeEnumTable<SceneEventKind>({{SceneEventKind::kInitial, "O_initial"},
+                                                                      {SceneEventKind::kNew, "O_new"},
+                                                                      {SceneEventKind::kMoved, "O_moved"},
+                                                                      {SceneEventKind::kChanged, "I_changed"}});
+
+std::string_view SceneEventKindName(SceneEventKind kind) { return kSceneEventKindNames.Name(kind); }
 
 // ---------------------------------------------------------------------------------------------
 // SceneEventTracker
@@ -249,13 +265,14 @@ void DecisionPipeline::SwitchUser(const std::optional<std::string>& user) {
   if (user && store_) store_->EnsureUser(*user, *user);  // a confirmed user has a (possibly empty) history
 }
 
+constexpr auto kCommitPolicyNames =
+    MakeEnumTable<CommitPolicy>({{CommitPolicy::kEveryChange, "every_change"}, {CommitPolicy::kTidyUps, "tidy_ups"}});
+
 CommitPolicy ParseCommitPolicy(std::string_view name, const std::string& field) {
-  if (name == "every_change") return CommitPolicy::kEveryChange;
-  if (name == "tidy_ups") return CommitPolicy::kTidyUps;
-  throw InputError(field, "", "unknown commit policy '" + std::string(name) + "' (valid: every_change, tidy_ups)");
+  return kCommitPolicyNames.Parse(name, field, "", "commit policy");
 }
 
-std::string_view CommitPolicyName(CommitPolicy policy) { return policy == CommitPolicy::kEveryChange ? "every_change" : "tidy_ups"; }
+std::string_view CommitPolicyName(CommitPolicy policy) { return kCommitPolicyNames.Name(policy); }
 
 void DecisionPipeline::Commit(const perception::Observation& obs, const std::string& user) {
   store_->EnsureUser(user, user);
@@ -363,22 +380,7 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
     for (const auto& [letter, _] : desk_.LetterToCoord()) q.candidates.push_back(std::string(1, letter));
     if (store_ && user_) {
       const auto t0 = Clock::now();
-      // the evidence: every object the user was seen with (no caps), once per sighting in a desk
-      // region, oldest object first and its usual region last; reasoning summarizes it (one
-      // summary for the prompt and the embedded reasoner alike)
-      const auto all = store_->Summarize(*user_);
-      for (auto o = all.objects.rbegin(); o != all.objects.rend(); ++o) {
-        // named by the class word like the desk's objects; the library name stays in β
-        auto tags = o->tags;
-        const auto cls = tags.find(kClassTag);
-        reasoning::ObjectView view{cls != tags.end() ? cls->second : std::string("object"), {}, ""};
-        if (cls != tags.end()) tags.erase(cls);
-        view.tags = std::move(tags);
-        for (auto r = o->regions.rbegin(); r != o->regions.rend(); ++r) {
-          view.location = std::string(1, r->region);
-          for (int k = 0; k < r->count; ++k) q.history.push_back(view);
-        }
-      }
+      AppendHistory(store_->Summarize(*user_), &q.history);
       // the prompt's summary is built from these views (HistorySummaryText), never from β's names
       d.memory_ms += MsSince(t0);
     }

@@ -42,6 +42,75 @@ struct Monitor {
   }
 };
 
+// one attempt's object, its target and the others around it, shared by the attempt's stages
+struct Job {
+  const PlaceRequest& request;
+  const SeenObject& seen;
+  const geometry::Desk& desk;
+  const geometry::Footprint& from;
+  geometry::Footprint to;  // the footprint at the target
+  std::vector<std::pair<std::string, geometry::Footprint>> others;  // the other objects' footprints
+  double tallest = 0;  // the tallest other object's height
+  double narrow = 0, h = 0, closing = 0, rise = 0, turn = 0;  // the grasp's geometry
+  std::vector<bool> candidates;  // pinch?
+  std::vector<SeenObject> scene;  // the other objects as obstacles
+  std::vector<SeenObject> with_target;  // and the object itself
+};
+
+// the grasp chosen: its key poses, pinch or suction, the gaps it opens to and where it places
+struct Grasp {
+  KeyPoses keys;
+  bool pinch = false;
+  double grasp_z = 0, open_gap = 0, release_gap = 0;
+  Eigen::Vector2d place_xy;
+};
+
+// the grasp search's result: the grasp, or why there is none
+struct GraspSearch {
+  std::optional<Grasp> grasp;
+  std::string why_not = "no joint solution for a top-down grasp at the object or at the target";
+  ExecutionStatus why_status = ExecutionStatus::kNoIk;
+};
+
+// what the motions of one attempt share
+struct Run {
+  sim::World& world;
+  const sim::ArmKinematics& kin;
+  CollisionChecker& checker;
+  const Job& job;
+  const Grasp& grasp;
+  const HeldObject held;
+  ExecutionOutcome& out;
+};
+
+// the footprint at the target: the requested yaw, long side along the requested long side
+geometry::Footprint TargetFootprint(const geometry::Footprint& from, const PlaceRequest& request) {
+  geometry::Footprint to = from;
+  to.center_xy_m = request.target_xy_m;
+  to.yaw_rad = request.yaw_rad;
+  if (request.half_extents_m) {
+    const bool long_x = from.half_extents_m.x() >= from.half_extents_m.y();
+    const bool want_long_x = request.half_extents_m->x() >= request.half_extents_m->y();
+    if (long_x != want_long_x) to.yaw_rad += M_PI / 2;
+  }
+  return to;
+}
+
+// the held object's box in the tool frame, fixed by the grasp
+HeldObject HeldAt(const Job& job, double z, double closing_yaw) {
+  const geometry::Footprint& from = job.from;
+  const double h = job.h;
+  HeldObject held;
+  held.name = job.request.object;
+  held.half_extents_m = {from.half_extents_m.x(), from.half_extents_m.y(), h / 2};
+  const Eigen::Isometry3d tool_at_grasp = TopDownTool({from.center_xy_m.x(), from.center_xy_m.y(), z}, closing_yaw);
+  Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+  box.linear() = Eigen::AngleAxisd(from.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  box.translation() = Eigen::Vector3d(from.center_xy_m.x(), from.center_xy_m.y(), job.desk.top_z_m + h / 2);
+  held.box_in_tool = tool_at_grasp.inverse() * box;
+  return held;
+}
+
 class ArmExecutor : public Executor {
  public:
   explicit ArmExecutor(ExecutorConfig config) : config_(std::move(config)) {}
@@ -72,99 +141,89 @@ class ArmExecutor : public Executor {
       return out;
     }
     const SeenObject& seen = *request.seen;
-    const geometry::Desk& desk = world.manifest().desk;
-    const geometry::Footprint& from = seen.footprint;
-    // the footprint at the target: the requested yaw, long side along the requested long side
-    geometry::Footprint to = from;
-    to.center_xy_m = request.target_xy_m;
-    to.yaw_rad = request.yaw_rad;
-    if (request.half_extents_m) {
-      const bool long_x = from.half_extents_m.x() >= from.half_extents_m.y();
-      const bool want_long_x = request.half_extents_m->x() >= request.half_extents_m->y();
-      if (long_x != want_long_x) to.yaw_rad += M_PI / 2;
-    }
-    std::vector<std::pair<std::string, geometry::Footprint>> others;
-    double tallest = 0;
+    Job job{request, seen, world.manifest().desk, seen.footprint, TargetFootprint(seen.footprint, request)};
     for (const auto& o : request.obstacles) {
       if (o.name == request.object) continue;
-      others.emplace_back(o.name, o.footprint);
-      tallest = std::max(tallest, o.height_m);
+      job.others.emplace_back(o.name, o.footprint);
+      job.tallest = std::max(job.tallest, o.height_m);
     }
-    if (auto refusal = internal::RefuseTarget(desk, to, others, config_)) {
+    if (auto refusal = internal::RefuseTarget(job.desk, job.to, job.others, config_)) {
       out.status = refusal->first;
       out.detail = refusal->second;
       return out;
     }
-
-    // the grasp: pinch across the narrow side, or suction on the top; the first candidate (pinch
-    // before suction where both may hold it) with a joint solution for every key pose and a free
-    // grasp pose
-    const double narrow = 2 * from.half_extents_m.minCoeff();
-    const double h = std::max(seen.height_m, 0.002);
-    const double closing = from.half_extents_m.x() <= from.half_extents_m.y() ? from.yaw_rad : from.yaw_rad + M_PI / 2;
-    const sim::ArmDescription& arm = world.arm();
-    const double rise = std::max(config_.approach_height_m, tallest + config_.lift_clearance_m + kRelease);
-    const double turn = internal::HalfTurnDifference(to.yaw_rad, from.yaw_rad);
-    std::vector<bool> candidates;  // pinch?
-    const bool may_pinch = narrow <= config_.max_pinch_width_m && h >= config_.min_pinch_height_m;
-    if (config_.grasp == "pinch" || (config_.grasp == "auto" && may_pinch)) candidates.push_back(true);
-    if (config_.grasp == "suction" || config_.grasp == "auto") candidates.push_back(false);
+    SizeUpGrasp(&job);
 
     sim::ArmKinematics kin(world);
-    CollisionChecker checker(kin, desk);
-    std::vector<SeenObject> scene = request.obstacles;
-    scene.erase(std::remove_if(scene.begin(), scene.end(), [&](const SeenObject& o) { return o.name == request.object; }), scene.end());
-    std::vector<SeenObject> with_target = scene;
-    with_target.push_back(seen);
-
-    // the held object's box in the tool frame, fixed by the grasp
-    auto held_at = [&](double z, double closing_yaw) {
-      HeldObject held;
-      held.name = request.object;
-      held.half_extents_m = {from.half_extents_m.x(), from.half_extents_m.y(), h / 2};
-      const Eigen::Isometry3d tool_at_grasp = TopDownTool({from.center_xy_m.x(), from.center_xy_m.y(), z}, closing_yaw);
-      Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
-      box.linear() = Eigen::AngleAxisd(from.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      box.translation() = Eigen::Vector3d(from.center_xy_m.x(), from.center_xy_m.y(), desk.top_z_m + h / 2);
-      held.box_in_tool = tool_at_grasp.inverse() * box;
-      return held;
-    };
+    CollisionChecker checker(kin, job.desk);
+    job.scene = request.obstacles;
+    job.scene.erase(std::remove_if(job.scene.begin(), job.scene.end(), [&](const SeenObject& o) { return o.name == request.object; }),
+                    job.scene.end());
+    job.with_target = job.scene;
+    job.with_target.push_back(seen);
 
     const auto t_ik = std::chrono::steady_clock::now();
-    std::optional<KeyPoses> keys;
-    bool pinch = false;
-    double grasp_z = 0, open_gap = 0, release_gap = 0;
-    Eigen::Vector2d place_xy = to.center_xy_m;
-    std::string why_not = "no joint solution for a top-down grasp at the object or at the target";
-    ExecutionStatus why_status = ExecutionStatus::kNoIk;
-    for (const bool p : candidates) {
+    const GraspSearch search = ChooseGrasp(world, kin, checker, job);
+    checker.SetAllowed({});
+    out.plan_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ik).count();
+    if (!search.grasp) {
+      out.status = search.why_status;
+      out.detail = search.why_not;
+      return out;
+    }
+    out.grasp = search.grasp->pinch ? "pinch" : "suction";
+    Run run{world, kin, checker, job, *search.grasp, HeldAt(job, search.grasp->grasp_z, search.grasp->keys.closing_yaw), out};
+    return Execute(run, names);
+  }
+
+  // the grasp's geometry, and its candidates: pinch across the narrow side, or suction on the top
+  void SizeUpGrasp(Job* job) const {
+    const geometry::Footprint& from = job->from;
+    job->narrow = 2 * from.half_extents_m.minCoeff();
+    job->h = std::max(job->seen.height_m, 0.002);
+    job->closing = from.half_extents_m.x() <= from.half_extents_m.y() ? from.yaw_rad : from.yaw_rad + M_PI / 2;
+    job->rise = std::max(config_.approach_height_m, job->tallest + config_.lift_clearance_m + kRelease);
+    job->turn = internal::HalfTurnDifference(job->to.yaw_rad, from.yaw_rad);
+    const bool may_pinch = job->narrow <= config_.max_pinch_width_m && job->h >= config_.min_pinch_height_m;
+    if (config_.grasp == "pinch" || (config_.grasp == "auto" && may_pinch)) job->candidates.push_back(true);
+    if (config_.grasp == "suction" || config_.grasp == "auto") job->candidates.push_back(false);
+  }
+
+  // the first candidate (pinch before suction where both may hold it) with a joint solution for
+  // every key pose, a free grasp pose and room for the fingers at the target
+  GraspSearch ChooseGrasp(const sim::World& world, const sim::ArmKinematics& kin, CollisionChecker& checker, const Job& job) {
+    const sim::ArmDescription& arm = world.arm();
+    const geometry::Desk& desk = job.desk;
+    const double narrow = job.narrow, h = job.h;
+    GraspSearch s;
+    for (const bool p : job.candidates) {
       const double z = p ? desk.top_z_m + std::max(kPinchTipLow, h - kPinchDepth) : desk.top_z_m + h + arm.suction_reach_m - kSuctionPress;
       const double gap = p ? std::min(arm.gripper_max_gap_m, narrow + 0.03) : arm.gripper_max_gap_m;  // suction: fingers out of the way
       checker.SetGripperGap(gap);
-      checker.SetObstacles(with_target);
-      checker.SetAllowed({request.object, "desk"});
+      checker.SetObstacles(job.with_target);
+      checker.SetAllowed({job.request.object, "desk"});
       for (double flip : {0.0, M_PI}) {  // either of the gripper's two symmetric yaws
-        auto k = SolvePick(kin, world, from.center_xy_m, z, rise, closing + flip);
+        auto k = SolvePick(kin, world, job.from.center_xy_m, z, job.rise, job.closing + flip);
         if (!k) continue;
         if (auto hit = checker.FirstCollision(k->grasp)) {
-          why_not = std::string(p ? "a pinch" : "the suction cup") + " would hit something at the grasp (" + *hit + ")";
-          why_status = ExecutionStatus::kNoPlan;
+          s.why_not = std::string(p ? "a pinch" : "the suction cup") + " would hit something at the grasp (" + *hit + ")";
+          s.why_status = ExecutionStatus::kNoPlan;
           continue;
         }
         // at the target, holding it and then letting go, the fingers need room among the others:
         // where they have none, the object may go down up to kTargetNudge off the target (within
         // what counts as placed) if the footprint is free there
         const double release = p ? std::min(gap, narrow + kReleaseOpening) : gap;
-        const HeldObject held_here = held_at(z, k->closing_yaw);
+        const HeldObject held_here = HeldAt(job, z, k->closing_yaw);
         for (const Eigen::Vector2d& nudge : Nudges()) {
-          geometry::Footprint at = to;
+          geometry::Footprint at = job.to;
           at.center_xy_m += nudge;
-          if (nudge.squaredNorm() > 0 && internal::RefuseTarget(desk, at, others, config_)) continue;
-          if (!SolvePlace(kin, world, at.center_xy_m, z, rise, closing + flip + turn, &*k)) {
-            if (why_status != ExecutionStatus::kTargetOccupied) why_not = "no joint solution for a top-down place at the target";
+          if (nudge.squaredNorm() > 0 && internal::RefuseTarget(desk, at, job.others, config_)) continue;
+          if (!SolvePlace(kin, world, at.center_xy_m, z, job.rise, job.closing + flip + job.turn, &*k)) {
+            if (s.why_status != ExecutionStatus::kTargetOccupied) s.why_not = "no joint solution for a top-down place at the target";
             continue;
           }
-          checker.SetObstacles(scene);
+          checker.SetObstacles(job.scene);
           checker.SetAllowed({"desk"});
           checker.SetHeld(held_here);
           checker.SetGripperGap(p ? narrow : gap);
@@ -172,69 +231,91 @@ class ArmExecutor : public Executor {
           checker.SetHeld(std::nullopt);
           checker.SetGripperGap(release);
           if (!hit) hit = checker.FirstCollision(k->place);
-          checker.SetObstacles(with_target);
-          checker.SetAllowed({request.object, "desk"});
+          checker.SetObstacles(job.with_target);
+          checker.SetAllowed({job.request.object, "desk"});
           checker.SetGripperGap(gap);
           if (hit) {
-            why_not = "no room for the gripper at the target (" + *hit + ")";
-            why_status = ExecutionStatus::kTargetOccupied;
+            s.why_not = "no room for the gripper at the target (" + *hit + ")";
+            s.why_status = ExecutionStatus::kTargetOccupied;
             continue;
           }
-          keys = k, pinch = p, grasp_z = z, open_gap = gap, release_gap = release, place_xy = at.center_xy_m;
-          break;
+          s.grasp = Grasp{*k, p, z, gap, release, at.center_xy_m};
+          return s;
         }
-        if (keys) break;
       }
-      if (keys) break;
     }
-    checker.SetAllowed({});
-    out.plan_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ik).count();
-    if (!keys) {
-      out.status = why_status;
-      out.detail = why_not;
-      return out;
-    }
-    out.grasp = pinch ? "pinch" : "suction";
-    const HeldObject held = held_at(grasp_z, keys->closing_yaw);
+    return s;
+  }
 
+  // the motions with the grasp chosen: pick, carry, place and home, watching the contact forces
+  ExecutionOutcome Execute(Run& r, const std::vector<std::string>& names) {
+    sim::World& world = r.world;
+    CollisionChecker& checker = r.checker;
+    const KeyPoses& keys = r.grasp.keys;
+    const bool pinch = r.grasp.pinch;
+    ExecutionOutcome& out = r.out;
     Monitor monitor;
-    monitor.target = request.object;
+    monitor.target = r.job.request.object;
     names_ = names;
     monitor_ = &monitor;
-    const sim::ArmJoints home = arm.home_rad;
-    auto finish = [&](ExecutionStatus status, std::string detail) {
-      out.status = status;
-      out.detail = std::move(detail);
-      out.max_contact_force_n = monitor.max_force_n;
-      out.contact_object = monitor.max_object;
-      monitor_ = nullptr;
-      return out;
-    };
-    auto plan_and_move = [&](const sim::ArmJoints& goal, const char* what) -> bool {
-      const PlanResult plan = PlanJointPath(checker, world.ArmJointPositions(), goal, config_.planner, config_.seed + uint64_t(out.plans));
-      ++out.plans;
-      out.plan_time_s += plan.plan_time_s;
-      if (!plan.ok()) {
-        out.detail = std::string("no collision-free path ") + what + " (" + std::string(PlanStatusName(plan.status)) + ")";
-        return false;
-      }
-      Move(world, plan.path, 1.0);
-      return true;
-    };
+    const geometry::Footprint& to = r.job.to;
 
     // 1. open, plan to the pre-grasp pose with the target as an obstacle
     world.SetSuction(false);
-    world.SetGripperTarget(open_gap, arm.gripper_max_force_n);
-    checker.SetGripperGap(open_gap);
-    checker.SetObstacles(with_target);
-    if (!plan_and_move(keys->pregrasp, "to the pre-grasp pose")) return finish(ExecutionStatus::kNoPlan, out.detail);
+    world.SetGripperTarget(r.grasp.open_gap, world.arm().gripper_max_force_n);
+    checker.SetGripperGap(r.grasp.open_gap);
+    checker.SetObstacles(r.job.with_target);
+    if (!PlanAndMove(r, keys.pregrasp, "to the pre-grasp pose")) return Finish(r, ExecutionStatus::kNoPlan, out.detail);
+    std::optional<std::string> blocked;
+    const bool holding = PickUp(r, &blocked);
+    if (blocked) return Finish(r, ExecutionStatus::kNoPlan, "the descent to the grasp is blocked (" + *blocked + ")");
+    if (!holding) {
+      checker.SetAllowed({});
+      PlanAndMove(r, world.arm().home_rad, "home");
+      internal::JudgeRest(world, r.job.request.object, to.center_xy_m, to.yaw_rad, config_, &out);
+      return Finish(r, ExecutionStatus::kGraspFailed, pinch ? "the fingers closed on nothing" : "the suction cup did not seal");
+    }
+    // 5. carry: plan to the pre-place pose with the object held
+    checker.SetAllowed({});
+    checker.SetObstacles(r.job.scene);
+    if (!PlanAndMove(r, keys.preplace, "to the pre-place pose")) {
+      PutBack(r);
+      return Finish(r, ExecutionStatus::kNoPlan, out.detail);
+    }
+    if (!Holding(world, pinch)) {
+      Release(world, pinch, r.grasp.open_gap);
+      checker.SetHeld(std::nullopt);
+      PlanAndMove(r, world.arm().home_rad, "home");
+      internal::JudgeRest(world, r.job.request.object, to.center_xy_m, to.yaw_rad, config_, &out);
+      return Finish(r, ExecutionStatus::kDropped, "lost the object while carrying it");
+    }
+    PutDown(r);
+    Hold(world, config_.settle_s);
+    out.status = ExecutionStatus::kPlaced;
+    internal::JudgeRest(world, r.job.request.object, to.center_xy_m, to.yaw_rad, config_, &out);
+    if (out.ok() && monitor.max_force_n > config_.contact_force_limit_n) {
+      return Finish(r, ExecutionStatus::kCollision, "pushed " + monitor.max_object + " with " +
+                                                         std::to_string(int(std::lround(monitor.max_force_n))) + " N");
+    }
+    return Finish(r, out.status, out.detail);
+  }
+
+  // 2.-4. down to the grasp, close or seal, lift and check the hold, up to max_attempts times;
+  // whether it holds the object (false with `blocked` set where the descent is blocked)
+  bool PickUp(Run& r, std::optional<std::string>* blocked) {
+    sim::World& world = r.world;
+    CollisionChecker& checker = r.checker;
+    const KeyPoses& keys = r.grasp.keys;
+    const bool pinch = r.grasp.pinch;
+    ExecutionOutcome& out = r.out;
     bool holding = false;
     for (out.attempts = 1; out.attempts <= config_.max_attempts && !holding; ++out.attempts) {
       // 2. straight down to the grasp, touching the target (and near the desk) allowed
-      checker.SetAllowed({request.object, "desk"});
-      std::string blocked;
-      if (!MoveStraight(world, checker, kin, keys->pregrasp, keys->grasp, 0.35, true, &blocked)) {
-        return finish(ExecutionStatus::kNoPlan, "the descent to the grasp is blocked (" + blocked + ")");
+      checker.SetAllowed({r.job.request.object, "desk"});
+      std::string why;
+      if (!MoveStraight(world, checker, r.kin, keys.pregrasp, keys.grasp, 0.35, true, &why)) {
+        *blocked = why;
+        return false;
       }
       // 3. close or seal
       if (pinch) {
@@ -247,63 +328,70 @@ class ArmExecutor : public Executor {
         holding = world.SuctionSealed();
       }
       // 4. lift and check the hold
-      checker.SetHeld(held);
-      MoveStraight(world, checker, kin, keys->grasp, keys->lift, 0.5, /*check=*/false);
+      checker.SetHeld(r.held);
+      MoveStraight(world, checker, r.kin, keys.grasp, keys.lift, 0.5, /*check=*/false);
       holding = holding && Holding(world, pinch);
       if (!holding) {
-        Release(world, pinch, open_gap);
+        Release(world, pinch, r.grasp.open_gap);
         checker.SetHeld(std::nullopt);
-        MoveStraight(world, checker, kin, world.ArmJointPositions(), keys->pregrasp, 0.5, false);
+        MoveStraight(world, checker, r.kin, world.ArmJointPositions(), keys.pregrasp, 0.5, false);
       }
     }
     --out.attempts;
-    if (!holding) {
-      checker.SetAllowed({});
-      plan_and_move(home, "home");
-      internal::JudgeRest(world, request.object, to.center_xy_m, to.yaw_rad, config_, &out);
-      return finish(ExecutionStatus::kGraspFailed, pinch ? "the fingers closed on nothing" : "the suction cup did not seal");
-    }
-    // 5. carry: plan to the pre-place pose with the object held
-    checker.SetAllowed({});
-    checker.SetObstacles(scene);
-    if (!plan_and_move(keys->preplace, "to the pre-place pose")) {
-      // put it back where it was taken from
-      MoveStraight(world, checker, kin, world.ArmJointPositions(), keys->grasp, 0.35, false);
-      Release(world, pinch, open_gap);
-      MoveStraight(world, checker, kin, keys->grasp, keys->lift, 0.5, false);
-      checker.SetHeld(std::nullopt);
-      plan_and_move(home, "home");
-      return finish(ExecutionStatus::kNoPlan, out.detail);
-    }
-    if (!Holding(world, pinch)) {
-      Release(world, pinch, open_gap);
-      checker.SetHeld(std::nullopt);
-      plan_and_move(home, "home");
-      internal::JudgeRest(world, request.object, to.center_xy_m, to.yaw_rad, config_, &out);
-      return finish(ExecutionStatus::kDropped, "lost the object while carrying it");
-    }
-    // 6. down, let go, back up and home
-    checker.SetAllowed({"desk"});
-    MoveStraight(world, checker, kin, keys->preplace, keys->place, 0.35, false);
-    Release(world, pinch, release_gap);
-    checker.SetHeld(std::nullopt);
-    MoveStraight(world, checker, kin, keys->place, keys->preplace, 0.5, false);
-    SeenObject placed = seen;
-    placed.footprint = to;
-    placed.footprint.center_xy_m = place_xy;
-    std::vector<SeenObject> after = scene;
+    return holding;
+  }
+
+  // puts the object back where it was taken from, and goes home
+  void PutBack(Run& r) {
+    const KeyPoses& keys = r.grasp.keys;
+    MoveStraight(r.world, r.checker, r.kin, r.world.ArmJointPositions(), keys.grasp, 0.35, false);
+    Release(r.world, r.grasp.pinch, r.grasp.open_gap);
+    MoveStraight(r.world, r.checker, r.kin, keys.grasp, keys.lift, 0.5, false);
+    r.checker.SetHeld(std::nullopt);
+    PlanAndMove(r, r.world.arm().home_rad, "home");
+  }
+
+  // 6. down, let go, back up and home
+  void PutDown(Run& r) {
+    const KeyPoses& keys = r.grasp.keys;
+    r.checker.SetAllowed({"desk"});
+    MoveStraight(r.world, r.checker, r.kin, keys.preplace, keys.place, 0.35, false);
+    Release(r.world, r.grasp.pinch, r.grasp.release_gap);
+    r.checker.SetHeld(std::nullopt);
+    MoveStraight(r.world, r.checker, r.kin, keys.place, keys.preplace, 0.5, false);
+    SeenObject placed = r.job.seen;
+    placed.footprint = r.job.to;
+    placed.footprint.center_xy_m = r.grasp.place_xy;
+    std::vector<SeenObject> after = r.job.scene;
     after.push_back(placed);
-    checker.SetObstacles(after);
-    checker.SetAllowed({});
-    plan_and_move(home, "home");
-    Hold(world, config_.settle_s);
-    out.status = ExecutionStatus::kPlaced;
-    internal::JudgeRest(world, request.object, to.center_xy_m, to.yaw_rad, config_, &out);
-    if (out.ok() && monitor.max_force_n > config_.contact_force_limit_n) {
-      return finish(ExecutionStatus::kCollision, "pushed " + monitor.max_object + " with " +
-                                                      std::to_string(int(std::lround(monitor.max_force_n))) + " N");
+    r.checker.SetObstacles(after);
+    r.checker.SetAllowed({});
+    PlanAndMove(r, r.world.arm().home_rad, "home");
+  }
+
+  // the outcome with `status` and `detail` and the largest contact force seen; stops watching
+  ExecutionOutcome Finish(Run& r, ExecutionStatus status, std::string detail) {
+    r.out.status = status;
+    r.out.detail = std::move(detail);
+    r.out.max_contact_force_n = monitor_->max_force_n;
+    r.out.contact_object = monitor_->max_object;
+    monitor_ = nullptr;
+    return r.out;
+  }
+
+  // plans a collision-free path to `goal` and follows it; false (with why in the outcome's detail)
+  // where there is none
+  bool PlanAndMove(Run& r, const sim::ArmJoints& goal, const char* what) {
+    ExecutionOutcome& out = r.out;
+    const PlanResult plan = PlanJointPath(r.checker, r.world.ArmJointPositions(), goal, config_.planner, config_.seed + uint64_t(out.plans));
+    ++out.plans;
+    out.plan_time_s += plan.plan_time_s;
+    if (!plan.ok()) {
+      out.detail = std::string("no collision-free path ") + what + " (" + std::string(PlanStatusName(plan.status)) + ")";
+      return false;
     }
-    return finish(out.status, out.detail);
+    Move(r.world, plan.path, 1.0);
+    return true;
   }
 
   // IK for the pick's key poses (pre-grasp, grasp, lift) with the fingers closing along

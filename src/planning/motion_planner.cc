@@ -24,6 +24,7 @@
 #include <ompl/util/Console.h>
 
 #include "planning/planning.h"
+#include "common/enum_table.h"
 
 namespace hitf::planning {
 namespace {
@@ -106,15 +107,12 @@ nlohmann::json PlannerConfig::ToJson() const {
   return {{"planner", planner}, {"time_limit_s", time_limit_s}, {"check_step_rad", check_step_rad}, {"simplify", simplify}};
 }
 
-std::string_view PlanStatusName(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kPlanned: return "planned";
-    case PlanStatus::kInvalidStart: return "invalid_start";
-    case PlanStatus::kInvalidGoal: return "invalid_goal";
-    case PlanStatus::kNoPlan: return "no_plan";
-  }
-  return "unknown";
-}
+constexpr auto kPlanStatusNames = MakeEnumTable<PlanStatus>({{PlanStatus::kPlanned, "planned"},
+                                                              {PlanStatus::kInvalidStart, "invalid_start"},
+                                                              {PlanStatus::kInvalidGoal, "invalid_goal"},
+                                                              {PlanStatus::kNoPlan, "no_plan"}});
+
+std::string_view PlanStatusName(PlanStatus status) { return kPlanStatusNames.Name(status); }
 
 PlanResult PlanJointPath(const CollisionChecker& checker, const sim::ArmJoints& start, const sim::ArmJoints& goal,
                          const PlannerConfig& config, uint64_t seed) {

@@ -6,34 +6,28 @@
 #include <nlohmann/json.hpp>
 
 #include "planning/internal/motion.h"
+#include "common/enum_table.h"
 #include "planning/internal/placement.h"
 
 namespace hitf::planning {
 
-std::string_view ExecutionStatusName(ExecutionStatus status) {
-  switch (status) {
-    case ExecutionStatus::kPlaced: return "placed";
-    case ExecutionStatus::kTargetOccupied: return "target_occupied";
-    case ExecutionStatus::kOffDesk: return "off_desk";
-    case ExecutionStatus::kOutsideWorkspace: return "outside_workspace";
-    case ExecutionStatus::kFellOver: return "fell_over";
-    case ExecutionStatus::kMissedTarget: return "missed_target";
-    case ExecutionStatus::kUnknownObject: return "unknown_object";
-    case ExecutionStatus::kNotSeen: return "not_seen";
-    case ExecutionStatus::kNoIk: return "no_ik";
-    case ExecutionStatus::kNoPlan: return "no_plan";
-    case ExecutionStatus::kGraspFailed: return "grasp_failed";
-    case ExecutionStatus::kDropped: return "dropped";
-    case ExecutionStatus::kCollision: return "collision";
-  }
-  return "unknown";
-}
+constexpr auto kExecutionStatusNames = MakeEnumTable<ExecutionStatus>({{ExecutionStatus::kPlaced, "placed"},
+                                                                        {ExecutionStatus::kTargetOccupied, "target_occupied"},
+                                                                        {ExecutionStatus::kOffDesk, "off_desk"},
+                                                                        {ExecutionStatus::kOutsideWorkspace, "outside_workspace"},
+                                                                        {ExecutionStatus::kFellOver, "fell_over"},
+                                                                        {ExecutionStatus::kMissedTarget, "missed_target"},
+                                                                        {ExecutionStatus::kUnknownObject, "unknown_object"},
+                                                                        {ExecutionStatus::kNotSeen, "not_seen"},
+                                                                        {ExecutionStatus::kNoIk, "no_ik"},
+                                                                        {ExecutionStatus::kNoPlan, "no_plan"},
+                                                                        {ExecutionStatus::kGraspFailed, "grasp_failed"},
+                                                                        {ExecutionStatus::kDropped, "dropped"},
+                                                                        {ExecutionStatus::kCollision, "collision"}});
 
-std::vector<ExecutionStatus> AllExecutionStatuses() {
-  std::vector<ExecutionStatus> out;
-  for (int s = 0; s <= int(ExecutionStatus::kCollision); ++s) out.push_back(ExecutionStatus(s));
-  return out;
-}
+std::string_view ExecutionStatusName(ExecutionStatus status) { return kExecutionStatusNames.Name(status); }
+
+std::vector<ExecutionStatus> AllExecutionStatuses() { return kExecutionStatusNames.Values(); }
 
 bool ObjectMayHaveMoved(ExecutionStatus status) {
   switch (status) {
@@ -164,17 +158,42 @@ sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m
 std::unique_ptr<Executor> MakeKinematicExecutor(const ExecutorConfig& config);
 std::unique_ptr<Executor> MakeArmExecutor(const ExecutorConfig& config);
 
-std::vector<std::string> ExecutorBackendNames() { return {"arm", "kinematic"}; }
+namespace {
+
+struct Backend {
+  const char* name;
+  std::unique_ptr<Executor> (*make)(const ExecutorConfig&);
+  bool needs_calibration;  // acts through the desk camera's calibrated pose
+};
+constexpr Backend kBackends[] = {
+    {"arm", MakeArmExecutor, true},
+    {"kinematic", MakeKinematicExecutor, false},
+};
+
+const Backend& BackendNamed(std::string_view name) {
+  for (const auto& b : kBackends) {
+    if (name == b.name) return b;
+  }
+  throw InputError("--executor", "", "unknown executor backend '" + std::string(name) + "' (valid: " + JoinNames(ExecutorBackendNames()) + ")");
+}
+
+}  // namespace
+
+std::vector<std::string> ExecutorBackendNames() {
+  std::vector<std::string> names;
+  for (const auto& b : kBackends) names.push_back(b.name);
+  return names;
+}
 std::string DefaultExecutorBackend() { return ExecutorBackendNames().front(); }
 
 std::unique_ptr<Executor> MakeExecutor(std::string_view name, const ExecutorConfig& config) {
   if (config.grasp != "auto" && config.grasp != "pinch" && config.grasp != "suction") {
     throw InputError("grasp", "", "unknown grasp '" + config.grasp + "' (valid: auto, pinch, suction)");
   }
-  if (name == "arm") return MakeArmExecutor(config);
-  if (name == "kinematic") return MakeKinematicExecutor(config);
-  throw InputError("--executor", "", "unknown executor backend '" + std::string(name) + "' (valid: " + JoinNames(ExecutorBackendNames()) + ")");
+  return BackendNamed(name).make(config);
 }
+
+bool ExecutorNeedsCalibration(std::string_view name) { return BackendNamed(name).needs_calibration; }
 
 }  // namespace hitf::planning
 

@@ -317,5 +317,8 @@ std::vector<std::string> ExecutorBackendNames();
 std::string DefaultExecutorBackend();
 /// Builds a backend by name; InputError naming the valid ones otherwise.
 std::unique_ptr<Executor> MakeExecutor(std::string_view name, const ExecutorConfig& config = {});
+/// Whether the named executor acts through the desk camera's calibrated pose (the arm; the
+/// kinematic executor sets poses from the truth); InputError for an unknown name.
+bool ExecutorNeedsCalibration(std::string_view name);
 
 }  // namespace hitf::planning

@@ -10,7 +10,10 @@
 #include <iostream>
 
 #include "common/common.h"
-#include "harness/harness.h"
+#include "harness/protocols.h"
+#include "harness/experiment.h"
+#include "harness/experiment_spec.h"
+#include "harness/progress.h"
 #include "reasoning/reasoning.h"
 #include "sim/sim.h"
 
@@ -233,28 +236,37 @@ class PyReasoner {
   std::unique_ptr<reasoning::Reasoner> reasoner_;
 };
 
-py::object RunAblation(const std::string& out, const py::object& policy, const std::string& protocol, const std::vector<std::string>& configs,
-                       const std::optional<std::string>& users, const std::optional<std::string>& episodes, int seeds, int trials,
-                       bool quick, const std::string& executor, const std::string& perception, const std::string& identity,
-                       bool identity_reference, const std::optional<std::string>& backend, const py::object& reasoner_config,
-                       const std::optional<std::string>& policy_cmd, const std::optional<double>& policy_timeout, bool progress,
-                       const std::string& shard) {
+// the experiment: `spec` (a run.json or spec dict) or the defaults, then every keyword argument
+// through the experiment spec's table (a keyword is a command-line option with '_' for '-'; a flag
+// whose default is true is given as keyword=False)
+harness::AblationOptions ExperimentOf(const std::string& out, const py::object& spec, const py::kwargs& params) {
   harness::AblationOptions o;
+  if (!spec.is_none()) o = harness::ExperimentSpecFromJson(FromPython(spec), "spec");
+  for (const auto& [key, value] : params) {
+    const std::string name = py::str(key);
+    const auto* p = harness::FindExperimentParam(name);
+    if (!p) {
+      std::vector<std::string> valid;
+      for (const auto& q : harness::ExperimentParams()) {
+        if (!q.flag.empty()) valid.push_back(hitf::Replace(q.flag, '-', '_'));
+      }
+      throw InputError("run_ablation", name, "unknown keyword argument (valid: " + JoinNames(valid) + ")");
+    }
+    SetParam(*p, o, FromPython(py::reinterpret_borrow<py::object>(value)), "run_ablation", name);
+  }
   o.out = out;
+  harness::CheckExperimentSpec(o, "run_ablation");
+  return o;
+}
+
+py::object RunAblation(const std::string& out, const py::object& policy, bool progress, const std::string& shard, const py::object& spec,
+                       const std::optional<std::string>& backend, const py::object& reasoner_config,
+                       const std::optional<std::string>& policy_cmd, const std::optional<double>& policy_timeout, const py::kwargs& params) {
+  harness::AblationOptions o = ExperimentOf(out, spec, params);
   o.shard = harness::ParseShard(shard, "shard");
-  o.protocol = harness::ParseProtocol(protocol, "protocol");
-  o.configs.clear();
-  for (const auto& c : configs) o.configs.push_back(reasoning::ParseAblationConfig(c));
-  if (users) o.users = *users;
-  if (episodes) o.episodes = *episodes;
-  o.seeds = seeds;
-  o.paper.trials_per_user = trials;
-  o.quick = quick;
-  o.executor = executor;
-  o.perception = perception;
-  o.identity = identity;
-  o.identity_reference = identity_reference;
-  o.reasoner = ReasonerOptionsOf(reasoner_config, backend, policy_cmd, policy_timeout);
+  if (backend || !reasoner_config.is_none() || policy_cmd || policy_timeout) {
+    o.reasoner = ReasonerOptionsOf(reasoner_config, backend, policy_cmd, policy_timeout);
+  }
   if (!policy.is_none()) {
     if (!py::isinstance<py::function>(policy)) throw std::invalid_argument("policy must be a callable: query dict -> answer dict");
     const HeldFunction fn = Hold(policy.cast<py::function>());
@@ -262,16 +274,16 @@ py::object RunAblation(const std::string& out, const py::object& policy, const s
     o.reasoner.backend = "python";  // what run.json records
     o.make_policy = [fn, fallback] { return CallableReasoner(fn, fallback); };
   }
-  harness::AblationProgressFn report;
+  harness::ExperimentHooks hooks;
   if (progress) {
-    report = [](const harness::AblationProgress& p) {
+    hooks.after_run = [](const harness::GridRunInfo&, const harness::EpisodeResult&, const harness::AblationProgress& p) {
       std::cerr << "[" << p.runs_done << "/" << p.runs_total << "] " << p.decisions << " decisions, " << p.last << "\n";
     };
   }
   nlohmann::json summary;
   {
     py::gil_scoped_release release;
-    summary = harness::RunAblation(o, report);
+    summary = harness::RunAblation(o, hooks).ToJson();
   }
   return ToPython(summary);
 }
@@ -328,22 +340,22 @@ PYBIND11_MODULE(_hitf, m) {
       .def("decide", &PyReasoner::Decide, py::arg("query"), py::arg("config") = "S3",
            "Decides where query['query'] goes (the hitf place query and answer, as dicts), seeing what `config` allows.");
 
-  m.def("run_ablation", &RunAblation, py::arg("out"), py::arg("policy") = py::none(), py::arg("protocol") = "paper",
-        py::arg("configs") = std::vector<std::string>{"S1", "S2", "S3"}, py::arg("users") = py::none(), py::arg("episodes") = py::none(),
-        py::arg("seeds") = 1, py::arg("trials") = 3, py::arg("quick") = false, py::arg("executor") = "arm",
-        py::arg("perception") = "embedded", py::arg("identity") = "embedded", py::arg("identity_reference") = true,
-        py::arg("backend") = py::none(), py::arg("reasoner_config") = py::none(), py::arg("policy_cmd") = py::none(),
-        py::arg("policy_timeout") = py::none(), py::arg("progress") = false, py::arg("shard") = "1/1",
+  m.def("run_ablation", &RunAblation, py::arg("out"), py::arg("policy") = py::none(), py::arg("progress") = false,
+        py::arg("shard") = "1/1", py::arg("spec") = py::none(), py::arg("backend") = py::none(), py::arg("reasoner_config") = py::none(),
+        py::arg("policy_cmd") = py::none(), py::arg("policy_timeout") = py::none(),
         "Runs the ablation as `hitf ablation` does and returns the summary dict; the results folder `out` gets run.json, "
         "decisions.csv/.jsonl, summary.json and summary.md. policy: a callable query dict -> answer dict as the policy "
-        "under test (else the backend, default embedded). shard: 'K/N' runs the K-th of N slices of the grid (see merge).");
+        "under test (else the backend, default embedded). shard: 'K/N' runs the K-th of N slices of the grid (see merge). "
+        "spec: a recorded experiment (a run.json dict or a spec dict). Every other keyword is an experiment parameter, named "
+        "as hitf ablation's option with '_' for '-' (protocol, configs, users, seeds, trials, quick, perception, identity, "
+        "identity_reference, executor, ...; see `hitf ablation --help`).");
   m.def(
       "merge",
       [](const std::vector<std::string>& folders, const std::string& out) {
         nlohmann::json summary;
         {
           py::gil_scoped_release release;
-          summary = hitf::harness::MergeAblation(std::vector<std::filesystem::path>(folders.begin(), folders.end()), out);
+          summary = hitf::harness::MergeAblation(std::vector<std::filesystem::path>(folders.begin(), folders.end()), out).ToJson();
         }
         return ToPython(summary);
       },

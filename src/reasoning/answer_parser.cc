@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "reasoning/reasoning.h"
+#include "common/enum_table.h"
 
 namespace hitf::reasoning {
 namespace {
@@ -120,37 +121,22 @@ std::set<std::string> Words(const std::string& normalized) {
   return out;
 }
 
-}  // namespace
-
-std::string_view ParseErrorKindName(ParseErrorKind kind) {
-  switch (kind) {
-    case ParseErrorKind::kEmpty: return "empty";
-    case ParseErrorKind::kNoRecommendation: return "no_recommendation";
-    case ParseErrorKind::kNoObjectNamed: return "no_object_named";
-    case ParseErrorKind::kObjectNotOnDesk: return "object_not_on_desk";
-    case ParseErrorKind::kAmbiguous: return "ambiguous";
+// the answer's non-empty lines, cleaned, without code fences
+std::vector<std::string> AnswerLines(std::string_view text) {
+  std::vector<std::string> lines;
+  std::string line;
+  std::istringstream in{std::string(text)};
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (Trim(line).rfind("```", 0) == 0) continue;  // code fences
+    line = CleanLine(line);
+    if (!line.empty()) lines.push_back(line);
   }
-  return "empty";
+  return lines;
 }
 
-ParseResult ParseAnswer(std::string_view text, const std::vector<std::string>& desk_objects) {
-  ParseResult result;
-  std::vector<std::string> lines;
-  {
-    std::string line;
-    std::istringstream in{std::string(text)};
-    while (std::getline(in, line)) {
-      if (!line.empty() && line.back() == '\r') line.pop_back();
-      if (Trim(line).rfind("```", 0) == 0) continue;  // code fences
-      line = CleanLine(line);
-      if (!line.empty()) lines.push_back(line);
-    }
-  }
-  if (lines.empty()) {
-    result.error = {ParseErrorKind::kEmpty, "the answer has no text"};
-    return result;
-  }
-
+// label -> content; a label alone on its line takes the next unlabelled line as its content
+std::map<std::string, std::string> LabelledFields(const std::vector<std::string>& lines) {
   std::map<std::string, std::string> fields;
   for (size_t i = 0; i < lines.size(); ++i) {
     auto labelled = SplitLabel(lines[i]);
@@ -159,6 +145,79 @@ ParseResult ParseAnswer(std::string_view text, const std::vector<std::string>& d
     if (content.empty() && i + 1 < lines.size() && !SplitLabel(lines[i + 1])) content = lines[++i];
     fields[labelled->first] = content;
   }
+  return fields;
+}
+
+struct WordMatch {
+  const std::string* match = nullptr;
+  bool ambiguous = false;
+};
+
+// by words: a desk name all of whose words the phrase holds ("the green mug_green_ceramic one";
+// the most words win), else the one desk name holding all of the phrase's words ("green mug" for
+// "mug_green_ceramic"); more than one candidate is ambiguous
+WordMatch MatchByWords(const std::string& wanted, const std::vector<std::string>& desk_objects) {
+  const std::set<std::string> phrase_words = Words(wanted);
+  std::vector<std::pair<size_t, const std::string*>> named_in_phrase;
+  std::vector<const std::string*> holding_phrase;
+  for (const auto& name : desk_objects) {
+    const std::set<std::string> w = Words(NormalizeName(name));
+    if (w.empty()) continue;
+    if (std::includes(phrase_words.begin(), phrase_words.end(), w.begin(), w.end())) {
+      named_in_phrase.emplace_back(w.size(), &name);
+    } else if (std::includes(w.begin(), w.end(), phrase_words.begin(), phrase_words.end())) {
+      holding_phrase.push_back(&name);
+    }
+  }
+  std::sort(named_in_phrase.begin(), named_in_phrase.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  WordMatch m;
+  if (!named_in_phrase.empty()) {
+    m.ambiguous = named_in_phrase.size() > 1 && named_in_phrase[0].first == named_in_phrase[1].first;
+    m.match = named_in_phrase[0].second;
+  } else if (!holding_phrase.empty()) {
+    m.ambiguous = holding_phrase.size() > 1;
+    m.match = holding_phrase[0];
+  }
+  return m;
+}
+
+// close spelling: at most one edit per five characters, the unique best; nullptr if none
+const std::string* MatchBySpelling(const std::string& wanted, const std::vector<std::string>& desk_objects) {
+  size_t best = std::string::npos, second = std::string::npos;
+  const std::string* best_name = nullptr;
+  for (const auto& name : desk_objects) {
+    const size_t d = EditDistance(wanted, NormalizeName(name));
+    if (d < best) {
+      second = best;
+      best = d;
+      best_name = &name;
+    } else if (d < second) {
+      second = d;
+    }
+  }
+  if (best_name && best <= std::max<size_t>(1, wanted.size() / 5) && best < second) return best_name;
+  return nullptr;
+}
+
+}  // namespace
+
+constexpr auto kParseErrorKindNames = MakeEnumTable<ParseErrorKind>({{ParseErrorKind::kEmpty, "empty"},
+                                                                      {ParseErrorKind::kNoRecommendation, "no_recommendation"},
+                                                                      {ParseErrorKind::kNoObjectNamed, "no_object_named"},
+                                                                      {ParseErrorKind::kObjectNotOnDesk, "object_not_on_desk"},
+                                                                      {ParseErrorKind::kAmbiguous, "ambiguous"}});
+
+std::string_view ParseErrorKindName(ParseErrorKind kind) { return kParseErrorKindNames.Name(kind); }
+
+ParseResult ParseAnswer(std::string_view text, const std::vector<std::string>& desk_objects) {
+  ParseResult result;
+  const std::vector<std::string> lines = AnswerLines(text);
+  if (lines.empty()) {
+    result.error = {ParseErrorKind::kEmpty, "the answer has no text"};
+    return result;
+  }
+
+  std::map<std::string, std::string> fields = LabelledFields(lines);
   std::string recommendation = fields.count("recommendation") ? fields["recommendation"] : "";
   if (recommendation.empty()) {
     // no labelled line: accept a "next to X" anywhere
@@ -189,54 +248,19 @@ ParseResult ParseAnswer(std::string_view text, const std::vector<std::string>& d
       return result;
     }
   }
-  // 2. by words: a desk name all of whose words the phrase holds ("the green mug_green_ceramic
-  //    one"; the most words win), else the one desk name holding all of the phrase's words
-  //    ("green mug" for "mug_green_ceramic"); more than one candidate is ambiguous
-  const std::set<std::string> phrase_words = Words(wanted);
-  std::vector<std::pair<size_t, const std::string*>> named_in_phrase;
-  std::vector<const std::string*> holding_phrase;
-  for (const auto& name : desk_objects) {
-    const std::set<std::string> w = Words(NormalizeName(name));
-    if (w.empty()) continue;
-    if (std::includes(phrase_words.begin(), phrase_words.end(), w.begin(), w.end())) {
-      named_in_phrase.emplace_back(w.size(), &name);
-    } else if (std::includes(w.begin(), w.end(), phrase_words.begin(), phrase_words.end())) {
-      holding_phrase.push_back(&name);
-    }
-  }
-  std::sort(named_in_phrase.begin(), named_in_phrase.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  const std::string* match = nullptr;
-  bool ambiguous = false;
-  if (!named_in_phrase.empty()) {
-    ambiguous = named_in_phrase.size() > 1 && named_in_phrase[0].first == named_in_phrase[1].first;
-    match = named_in_phrase[0].second;
-  } else if (!holding_phrase.empty()) {
-    ambiguous = holding_phrase.size() > 1;
-    match = holding_phrase[0];
-  }
-  if (ambiguous) {
+  // 2. by words
+  const WordMatch by_words = MatchByWords(wanted, desk_objects);
+  if (by_words.ambiguous) {
     result.error = {ParseErrorKind::kAmbiguous, "'" + answer.recommended_text + "' matches several desk objects"};
     return result;
   }
-  if (match) {
-    answer.next_to = *match;
+  if (by_words.match) {
+    answer.next_to = *by_words.match;
     result.answer = answer;
     return result;
   }
-  // 3. close spelling: at most one edit per five characters, the unique best
-  size_t best = std::string::npos, second = std::string::npos;
-  const std::string* best_name = nullptr;
-  for (const auto& name : desk_objects) {
-    const size_t d = EditDistance(wanted, NormalizeName(name));
-    if (d < best) {
-      second = best;
-      best = d;
-      best_name = &name;
-    } else if (d < second) {
-      second = d;
-    }
-  }
-  if (best_name && best <= std::max<size_t>(1, wanted.size() / 5) && best < second) {
+  // 3. close spelling
+  if (const std::string* best_name = MatchBySpelling(wanted, desk_objects)) {
     answer.next_to = *best_name;
     result.answer = answer;
     return result;

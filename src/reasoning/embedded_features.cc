@@ -51,6 +51,12 @@ std::string WithoutInstanceNumber(std::string name) {
   return name;
 }
 
+// adds a feature, or raises its weight to `w` if it is already there with less
+void KeepLargest(std::map<Feature, double>& features, Feature f, double w) {
+  auto [it, inserted] = features.emplace(f, w);
+  if (!inserted) it->second = std::max(it->second, w);
+}
+
 }  // namespace
 
 ModifierVocabulary ModifierVocabulary::Load() {
@@ -148,10 +154,7 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
   if (auto it = cache_.find(key); it != cache_.end()) return *it->second;
 
   std::map<Feature, double> features;  // feature -> weight (the largest it gets)
-  auto add = [&](Feature f, double w) {
-    auto [it, inserted] = features.emplace(f, w);
-    if (!inserted) it->second = std::max(it->second, w);
-  };
+  auto add = [&](Feature f, double w) { KeepLargest(features, f, w); };
   add(Pack(identity(), Value(identity_key)), 1.0);
   std::set<std::string> tag_families;
   for (const auto& [k, v] : tags) {
@@ -189,6 +192,19 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
     // a head noun WordNet lacks still matches itself
     add(Pack(semantic, Value(entry.words.back())), 1.0);
   }
+  AddNameWords(entry, tag_families, features);
+  auto object = std::make_unique<ObjectFeatures>();
+  for (const auto& [f, w] : features) {
+    object->features.push_back(f);
+    object->weights.push_back(w);
+  }
+  return *cache_.emplace(key, std::move(object)).first->second;
+}
+
+void FeatureSpace::AddNameWords(const LexicalEntry& entry, const std::set<std::string>& tag_families,
+                                std::map<Feature, double>& features) {
+  const uint32_t semantic = Family("semantic"), gloss = Family("gloss");
+  auto add = [&](Feature f, double w) { KeepLargest(features, f, w); };
   // the words in front of the name: what a tag of the same family would say, unless a tag says it
   for (const auto& word : entry.modifiers) {
     std::string value;
@@ -214,12 +230,6 @@ const ObjectFeatures& FeatureSpace::Of(const std::string& name, const std::map<s
   } else if (!entry.words.empty()) {
     add(Pack(gloss, Value(BaseForm(entry.words.back()))), 1.0);
   }
-  auto object = std::make_unique<ObjectFeatures>();
-  for (const auto& [f, w] : features) {
-    object->features.push_back(f);
-    object->weights.push_back(w);
-  }
-  return *cache_.emplace(key, std::move(object)).first->second;
 }
 
 std::string FeatureSpace::Describe(Feature f) {

@@ -8,7 +8,9 @@
 #include <random>
 #include <thread>
 
-#include "reasoning/reasoning.h"
+#include "reasoning/llm_client.h"
+#include "common/common.h"
+#include "common/enum_table.h"
 
 namespace hitf::reasoning {
 namespace {
@@ -54,21 +56,105 @@ struct Attempt {
   LlmError error;
   bool retryable = false;
   std::optional<double> retry_after_s;
+  bool fatal = false;  // no request could be sent: no retry at all
 };
+
+// what an attempt's transfer came to: a timeout, a transport error, an HTTP status or a reply
+void Classify(const Transfer& t, CURLcode rc, long status, long attempt_ms, const LlmConfig& config, Attempt* out) {
+  Attempt& a = *out;
+  a.retry_after_s = t.retry_after_s;
+  if (t.too_large) {
+    a.error = {LlmErrorKind::kResponseTooLarge, "the reply exceeds " + std::to_string(config.max_response_bytes) + " bytes", int(status)};
+  } else if (rc == CURLE_OPERATION_TIMEDOUT) {
+    a.error = {LlmErrorKind::kTimeout, "no complete reply within " + std::to_string(attempt_ms) + " ms", int(status)};
+    a.retryable = true;
+  } else if (rc != CURLE_OK) {
+    a.error = {LlmErrorKind::kTransport, curl_easy_strerror(rc), 0};
+    a.retryable = true;
+  } else if (status == 429 || status >= 500) {
+    a.error = {LlmErrorKind::kHttpStatus, "HTTP " + std::to_string(status), int(status)};
+    a.retryable = true;
+  } else if (status != 200) {
+    a.error = {LlmErrorKind::kHttpStatus, "HTTP " + std::to_string(status), int(status)};
+  } else {
+    nlohmann::json reply;  // discarded (not an object) when malformed or nested past the cap
+    try {
+      reply = ParseJsonText(t.body);
+    } catch (const JsonParseFailure&) {
+    }
+    const nlohmann::json* content = nullptr;
+    if (reply.is_object() && reply.contains("choices") && reply["choices"].is_array() && !reply["choices"].empty()) {
+      const auto& first = reply["choices"][0];
+      if (first.is_object() && first.contains("message") && first["message"].is_object() &&
+          first["message"].contains("content") && first["message"]["content"].is_string()) {
+        content = &first["message"]["content"];
+      }
+    }
+    if (content) {
+      a.text = content->get<std::string>();
+    } else {
+      a.error = {LlmErrorKind::kMalformedResponse, "the reply is not a chat completion with choices[0].message.content", 200};
+    }
+  }
+}
+
+// one POST of `payload` to `url` within `remaining` seconds of the budget
+Attempt Perform(const LlmConfig& config, const std::optional<std::string>& api_key, const std::string& url,
+                const std::string& payload, double remaining) {
+  Attempt a;
+  // libcurl's global init is process-wide and not thread-safe before 7.84: once per process
+  static std::once_flag curl_global;
+  std::call_once(curl_global, [] { curl_global_init(CURL_GLOBAL_DEFAULT); });
+  std::unique_ptr<CURL, void (*)(CURL*)> curl(curl_easy_init(), curl_easy_cleanup);
+  std::unique_ptr<curl_slist, void (*)(curl_slist*)> headers(nullptr, curl_slist_free_all);
+  if (!curl) {
+    a.error = {LlmErrorKind::kTransport, "curl_easy_init failed", 0};
+    a.fatal = true;
+    return a;
+  }
+  curl_slist* h = curl_slist_append(nullptr, "Content-Type: application/json");
+  if (api_key) h = curl_slist_append(h, ("Authorization: Bearer " + *api_key).c_str());
+  headers.reset(h);
+  Transfer t;
+  t.limit = config.max_response_bytes;
+  const long attempt_ms = long(1000 * std::min(config.request_timeout_s, remaining));
+  curl_easy_setopt(curl.get(), CURLOPT_URL, url.c_str());
+  // never file://, ftp://, ...: a curl that cannot be limited does not send at all
+  if (curl_easy_setopt(curl.get(), CURLOPT_PROTOCOLS_STR, "http,https") != CURLE_OK ||
+      curl_easy_setopt(curl.get(), CURLOPT_REDIR_PROTOCOLS_STR, "http,https") != CURLE_OK) {
+    a.error = {LlmErrorKind::kTransport, "this libcurl cannot be limited to http and https", 0};
+    a.fatal = true;
+    return a;
+  }
+  curl_easy_setopt(curl.get(), CURLOPT_HTTPHEADER, headers.get());
+  curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDS, payload.c_str());
+  curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDSIZE, long(payload.size()));
+  curl_easy_setopt(curl.get(), CURLOPT_CONNECTTIMEOUT_MS, long(1000 * config.connect_timeout_s));
+  curl_easy_setopt(curl.get(), CURLOPT_TIMEOUT_MS, std::max(1L, attempt_ms));
+  curl_easy_setopt(curl.get(), CURLOPT_NOSIGNAL, 1L);
+  curl_easy_setopt(curl.get(), CURLOPT_SSL_VERIFYPEER, 1L);
+  curl_easy_setopt(curl.get(), CURLOPT_SSL_VERIFYHOST, 2L);
+  curl_easy_setopt(curl.get(), CURLOPT_WRITEFUNCTION, OnBody);
+  curl_easy_setopt(curl.get(), CURLOPT_WRITEDATA, &t);
+  curl_easy_setopt(curl.get(), CURLOPT_HEADERFUNCTION, OnHeader);
+  curl_easy_setopt(curl.get(), CURLOPT_HEADERDATA, &t);
+  const CURLcode rc = curl_easy_perform(curl.get());
+  long status = 0;
+  curl_easy_getinfo(curl.get(), CURLINFO_RESPONSE_CODE, &status);
+  Classify(t, rc, status, attempt_ms, config, &a);
+  return a;
+}
 
 }  // namespace
 
-std::string_view LlmErrorKindName(LlmErrorKind kind) {
-  switch (kind) {
-    case LlmErrorKind::kTimeout: return "timeout";
-    case LlmErrorKind::kBudgetExceeded: return "budget_exceeded";
-    case LlmErrorKind::kHttpStatus: return "http_status";
-    case LlmErrorKind::kTransport: return "transport";
-    case LlmErrorKind::kMalformedResponse: return "malformed_response";
-    case LlmErrorKind::kResponseTooLarge: return "response_too_large";
-  }
-  return "transport";
-}
+constexpr auto kLlmErrorKindNames = MakeEnumTable<LlmErrorKind>({{LlmErrorKind::kTimeout, "timeout"},
+                                                                  {LlmErrorKind::kBudgetExceeded, "budget_exceeded"},
+                                                                  {LlmErrorKind::kHttpStatus, "http_status"},
+                                                                  {LlmErrorKind::kTransport, "transport"},
+                                                                  {LlmErrorKind::kMalformedResponse, "malformed_response"},
+                                                                  {LlmErrorKind::kResponseTooLarge, "response_too_large"}});
+
+std::string_view LlmErrorKindName(LlmErrorKind kind) { return kLlmErrorKindNames.Name(kind); }
 
 std::optional<std::string> ApiKeyFromEnvironment() {
   for (const char* name : {"HITF_LLM_API_KEY", "OPENAI_API_KEY"}) {
@@ -126,79 +212,10 @@ LlmResult OpenAiClient::Complete(const std::string& prompt) {
       break;
     }
     result.attempts = attempt;
-    Attempt a;
-    {
-      // libcurl's global init is process-wide and not thread-safe before 7.84: once per process
-      static std::once_flag curl_global;
-      std::call_once(curl_global, [] { curl_global_init(CURL_GLOBAL_DEFAULT); });
-      std::unique_ptr<CURL, void (*)(CURL*)> curl(curl_easy_init(), curl_easy_cleanup);
-      std::unique_ptr<curl_slist, void (*)(curl_slist*)> headers(nullptr, curl_slist_free_all);
-      if (!curl) {
-        result.error = {LlmErrorKind::kTransport, "curl_easy_init failed", 0};
-        break;
-      }
-      curl_slist* h = curl_slist_append(nullptr, "Content-Type: application/json");
-      if (api_key_) h = curl_slist_append(h, ("Authorization: Bearer " + *api_key_).c_str());
-      headers.reset(h);
-      Transfer t;
-      t.limit = config_.max_response_bytes;
-      const long attempt_ms = long(1000 * std::min(config_.request_timeout_s, remaining));
-      curl_easy_setopt(curl.get(), CURLOPT_URL, url.c_str());
-      // never file://, ftp://, ...: a curl that cannot be limited does not send at all
-      if (curl_easy_setopt(curl.get(), CURLOPT_PROTOCOLS_STR, "http,https") != CURLE_OK ||
-          curl_easy_setopt(curl.get(), CURLOPT_REDIR_PROTOCOLS_STR, "http,https") != CURLE_OK) {
-        result.error = {LlmErrorKind::kTransport, "this libcurl cannot be limited to http and https", 0};
-        break;
-      }
-      curl_easy_setopt(curl.get(), CURLOPT_HTTPHEADER, headers.get());
-      curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDS, payload.c_str());
-      curl_easy_setopt(curl.get(), CURLOPT_POSTFIELDSIZE, long(payload.size()));
-      curl_easy_setopt(curl.get(), CURLOPT_CONNECTTIMEOUT_MS, long(1000 * config_.connect_timeout_s));
-      curl_easy_setopt(curl.get(), CURLOPT_TIMEOUT_MS, std::max(1L, attempt_ms));
-      curl_easy_setopt(curl.get(), CURLOPT_NOSIGNAL, 1L);
-      curl_easy_setopt(curl.get(), CURLOPT_SSL_VERIFYPEER, 1L);
-      curl_easy_setopt(curl.get(), CURLOPT_SSL_VERIFYHOST, 2L);
-      curl_easy_setopt(curl.get(), CURLOPT_WRITEFUNCTION, OnBody);
-      curl_easy_setopt(curl.get(), CURLOPT_WRITEDATA, &t);
-      curl_easy_setopt(curl.get(), CURLOPT_HEADERFUNCTION, OnHeader);
-      curl_easy_setopt(curl.get(), CURLOPT_HEADERDATA, &t);
-      const CURLcode rc = curl_easy_perform(curl.get());
-      long status = 0;
-      curl_easy_getinfo(curl.get(), CURLINFO_RESPONSE_CODE, &status);
-      a.retry_after_s = t.retry_after_s;
-      if (t.too_large) {
-        a.error = {LlmErrorKind::kResponseTooLarge, "the reply exceeds " + std::to_string(config_.max_response_bytes) + " bytes", int(status)};
-      } else if (rc == CURLE_OPERATION_TIMEDOUT) {
-        a.error = {LlmErrorKind::kTimeout, "no complete reply within " + std::to_string(attempt_ms) + " ms", int(status)};
-        a.retryable = true;
-      } else if (rc != CURLE_OK) {
-        a.error = {LlmErrorKind::kTransport, curl_easy_strerror(rc), 0};
-        a.retryable = true;
-      } else if (status == 429 || status >= 500) {
-        a.error = {LlmErrorKind::kHttpStatus, "HTTP " + std::to_string(status), int(status)};
-        a.retryable = true;
-      } else if (status != 200) {
-        a.error = {LlmErrorKind::kHttpStatus, "HTTP " + std::to_string(status), int(status)};
-      } else {
-        nlohmann::json reply;  // discarded (not an object) when malformed or nested past the cap
-        try {
-          reply = ParseJsonText(t.body);
-        } catch (const JsonParseFailure&) {
-        }
-        const nlohmann::json* content = nullptr;
-        if (reply.is_object() && reply.contains("choices") && reply["choices"].is_array() && !reply["choices"].empty()) {
-          const auto& first = reply["choices"][0];
-          if (first.is_object() && first.contains("message") && first["message"].is_object() &&
-              first["message"].contains("content") && first["message"]["content"].is_string()) {
-            content = &first["message"]["content"];
-          }
-        }
-        if (content) {
-          a.text = content->get<std::string>();
-        } else {
-          a.error = {LlmErrorKind::kMalformedResponse, "the reply is not a chat completion with choices[0].message.content", 200};
-        }
-      }
+    const Attempt a = Perform(config_, api_key_, url, payload, remaining);
+    if (a.fatal) {
+      result.error = a.error;
+      break;
     }
     if (a.text) {
       rng_state_ = rng();

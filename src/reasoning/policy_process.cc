@@ -44,6 +44,17 @@ std::string Seconds(double s) {
 
 std::string Errno(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
+// hitf's environment for the child, with PYTHONUNBUFFERED=1 unless it is set (Python writes its
+// stdout through unless told otherwise: an interpreter with no flush still answers)
+std::vector<std::string> ChildEnvironment() {
+  std::vector<std::string> env_strings;
+  for (char** e = environ; *e; ++e) env_strings.emplace_back(*e);
+  bool has_unbuffered = false;
+  for (const auto& e : env_strings) has_unbuffered |= e.rfind("PYTHONUNBUFFERED=", 0) == 0;
+  if (!has_unbuffered) env_strings.emplace_back("PYTHONUNBUFFERED=1");
+  return env_strings;
+}
+
 }  // namespace
 
 PolicyProcess::PolicyProcess(PolicyCommandOptions options) : options_(std::move(options)) {
@@ -58,7 +69,7 @@ PolicyProcess::PolicyProcess(PolicyCommandOptions options) : options_(std::move(
 
 PolicyProcess::~PolicyProcess() { Stop(2.0); }
 
-std::string PolicyProcess::Start() {
+std::string PolicyProcess::Spawn() {
   int sv[2];
   if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) return Errno("cannot make its pipe");
   int log_fd = -1;
@@ -87,12 +98,7 @@ std::string PolicyProcess::Start() {
   posix_spawnattr_setsigdefault(&attr, &all);
   posix_spawnattr_setsigmask(&attr, &none);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
-  // Python writes its stdout through unless told otherwise: an interpreter with no flush still answers
-  std::vector<std::string> env_strings;
-  for (char** e = environ; *e; ++e) env_strings.emplace_back(*e);
-  bool has_unbuffered = false;
-  for (const auto& e : env_strings) has_unbuffered |= e.rfind("PYTHONUNBUFFERED=", 0) == 0;
-  if (!has_unbuffered) env_strings.emplace_back("PYTHONUNBUFFERED=1");
+  std::vector<std::string> env_strings = ChildEnvironment();
   std::vector<char*> envp;
   for (auto& e : env_strings) envp.push_back(e.data());
   envp.push_back(nullptr);
@@ -111,8 +117,10 @@ std::string PolicyProcess::Start() {
   pid_ = pid;
   fd_ = sv[0];
   buffer_.clear();
+  return "";
+}
 
-  // the handshake
+std::string PolicyProcess::Handshake() {
   std::string error;
   const nlohmann::json hello = {{"protocol", kPolicyProtocol}, {"version", kPolicyProtocolVersion}};
   std::string line;
@@ -140,6 +148,12 @@ std::string PolicyProcess::Start() {
       }
     }
   }
+  return error;
+}
+
+std::string PolicyProcess::Start() {
+  if (std::string error = Spawn(); !error.empty()) return error;
+  const std::string error = Handshake();
   if (!error.empty()) {
     Stop(0.5);
     return error;

@@ -2,6 +2,7 @@
 #include <sstream>
 
 #include "reasoning/internal/backends.h"
+#include "common/enum_table.h"
 
 namespace hitf::reasoning {
 namespace {
@@ -43,23 +44,17 @@ std::string internal::TagsText(const std::map<std::string, std::string>& tags) {
   return out;
 }
 
+constexpr auto kAblationConfigNames =
+    MakeEnumTable<AblationConfig>({{AblationConfig::kS1, "S1"}, {AblationConfig::kS2, "S2"}, {AblationConfig::kS3, "S3"}});
+
 AblationConfig ParseAblationConfig(std::string_view name) {
   std::string upper(name);
   for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));
-  if (upper == "S1") return AblationConfig::kS1;
-  if (upper == "S2") return AblationConfig::kS2;
-  if (upper == "S3") return AblationConfig::kS3;
-  throw InputError("--config", "", "unknown ablation config '" + std::string(name) + "' (valid: S1, S2, S3)");
+  if (const auto config = kAblationConfigNames.Find(upper)) return *config;
+  throw InputError("--config", "", "unknown ablation config '" + std::string(name) + "' (valid: " + kAblationConfigNames.ValidNames() + ")");
 }
 
-std::string_view AblationConfigName(AblationConfig config) {
-  switch (config) {
-    case AblationConfig::kS1: return "S1";
-    case AblationConfig::kS2: return "S2";
-    case AblationConfig::kS3: return "S3";
-  }
-  return "S1";
-}
+std::string_view AblationConfigName(AblationConfig config) { return kAblationConfigNames.Name(config); }
 
 PromptTemplate PromptTemplate::Load(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

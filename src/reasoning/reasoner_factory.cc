@@ -5,6 +5,7 @@
 
 #include "reasoning/internal/backends.h"
 #include "reasoning/internal/policy_process.h"
+#include "reasoning/llm_client.h"
 
 namespace hitf::reasoning {
 namespace {
@@ -81,15 +82,16 @@ std::unique_ptr<Reasoner> MakeExec(const ReasonerOptions& o) {
 struct Backend {
   const char* name;
   std::unique_ptr<Reasoner> (*make)(const ReasonerOptions&);
+  bool runs_as_process;  // a policy process of its own (costly to start; its stderr is logged)
 };
 
 constexpr Backend kBackends[] = {
-    {"embedded", MakeEmbedded},
-    {"openai", MakeOpenAi},
-    {"replay", MakeReplay},
-    {"exec", MakeExec},
-    {"random", [](const ReasonerOptions&) { return MakeRandomReasoner(0); }},
-    {"majority", [](const ReasonerOptions&) { return MakeMajorityReasoner(); }},
+    {"embedded", MakeEmbedded, false},
+    {"openai", MakeOpenAi, false},
+    {"replay", MakeReplay, false},
+    {"exec", MakeExec, true},
+    {"random", [](const ReasonerOptions&) { return MakeRandomReasoner(0); }, false},
+    {"majority", [](const ReasonerOptions&) { return MakeMajorityReasoner(); }, false},
 };
 
 }  // namespace
@@ -98,6 +100,13 @@ std::vector<std::string> ReasonerBackendNames() {
   std::vector<std::string> names;
   for (const auto& b : kBackends) names.push_back(b.name);
   return names;
+}
+
+bool ReasonerRunsAsProcess(std::string_view backend) {
+  for (const auto& b : kBackends) {
+    if (backend == b.name) return b.runs_as_process;
+  }
+  return false;
 }
 
 std::unique_ptr<Reasoner> MakeReasoner(const ReasonerOptions& options) {

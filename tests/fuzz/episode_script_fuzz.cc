@@ -1,5 +1,6 @@
 // An episode script (scenes/episodes/*.json), checked against the shipped users and library.
-#include "harness/harness.h"
+#include "harness/users.h"
+#include "harness/scripts.h"
 #include "tests/fuzz/fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

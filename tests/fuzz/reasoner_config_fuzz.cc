@@ -1,4 +1,5 @@
 // A reasoner config (--reasoner-config FILE), and the LLM URL check it leads to.
+#include "reasoning/llm_client.h"
 #include "reasoning/reasoning.h"
 #include "tests/fuzz/fuzz_input.h"
 

@@ -1,5 +1,5 @@
 // A simulated user's profile file (scenes/users/*.json).
-#include "harness/harness.h"
+#include "harness/users.h"
 #include "tests/fuzz/fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

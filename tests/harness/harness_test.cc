@@ -8,7 +8,10 @@
 
 #include <gtest/gtest.h>
 
-#include "harness/harness.h"
+#include "harness/users.h"
+#include "harness/scripts.h"
+#include "harness/rater.h"
+#include "harness/episode.h"
 #include "tests/harness/run_command.h"
 #include "tests/harness/two_users.h"
 
@@ -138,9 +141,9 @@ TEST(Episodes, TheShippedSetLoadsAndBadScriptsNameTheStep) {
     std::set<std::string> who;
     bool has_dim = false, has_add = false;
     for (const auto& s : e.steps) {
-      if (s.kind == "arrive") who.insert(s.user);
-      has_dim |= s.kind == "lighting" && s.preset == "dim";
-      has_add |= s.kind == "add";
+      if (s.kind == StepKind::kArrive) who.insert(s.user);
+      has_dim |= s.kind == StepKind::kLighting && s.preset == "dim";
+      has_add |= s.kind == StepKind::kAdd;
     }
     multi_user += who.size() > 1;
     dim += has_dim || e.lighting == "dim";

@@ -7,7 +7,9 @@
 
 #include <gtest/gtest.h>
 
-#include "harness/harness.h"
+#include "harness/faces.h"
+#include "harness/studies/perception_study.h"
+#include "harness/studies/identity_study.h"
 #include "memory/memory.h"
 #include "tests/harness/run_command.h"
 

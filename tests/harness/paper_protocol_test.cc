@@ -9,7 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "harness/harness.h"
+#include "harness/users.h"
+#include "harness/rater.h"
+#include "harness/protocols.h"
+#include "harness/episode.h"
 
 namespace hitf::harness {
 namespace {
@@ -60,11 +63,11 @@ TEST(PaperTrials, HoldNewObjectsOutOfTheDeskAndTheEarlierSessions) {
     std::string user;
     int sessions = 0, arrivals = 0, swaps = 0;
     for (const auto& s : t.steps) {
-      if (s.kind == "arrive") user = s.user, ++arrivals;
-      if (s.kind == "swap") user = s.user, ++swaps;  // the trial's user takes the seat from someone else
-      if (s.kind == "arrange" && s.earlier_session) ++sessions, history.insert(s.objects.begin(), s.objects.end());
-      if (s.kind == "arrange" && !s.earlier_session) desk.insert(s.objects.begin(), s.objects.end());
-      if (s.kind == "add") fresh.insert(s.object);
+      if (s.kind == StepKind::kArrive) user = s.user, ++arrivals;
+      if (s.kind == StepKind::kSwap) user = s.user, ++swaps;  // the trial's user takes the seat from someone else
+      if (s.kind == StepKind::kArrange && s.earlier_session) ++sessions, history.insert(s.objects.begin(), s.objects.end());
+      if (s.kind == StepKind::kArrange && !s.earlier_session) desk.insert(s.objects.begin(), s.objects.end());
+      if (s.kind == StepKind::kAdd) fresh.insert(s.object);
     }
     EXPECT_EQ(sessions, o.history_sessions) << t.name;
     EXPECT_EQ(arrivals, o.history_sessions + 2) << t.name;  // each earlier session, the set-up, the trial (or the one before a swap)
@@ -140,7 +143,7 @@ TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {
       EXPECT_EQ(d.likert, 5);
     }
     if (d.policy != "policy") {
-      EXPECT_EQ(d.status, "not_executed");
+      EXPECT_EQ(d.status, DecisionOutcome::kNotExecuted);
     }
   }
   EXPECT_EQ(per_policy, (std::map<std::string, int>{{"majority", 3}, {"oracle", 3}, {"policy", 3}, {"random", 3}}));
@@ -226,12 +229,12 @@ TEST(SessionEpisodes, ReuseOnePoolPerUserWithCorrectionsAfterEveryDecision) {
     for (size_t i = 0; i < e.steps.size(); ++i) {
       const auto& s = e.steps[i];
       EXPECT_GE(s.session, 1);
-      if (s.kind == "tidy") {
+      if (s.kind == StepKind::kTidy) {
         ++tidies[s.session];
         ASSERT_LT(i + 1, e.steps.size());
-        EXPECT_EQ(e.steps[i + 1].kind, "correct");
+        EXPECT_EQ(e.steps[i + 1].kind, StepKind::kCorrect);
       }
-      corrections[s.session] += s.kind == "correct";
+      corrections[s.session] += s.kind == StepKind::kCorrect;
     }
     EXPECT_EQ(tidies.size(), size_t(o.sessions)) << e.name;
     for (const auto& [k, n] : tidies) EXPECT_EQ(n, o.new_objects) << e.name << " session " << k;

@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "harness/harness.h"
+#include "common/common.h"
+#include "harness/studies/perception_study.h"
+#include "sim/sim.h"
 #include "tests/harness/run_command.h"
 
 #include "tests/test_files.h"

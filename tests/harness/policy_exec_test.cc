@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "harness/harness.h"
+#include "harness/rater.h"
 #include "tests/harness/run_command.h"
 #include "tests/harness/two_users.h"
 #include "tests/test_files.h"

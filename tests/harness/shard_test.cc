@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
 
-#include "harness/harness.h"
+#include "harness/experiment.h"
 #include "tests/harness/run_command.h"
 #include "tests/harness/two_users.h"
 #include "tests/test_files.h"
@@ -59,6 +59,32 @@ class Sharding : public ::testing::Test {
 };
 std::filesystem::path* Sharding::dir_ = nullptr;
 std::filesystem::path* Sharding::users_ = nullptr;
+
+TEST_F(Sharding, ASpecRerunsTheRecordedExperimentExactly) {
+  const auto& dir = *dir_;
+  std::string output;
+  // the recorded run.json, elsewhere: every decision, rating and table again
+  ASSERT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --spec " + (dir / "whole" / "run.json").string() + " --jobs 1 --no-plots --out " +
+                           (dir / "again").string(), output), 0) << output;
+  EXPECT_EQ(Decisions(dir / "again"), Decisions(dir / "whole"));
+  EXPECT_EQ(WithoutClocks(ReadJsonFile(dir / "again" / "summary.json")), WithoutClocks(ReadJsonFile(dir / "whole" / "summary.json")));
+  auto spec = ReadJsonFile(dir / "again" / "run.json")["config"], recorded = ReadJsonFile(dir / "whole" / "run.json")["config"];
+  EXPECT_EQ(spec["out"], (dir / "again").string());  // the command line's --out over the spec's
+  spec.erase("out");
+  recorded.erase("out");
+  EXPECT_EQ(spec, recorded);
+  // an option beside the spec overrides it; a spec with an unknown key is refused, naming it
+  ASSERT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --spec " + (dir / "whole" / "run.json").string() +
+                           " --configs S1 --jobs 1 --no-plots --out " + (dir / "s1").string(), output), 0) << output;
+  EXPECT_EQ(ReadJsonFile(dir / "s1" / "summary.json")["configs"].size(), 1u);
+  auto bad = recorded;
+  bad["paper"]["trails_per_user"] = 2;
+  const auto bad_file = dir / "bad_spec.json";
+  std::ofstream(bad_file) << bad.dump();
+  output.clear();
+  EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " ablation --spec " + bad_file.string() + " --out " + (dir / "bad").string(), output), 2);
+  EXPECT_NE(output.find(bad_file.string() + ": paper.trails_per_user: unknown key (valid: "), std::string::npos) << output;
+}
 
 TEST_F(Sharding, ShardsMergedEqualTheUnshardedRun) {
   const auto& dir = *dir_;

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "harness/harness.h"
+#include "harness/studies/text_benchmark.h"
 #include "tests/harness/run_command.h"
 
 namespace hitf::harness {

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "harness/harness.h"
+#include "harness/episode.h"
 #include "perception/perception.h"
 #include "sim/sim.h"
 

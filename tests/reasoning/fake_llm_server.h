@@ -11,7 +11,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
-#include "reasoning/reasoning.h"
+#include "reasoning/llm_client.h"
 
 namespace hitf::reasoning {
 

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <httplib.h>
 
+#include "reasoning/llm_client.h"
 #include "reasoning/reasoning.h"
 #include "tests/reasoning/fake_llm_server.h"
 

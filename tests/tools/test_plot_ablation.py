@@ -1,4 +1,4 @@
-"""tools/plot/plot_ablation on copies of the committed results folders: the PNGs it writes, that it
+"""tools/plot/ablation on copies of the committed results folders: the PNGs it writes, that it
 writes only into its output folder, and its exit 2 on bad input.
 
 Run: /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/tools
@@ -17,7 +17,7 @@ import matplotlib.image  # noqa: E402
 import pytest  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-SCRIPT = os.path.join(ROOT, "tools", "plot", "plot_ablation")
+SCRIPT = os.path.join(ROOT, "tools", "plot", "ablation")
 RESULTS = os.path.join(ROOT, "results")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 FIGURES = {"satisfaction.png", "strata.png", "latency.png", "learning_curve.png"}

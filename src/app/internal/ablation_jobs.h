@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "harness/harness.h"
+#include "harness/experiment.h"
 
 namespace hitf::app {
 

@@ -2,6 +2,7 @@
 // boolean --flag; unknown options and missing values are usage errors (exit 2).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -35,6 +36,8 @@ class Args {
   Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional = 0);
   bool help() const { return help_; }
   bool Flag(const std::string& name) const;
+  /// Whether the option was given on the command line (its default does not count).
+  bool Given(const std::string& name) const { return values_.count(name) > 0; }
   std::optional<std::string> Get(const std::string& name) const;
   /// The value, or the spec's default; throws UsageError when neither exists.
   std::string Require(const std::string& name) const;
@@ -72,5 +75,28 @@ JsonLimits JsonLimitsFromArgs(const Args& args);
 
 /// Formats a subcommand's --help text.
 std::string HelpText(const std::string& usage, const std::string& summary, const std::vector<OptionSpec>& specs);
+
+/// What a subcommand's --help says besides its options: the usage line and a summary.
+struct CommandHelp {
+  std::string usage, summary;
+};
+
+/// The skeleton every subcommand shares: parses argv[first..] against `specs` (at most
+/// `max_positional` arguments that are not options), prints the --help text when asked (exit 0),
+/// and otherwise returns what `body` returns for the parsed options. Errors pass to the caller
+/// (the CLI prints them on one line: usage and input errors exit 2, others 1).
+int RunCommand(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional, const CommandHelp& help,
+               const std::function<int(const Args& args)>& body);
+
+/// Runs `work` for a command that writes `out` through a StagedFolder: an error it throws comes
+/// back with " (OUT was left as it was)" added (see RethrowKeepingOutput).
+template <typename F>
+auto KeepingOutput(const std::string& out, F&& work) -> decltype(work()) {
+  try {
+    return work();
+  } catch (const std::exception&) {
+    RethrowKeepingOutput(out);
+  }
+}
 
 }  // namespace hitf::app

@@ -15,6 +15,6 @@ namespace hitf::app {
 std::vector<OptionSpec> ReasonerOptionSpecs();
 /// The reasoner options those flags give, over the --reasoner-config file's (InputError naming
 /// the file when it is malformed; unknown backends are refused when the reasoner is built).
-reasoning::ReasonerOptions ReasonerOptionsFromArgs(const Args& args);
+reasoning::ReasonerOptions ReasonerOptionsFromArgs(const Args& args, const reasoning::ReasonerOptions& base = {});
 
 }  // namespace hitf::app

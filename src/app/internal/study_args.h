@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <string>
 
-#include "harness/harness.h"
+#include "harness/progress.h"
 
 namespace hitf::app {
 

@@ -1,5 +1,4 @@
-// Small helpers the studies share (perception and identity): a streaming uint8 .npy writer and
-// order statistics.
+// Small helpers the studies share (perception and identity): a streaming uint8 .npy writer.
 #pragma once
 
 #include <algorithm>
@@ -56,18 +55,5 @@ class NpyU8Writer {
   std::ofstream out_;
   int rows_ = 0;
 };
-
-/// The median (0 for none).
-inline double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-/// The q-quantile by nearest rank (0 for none).
-inline double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5))];
-}
 
 }  // namespace hitf::harness::internal

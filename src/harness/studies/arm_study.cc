@@ -9,8 +9,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "harness/harness.h"
+#include "harness/progress.h"
+#include "harness/studies/arm_study.h"
 #include "harness/internal/study_util.h"
+#include "stats/stats.h"
 #include "planning/planning.h"
 
 namespace hitf::harness {
@@ -65,8 +67,8 @@ nlohmann::json Summarize(const std::vector<Trial>& trials, double force_limit_n)
   for (const auto& [c, v] : by_category) j["by_category"][c] = {{"placed", v.first}, {"trials", v.second}, {"success_pct", 100.0 * v.first / v.second}};
   for (const auto& [g, v] : by_grasp) j["by_grasp"][g] = {{"placed", v.first}, {"trials", v.second}, {"success_pct", 100.0 * v.first / v.second}};
   j["statuses"] = statuses;
-  using internal::Median;
-  using internal::Quantile;
+  using stats::Median;
+  using stats::Quantile;
   j["plan_ms_median"] = Median(plan_ms);
   j["plan_ms_p95"] = Quantile(plan_ms, 0.95);
   j["sim_s_median"] = Median(sim_s);
@@ -82,6 +84,158 @@ nlohmann::json Summarize(const std::vector<Trial>& trials, double force_limit_n)
   return j;
 }
 
+// random poses for a footprint on the desk, clear of `obstacles` (and of where the footprint is
+// now, for a target), reachable top-down low and high; draws rejected are counted
+struct PoseSampler {
+  PoseSampler(const sim::ArmKinematics& kin, const sim::World& world, const geometry::Desk& desk,
+              const planning::ExecutorConfig& config, std::mt19937_64& rng)
+      : kin(kin), world(world), desk(desk), config(config), rng(rng), ux(-desk.size_xy_m.x() / 2, desk.size_xy_m.x() / 2),
+        uy(-desk.size_xy_m.y() / 2, desk.size_xy_m.y() / 2), uyaw(-M_PI, M_PI) {}
+
+  std::optional<std::pair<Eigen::Vector2d, double>> operator()(const geometry::Footprint& footprint,
+                                                               const std::vector<planning::SeenObject>& obstacles,
+                                                               bool away_from_current, int* rejected_unreachable,
+                                                               int* rejected_occupied) {
+    for (int draw = 0; draw < 500; ++draw) {
+      geometry::Footprint at = footprint;
+      at.center_xy_m = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
+      at.yaw_rad = uyaw(rng);
+      if (!desk.Contains(at, config.workspace_margin_m)) continue;
+      bool free = !away_from_current || !at.Overlaps(footprint, 0.01);
+      for (const auto& o : obstacles) free = free && !at.Overlaps(o.footprint, 0.01);
+      if (!free) {
+        ++*rejected_occupied;
+        continue;
+      }
+      if (!Reachable(kin, world, at.center_xy_m, at.yaw_rad)) {
+        ++*rejected_unreachable;
+        continue;
+      }
+      return std::make_pair(at.center_xy_m, at.yaw_rad);
+    }
+    return std::nullopt;
+  }
+
+  const sim::ArmKinematics& kin;
+  const sim::World& world;
+  const geometry::Desk& desk;
+  const planning::ExecutorConfig& config;
+  std::mt19937_64& rng;
+  std::uniform_real_distribution<double> ux, uy, uyaw;
+};
+
+// the study's running state, shared by its runs (one per object and clutter level)
+struct ArmRun {
+  const ArmEvalOptions& options;
+  const sim::SceneManifest& manifest;
+  const sim::ObjectLibrary& library;
+  const ProgressFn& progress;
+  planning::ExecutorConfig& config;
+  std::vector<Trial> trials;
+  int unreachable = 0, occupied = 0, starts_moved = 0;
+  int total = 0, done = 0;
+};
+
+// a desk with `object` and `clutter` others, distinct, drawn from the library by `rng`
+sim::World BuildClutteredWorld(const ArmRun& run, const std::string& object, int clutter, uint64_t seed, std::mt19937_64& rng) {
+  std::vector<std::string> others;
+  for (const auto& o : run.library.objects()) {
+    if (o.name != object) others.push_back(o.name);
+  }
+  std::shuffle(others.begin(), others.end(), rng);
+  sim::WorldOptions wo;
+  wo.seed = seed;
+  wo.user_present = false;
+  wo.objects.push_back({object, std::nullopt, std::nullopt});
+  for (int k = 0; k < clutter && k < int(others.size()); ++k) wo.objects.push_back({others[size_t(k)], std::nullopt, std::nullopt});
+  return sim::World::Build(run.manifest, run.library, wo);
+}
+
+// the object starts where the layout put it if the arm reaches it there, else at a random
+// reachable free pose (this study measures the arm, not the layout); false if there is none
+bool MoveStartIntoReach(sim::World& world, const sim::ArmKinematics& kin, const std::string& object, PoseSampler& draw_pose,
+                        int* starts_moved) {
+  const planning::SeenObject seen = planning::SeenFromTruth(world, object);
+  if (!Reachable(kin, world, seen.footprint.center_xy_m, seen.footprint.yaw_rad)) {
+    ++*starts_moved;
+    int ignored = 0;
+    const auto start = draw_pose(seen.footprint, planning::SeenOthersFromTruth(world, object), false, &ignored, &ignored);
+    if (!start) return false;
+    // the footprint's centre is not the object's origin: shift by the difference
+    const sim::ObjectState now = world.ObjectStateOf(object);
+    const Eigen::Vector2d offset = now.position_world_m.head<2>() - seen.footprint.center_xy_m;
+    const double turn = start->second - seen.footprint.yaw_rad;
+    const Eigen::Vector2d origin = start->first + Eigen::Rotation2Dd(turn) * offset;
+    world.SetObjectPose(object, origin, now.yaw_rad + turn);
+    world.Step(int(0.3 / world.timestep_s()));
+  }
+  return true;
+}
+
+// one desk for the `oi`-th object at one clutter level, and its `targets` trials
+void RunObject(ArmRun& run, size_t oi, const std::string& object, int clutter) {
+  const ArmEvalOptions& options = run.options;
+  const uint64_t seed = options.seed * 1000003 + oi * 101 + uint64_t(clutter);
+  std::mt19937_64 rng(seed);
+  sim::World world = BuildClutteredWorld(run, object, clutter, seed, rng);
+  sim::ArmKinematics kin(world);
+  const sim::ObjectInfo& info = run.library.Get(object);
+  run.config.seed = seed;
+  auto executor = planning::MakeExecutor(options.executor, run.config);
+  PoseSampler draw_pose(kin, world, run.manifest.desk, run.config, rng);
+  if (!MoveStartIntoReach(world, kin, object, draw_pose, &run.starts_moved)) return;
+  const sim::ObjectState start = world.ObjectStateOf(object);
+  for (int t = 0; t < options.targets; ++t) {
+    // each trial starts from the object's starting pose with the arm at home
+    world.SetObjectPose(object, start.position_world_m.head<2>(), start.yaw_rad);
+    world.SetArmPose(world.arm().home_rad);
+    world.SetGripperTarget(world.arm().gripper_open_gap_m, world.arm().gripper_max_force_n);
+    world.SetSuction(false);
+    world.Step(int(0.3 / world.timestep_s()));
+    const planning::SeenObject seen = planning::SeenFromTruth(world, object);
+    const auto obstacles = planning::SeenOthersFromTruth(world, object);
+    // a free, reachable target
+    const auto target = draw_pose(seen.footprint, obstacles, true, &run.unreachable, &run.occupied);
+    if (!target) continue;
+    planning::PlaceRequest request;
+    request.object = object;
+    request.target_xy_m = target->first;
+    request.yaw_rad = target->second;
+    request.seen = seen;
+    request.obstacles = obstacles;
+    Trial trial;
+    trial.object = object;
+    trial.category = info.category;
+    trial.clutter = clutter;
+    trial.index = t;
+    trial.target = target->first;
+    trial.yaw = target->second;
+    trial.outcome = executor->Place(world, request);
+    run.trials.push_back(std::move(trial));
+    if (run.progress) run.progress(++run.done, run.total, object);
+  }
+}
+
+// eval.json, summary.md and trials.csv in `out`
+void WriteArmResults(const std::filesystem::path& out, const nlohmann::json& eval, const std::vector<Trial>& trials) {
+  std::filesystem::create_directories(out);
+  sim::WriteTextFile(out / "eval.json", eval.dump(2) + "\n");
+  sim::WriteTextFile(out / "summary.md", ArmEvalMarkdown(eval));
+  std::ostringstream csv;
+  csv << "object,category,clutter,trial,target_x_m,target_y_m,target_yaw_deg,status,grasp,attempts,plans,plan_ms,sim_s,wall_s,"
+         "position_error_mm,yaw_error_deg,max_contact_force_n,contact_object,detail\n";
+  for (const Trial& t : trials) {
+    const auto& o = t.outcome;
+    std::string detail = o.detail;
+    std::replace(detail.begin(), detail.end(), ',', ';');
+    csv << t.object << "," << t.category << "," << t.clutter << "," << t.index << "," << t.target.x() << "," << t.target.y() << ","
+        << t.yaw * 180 / M_PI << "," << planning::ExecutionStatusName(o.status) << "," << o.grasp << "," << o.attempts << ","
+        << o.plans << "," << 1000 * o.plan_time_s << "," << o.sim_time_s << "," << o.wall_s << "," << 1000 * o.position_error_m
+        << "," << o.yaw_error_deg << "," << o.max_contact_force_n << "," << o.contact_object << "," << detail << "\n";
+  }
+  sim::WriteTextFile(out / "trials.csv", csv.str());
+}
+
 }  // namespace
 
 nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& progress) {
@@ -95,107 +249,12 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
   if (options.targets < 1) throw InputError("arm-eval", "targets", "must be at least 1");
   planning::ExecutorConfig config;
   config.planner.planner = options.planner;
-  std::vector<Trial> trials;
-  int unreachable = 0, occupied = 0, starts_moved = 0;
-  const int total = int(objects.size() * options.clutter.size()) * options.targets;
-  int done = 0;
+  ArmRun run{options, manifest, library, progress, config};
+  run.total = int(objects.size() * options.clutter.size()) * options.targets;
   for (size_t oi = 0; oi < objects.size(); ++oi) {
-    for (int clutter : options.clutter) {
-      const uint64_t seed = options.seed * 1000003 + oi * 101 + uint64_t(clutter);
-      std::mt19937_64 rng(seed);
-      // the object and `clutter` others, distinct, drawn from the library
-      std::vector<std::string> others;
-      for (const auto& o : library.objects()) {
-        if (o.name != objects[oi]) others.push_back(o.name);
-      }
-      std::shuffle(others.begin(), others.end(), rng);
-      sim::WorldOptions wo;
-      wo.seed = seed;
-      wo.user_present = false;
-      wo.objects.push_back({objects[oi], std::nullopt, std::nullopt});
-      for (int k = 0; k < clutter && k < int(others.size()); ++k) wo.objects.push_back({others[size_t(k)], std::nullopt, std::nullopt});
-      sim::World world = sim::World::Build(manifest, library, wo);
-      sim::ArmKinematics kin(world);
-      const sim::ObjectInfo& info = library.Get(objects[oi]);
-      config.seed = seed;
-      auto executor = planning::MakeExecutor(options.executor, config);
-      const geometry::Desk& desk = manifest.desk;
-      std::uniform_real_distribution<double> ux(-desk.size_xy_m.x() / 2, desk.size_xy_m.x() / 2),
-          uy(-desk.size_xy_m.y() / 2, desk.size_xy_m.y() / 2), uyaw(-M_PI, M_PI);
-      // a random pose for `footprint` on the desk, clear of `obstacles` (and of where the footprint
-      // is now, for a target), reachable top-down low and high; draws rejected are counted
-      auto draw_pose = [&](const geometry::Footprint& footprint, const std::vector<planning::SeenObject>& obstacles,
-                           bool away_from_current, int* rejected_unreachable,
-                           int* rejected_occupied) -> std::optional<std::pair<Eigen::Vector2d, double>> {
-        for (int draw = 0; draw < 500; ++draw) {
-          geometry::Footprint at = footprint;
-          at.center_xy_m = desk.center_xy_m + Eigen::Vector2d(ux(rng), uy(rng));
-          at.yaw_rad = uyaw(rng);
-          if (!desk.Contains(at, config.workspace_margin_m)) continue;
-          bool free = !away_from_current || !at.Overlaps(footprint, 0.01);
-          for (const auto& o : obstacles) free = free && !at.Overlaps(o.footprint, 0.01);
-          if (!free) {
-            ++*rejected_occupied;
-            continue;
-          }
-          if (!Reachable(kin, world, at.center_xy_m, at.yaw_rad)) {
-            ++*rejected_unreachable;
-            continue;
-          }
-          return std::make_pair(at.center_xy_m, at.yaw_rad);
-        }
-        return std::nullopt;
-      };
-      // the object starts where the layout put it if the arm reaches it there, else at a random
-      // reachable free pose (this study measures the arm, not the layout)
-      {
-        const planning::SeenObject seen = planning::SeenFromTruth(world, objects[oi]);
-        if (!Reachable(kin, world, seen.footprint.center_xy_m, seen.footprint.yaw_rad)) {
-          ++starts_moved;
-          int ignored = 0;
-          const auto start = draw_pose(seen.footprint, planning::SeenOthersFromTruth(world, objects[oi]), false, &ignored, &ignored);
-          if (!start) continue;
-          // the footprint's centre is not the object's origin: shift by the difference
-          const sim::ObjectState now = world.ObjectStateOf(objects[oi]);
-          const Eigen::Vector2d offset = now.position_world_m.head<2>() - seen.footprint.center_xy_m;
-          const double turn = start->second - seen.footprint.yaw_rad;
-          const Eigen::Vector2d origin = start->first + Eigen::Rotation2Dd(turn) * offset;
-          world.SetObjectPose(objects[oi], origin, now.yaw_rad + turn);
-          world.Step(int(0.3 / world.timestep_s()));
-        }
-      }
-      const sim::ObjectState start = world.ObjectStateOf(objects[oi]);
-      for (int t = 0; t < options.targets; ++t) {
-        // each trial starts from the object's starting pose with the arm at home
-        world.SetObjectPose(objects[oi], start.position_world_m.head<2>(), start.yaw_rad);
-        world.SetArmPose(world.arm().home_rad);
-        world.SetGripperTarget(world.arm().gripper_open_gap_m, world.arm().gripper_max_force_n);
-        world.SetSuction(false);
-        world.Step(int(0.3 / world.timestep_s()));
-        const planning::SeenObject seen = planning::SeenFromTruth(world, objects[oi]);
-        const auto obstacles = planning::SeenOthersFromTruth(world, objects[oi]);
-        // a free, reachable target
-        const auto target = draw_pose(seen.footprint, obstacles, true, &unreachable, &occupied);
-        if (!target) continue;
-        planning::PlaceRequest request;
-        request.object = objects[oi];
-        request.target_xy_m = target->first;
-        request.yaw_rad = target->second;
-        request.seen = seen;
-        request.obstacles = obstacles;
-        Trial trial;
-        trial.object = objects[oi];
-        trial.category = info.category;
-        trial.clutter = clutter;
-        trial.index = t;
-        trial.target = target->first;
-        trial.yaw = target->second;
-        trial.outcome = executor->Place(world, request);
-        trials.push_back(std::move(trial));
-        if (progress) progress(++done, total, objects[oi]);
-      }
-    }
+    for (int clutter : options.clutter) RunObject(run, oi, objects[oi], clutter);
   }
+  const std::vector<Trial>& trials = run.trials;
   nlohmann::json eval;
   eval["scene"] = options.scene;
   eval["executor"] = options.executor;
@@ -205,9 +264,9 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
   eval["targets_per_object"] = options.targets;
   eval["pose_source"] = "ground_truth";
   eval["contact_force_limit_n"] = config.contact_force_limit_n;
-  eval["target_draws_unreachable"] = unreachable;
-  eval["target_draws_occupied"] = occupied;
-  eval["starts_moved_into_reach"] = starts_moved;
+  eval["target_draws_unreachable"] = run.unreachable;
+  eval["target_draws_occupied"] = run.occupied;
+  eval["starts_moved_into_reach"] = run.starts_moved;
   for (int clutter : options.clutter) {
     std::vector<Trial> subset;
     for (const Trial& t : trials) {
@@ -215,24 +274,7 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
     }
     eval["by_clutter"][std::to_string(clutter)] = Summarize(subset, config.contact_force_limit_n);
   }
-  if (!options.out.empty()) {
-    std::filesystem::create_directories(options.out);
-    sim::WriteTextFile(options.out / "eval.json", eval.dump(2) + "\n");
-    sim::WriteTextFile(options.out / "summary.md", ArmEvalMarkdown(eval));
-    std::ostringstream csv;
-    csv << "object,category,clutter,trial,target_x_m,target_y_m,target_yaw_deg,status,grasp,attempts,plans,plan_ms,sim_s,wall_s,"
-           "position_error_mm,yaw_error_deg,max_contact_force_n,contact_object,detail\n";
-    for (const Trial& t : trials) {
-      const auto& o = t.outcome;
-      std::string detail = o.detail;
-      std::replace(detail.begin(), detail.end(), ',', ';');
-      csv << t.object << "," << t.category << "," << t.clutter << "," << t.index << "," << t.target.x() << "," << t.target.y() << ","
-          << t.yaw * 180 / M_PI << "," << planning::ExecutionStatusName(o.status) << "," << o.grasp << "," << o.attempts << ","
-          << o.plans << "," << 1000 * o.plan_time_s << "," << o.sim_time_s << "," << o.wall_s << "," << 1000 * o.position_error_m
-          << "," << o.yaw_error_deg << "," << o.max_contact_force_n << "," << o.contact_object << "," << detail << "\n";
-    }
-    sim::WriteTextFile(options.out / "trials.csv", csv.str());
-  }
+  if (!options.out.empty()) WriteArmResults(options.out, eval, trials);
   return eval;
 }
 

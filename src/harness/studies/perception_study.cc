@@ -10,14 +10,17 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "harness/harness.h"
+#include "harness/episode.h"
+#include "harness/progress.h"
+#include "harness/studies/perception_study.h"
 #include "harness/internal/study_util.h"
+#include "stats/stats.h"
 #include "perception/perception.h"
 
 namespace hitf::harness {
-using internal::Median;
+using stats::Median;
 using internal::NpyU8Writer;
-using internal::Quantile;
+using stats::Quantile;
 namespace {
 
 constexpr int kMinVisiblePixels = 25;  // an object showing fewer pixels is not expected to be found
@@ -186,6 +189,78 @@ std::vector<std::string> Presets(const std::vector<std::string>& wanted, const s
   return wanted;
 }
 
+// the YOLO label lines of a shot's visible objects; their COCO annotations into `coco_annotations`
+std::string LabelObjects(const std::vector<Truth>& truths, const Shot& shot, const Vocab& vocab, int f, const geometry::Desk& desk,
+                         int& annotation_id, nlohmann::json& coco_annotations) {
+  const int w = shot.frame.rgb.cols, h = shot.frame.rgb.rows;
+  std::string yolo;
+  for (const auto& t : truths) {
+    if (t.visible_pixels < kMinVisiblePixels) continue;
+    const int cls = vocab.ClassIndex(t.info->category);
+    char line[128];
+    std::snprintf(line, sizeof line, "%d %.6f %.6f %.6f %.6f\n", cls, (t.box.x + t.box.width / 2.0) / w, (t.box.y + t.box.height / 2.0) / h,
+                  double(t.box.width) / w, double(t.box.height) / h);
+    yolo += line;
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(shot.frame.labels == t.label, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    nlohmann::json polygons = nlohmann::json::array();
+    for (const auto& c : contours) {
+      if (c.size() < 3) continue;
+      nlohmann::json poly = nlohmann::json::array();
+      for (const auto& p : c) poly.push_back(p.x), poly.push_back(p.y);
+      polygons.push_back(std::move(poly));
+    }
+    coco_annotations.push_back({{"id", ++annotation_id}, {"image_id", f + 1}, {"category_id", cls + 1},
+                                {"bbox", {t.box.x, t.box.y, t.box.width, t.box.height}}, {"area", t.visible_pixels}, {"iscrowd", 0},
+                                {"segmentation", polygons},
+                                {"attributes", {{"color", t.info->color}, {"shape", t.info->shape}, {"material", t.info->material}, {"object", t.name}}},
+                                {"position_world_m", {t.footprint.center_xy_m.x(), t.footprint.center_xy_m.y(), desk.top_z_m}}});
+  }
+  return yolo;
+}
+
+// a shot's COCO image entry: its files, size, lighting and camera
+nlohmann::json CocoImage(int f, const std::string& stem, const std::string& preset, const Shot& shot) {
+  const int w = shot.frame.rgb.cols, h = shot.frame.rgb.rows;
+  const auto& cam = shot.frame.camera;
+  const Eigen::Matrix4d T = cam.T_world_cam.matrix();
+  nlohmann::json T_rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) T_rows.push_back({T(r, 0), T(r, 1), T(r, 2), T(r, 3)});
+  return {{"id", f + 1}, {"file_name", "images/" + stem + ".png"}, {"depth_file", "depth/" + stem + ".png"},
+          {"width", w}, {"height", h}, {"lighting", preset},
+          {"K", {{cam.intrinsics.fx, 0, cam.intrinsics.cx}, {0, cam.intrinsics.fy, cam.intrinsics.cy}, {0, 0, 1}}},
+          {"T_world_cam", T_rows}};
+}
+
+// the embedded CNN's inputs, built by the backend's own code, labelled by which object covers
+// most of each segment (background when none covers half of it)
+void AppendCrops(const Shot& shot, const std::vector<Truth>& truths, const geometry::Desk& desk, int f, const std::string& preset,
+                 NpyU8Writer& crops, std::ofstream& crop_lines, std::map<std::string, int>& crop_counts) {
+  for (auto& c : perception::EmbeddedCandidates(PerceptionFrame(shot.frame), desk)) {
+    std::map<int, int> count;
+    for (int r = 0; r < c.box.height; ++r) {
+      for (int col = 0; col < c.box.width; ++col) {
+        if (c.mask.at<uchar>(r, col)) ++count[shot.frame.labels.at<int>(c.box.y + r, c.box.x + col)];
+      }
+    }
+    const Truth* best = nullptr;
+    int best_count = 0;
+    for (const auto& t : truths) {
+      const auto it = count.find(t.label);
+      if (it != count.end() && it->second > best_count) best = &t, best_count = it->second;
+    }
+    nlohmann::json row = {{"frame", f}, {"lighting", preset}};
+    if (best && best_count * 2 >= c.anchored.pixels) {
+      row.update({{"class", best->info->category}, {"color", best->info->color}, {"shape", best->info->shape}, {"material", best->info->material}});
+    } else {
+      row.update({{"class", "background"}, {"color", nullptr}, {"shape", nullptr}, {"material", nullptr}});
+    }
+    ++crop_counts[row["class"].get<std::string>()];
+    crops.Append(c.crop);
+    crop_lines << JsonText(row) << "\n";
+  }
+}
+
 void WriteJson(const std::filesystem::path& path, const nlohmann::json& json) { sim::WriteTextFile(path, JsonText(json, 1) + "\n"); }
 
 }  // namespace
@@ -217,65 +292,11 @@ nlohmann::json WriteDataset(const DatasetOptions& options, const ProgressFn& pro
     if (!cv::imwrite((dir / "images" / (stem + ".png")).string(), bgr) || !cv::imwrite((dir / "depth" / (stem + ".png")).string(), depth_mm)) {
       throw std::runtime_error("cannot write the images of frame " + stem + " into " + dir.string());
     }
-    const int w = shot.frame.rgb.cols, h = shot.frame.rgb.rows;
-    const auto& cam = shot.frame.camera;
-    const Eigen::Matrix4d T = cam.T_world_cam.matrix();
-    nlohmann::json T_rows = nlohmann::json::array();
-    for (int r = 0; r < 4; ++r) T_rows.push_back({T(r, 0), T(r, 1), T(r, 2), T(r, 3)});
-    coco_images.push_back({{"id", f + 1}, {"file_name", "images/" + stem + ".png"}, {"depth_file", "depth/" + stem + ".png"},
-                           {"width", w}, {"height", h}, {"lighting", preset},
-                           {"K", {{cam.intrinsics.fx, 0, cam.intrinsics.cx}, {0, cam.intrinsics.fy, cam.intrinsics.cy}, {0, 0, 1}}},
-                           {"T_world_cam", T_rows}});
-    std::string yolo;
+    coco_images.push_back(CocoImage(f, stem, preset, shot));
     const auto truths = desks.TruthOf(shot);
-    for (const auto& t : truths) {
-      if (t.visible_pixels < kMinVisiblePixels) continue;
-      const int cls = vocab.ClassIndex(t.info->category);
-      char line[128];
-      std::snprintf(line, sizeof line, "%d %.6f %.6f %.6f %.6f\n", cls, (t.box.x + t.box.width / 2.0) / w, (t.box.y + t.box.height / 2.0) / h,
-                    double(t.box.width) / w, double(t.box.height) / h);
-      yolo += line;
-      std::vector<std::vector<cv::Point>> contours;
-      cv::findContours(shot.frame.labels == t.label, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-      nlohmann::json polygons = nlohmann::json::array();
-      for (const auto& c : contours) {
-        if (c.size() < 3) continue;
-        nlohmann::json poly = nlohmann::json::array();
-        for (const auto& p : c) poly.push_back(p.x), poly.push_back(p.y);
-        polygons.push_back(std::move(poly));
-      }
-      coco_annotations.push_back({{"id", ++annotation_id}, {"image_id", f + 1}, {"category_id", cls + 1},
-                                  {"bbox", {t.box.x, t.box.y, t.box.width, t.box.height}}, {"area", t.visible_pixels}, {"iscrowd", 0},
-                                  {"segmentation", polygons},
-                                  {"attributes", {{"color", t.info->color}, {"shape", t.info->shape}, {"material", t.info->material}, {"object", t.name}}},
-                                  {"position_world_m", {t.footprint.center_xy_m.x(), t.footprint.center_xy_m.y(), desk.top_z_m}}});
-    }
+    const std::string yolo = LabelObjects(truths, shot, vocab, f, desk, annotation_id, coco_annotations);
     sim::WriteTextFile(dir / "labels" / (stem + ".txt"), yolo);
-    // the embedded CNN's inputs, built by the backend's own code, labelled by which object covers
-    // most of each segment (background when none covers half of it)
-    for (auto& c : perception::EmbeddedCandidates(PerceptionFrame(shot.frame), desk)) {
-      std::map<int, int> count;
-      for (int r = 0; r < c.box.height; ++r) {
-        for (int col = 0; col < c.box.width; ++col) {
-          if (c.mask.at<uchar>(r, col)) ++count[shot.frame.labels.at<int>(c.box.y + r, c.box.x + col)];
-        }
-      }
-      const Truth* best = nullptr;
-      int best_count = 0;
-      for (const auto& t : truths) {
-        const auto it = count.find(t.label);
-        if (it != count.end() && it->second > best_count) best = &t, best_count = it->second;
-      }
-      nlohmann::json row = {{"frame", f}, {"lighting", preset}};
-      if (best && best_count * 2 >= c.anchored.pixels) {
-        row.update({{"class", best->info->category}, {"color", best->info->color}, {"shape", best->info->shape}, {"material", best->info->material}});
-      } else {
-        row.update({{"class", "background"}, {"color", nullptr}, {"shape", nullptr}, {"material", nullptr}});
-      }
-      ++crop_counts[row["class"].get<std::string>()];
-      crops.Append(c.crop);
-      crop_lines << JsonText(row) << "\n";
-    }
+    AppendCrops(shot, truths, desk, f, preset, crops, crop_lines, crop_counts);
     if (progress) progress(f + 1, options.frames, stem);
   }
   crops.Close();
@@ -376,6 +397,70 @@ nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<
   return out;
 }
 
+// a frame's detections matched to the objects (each object once, most confident first) and
+// scored into `rows`, with the objects missed; counted into `confusion`
+void ScoreFrame(const perception::Observation& obs, const std::vector<Truth>& current_truth, const std::string& lighting,
+                std::vector<Scored>& rows, std::map<std::string, std::map<std::string, int>>& confusion) {
+  std::vector<const perception::Detection*> ranked;
+  for (const auto& d : obs.detections) ranked.push_back(&d);
+  std::sort(ranked.begin(), ranked.end(), [](auto* a, auto* b) { return a->confidence > b->confidence; });
+  std::set<std::string> matched;
+  for (const auto* d : ranked) {
+    const Truth* best = nullptr;
+    double best_dist = 1e9;
+    for (const auto& t : current_truth) {
+      if (matched.count(t.name) || !t.footprint.Contains(d->position_world_m.head<2>(), 0.01)) continue;
+      const double dist = (t.footprint.center_xy_m - d->position_world_m.head<2>()).norm();
+      if (dist < best_dist) best = &t, best_dist = dist;
+    }
+    Scored s;
+    s.lighting = lighting;
+    s.predicted_class = d->class_name;
+    s.confidence = d->confidence;
+    if (best) {
+      matched.insert(best->name);
+      const auto truth = ObjectTruthOf(*best->info);
+      s.truth_class = truth.class_name;
+      s.class_right = d->class_name == truth.class_name;
+      s.tag_right = {{"color", d->tags.count("color") && d->tags.at("color") == truth.color},
+                     {"shape", d->tags.count("shape") && d->tags.at("shape") == truth.shape},
+                     {"material", d->tags.count("material") && d->tags.at("material") == truth.material}};
+      s.position_error_m = best_dist;
+      ++confusion[truth.class_name][d->class_name];
+    } else {
+      ++confusion["(none)"][d->class_name];
+    }
+    rows.push_back(std::move(s));
+  }
+  for (const auto& t : current_truth) {
+    if (matched.count(t.name) || t.visible_pixels < kMinVisiblePixels) continue;
+    Scored s;
+    s.lighting = lighting;
+    s.truth_class = ObjectTruthOf(*t.info).class_name;
+    ++confusion[s.truth_class]["(missed)"];
+    rows.push_back(std::move(s));
+  }
+}
+
+// the confusion matrix as CSV (truth rows, predicted columns) into `dir`/confusion_<lighting>.csv
+void WriteConfusion(const std::filesystem::path& dir, const std::string& lighting, const std::vector<std::string>& classes,
+                    std::map<std::string, std::map<std::string, int>>& confusion) {
+  std::vector<std::string> columns = classes;
+  columns.push_back("(missed)");
+  std::ofstream cm(dir / ("confusion_" + lighting + ".csv"));
+  cm << "truth";
+  for (const auto& c : columns) cm << "," << c;
+  cm << "\n";
+  std::vector<std::string> truth_rows = classes;
+  truth_rows.push_back("(none)");
+  for (const auto& t : truth_rows) {
+    cm << t;
+    for (const auto& c : columns) cm << "," << (confusion.count(t) && confusion[t].count(c) ? confusion[t][c] : 0);
+    cm << "\n";
+  }
+  if (!cm) throw std::runtime_error("cannot write the confusion matrix into " + dir.string());
+}
+
 }  // namespace
 
 nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const ProgressFn& progress) {
@@ -409,7 +494,7 @@ nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const Pr
     setup.onnx = options.onnx_files;
     std::optional<Shot> current;
     std::vector<Truth> current_truth;
-    if (options.perception == "oracle") {
+    if (perception::PerceptionNeedsGroundTruth(options.perception)) {
       setup.truth = OracleTruthOf(desks.world(), [&] { return perception::TruthFrame{current->frame.labels, current->clean_depth}; });
     }
     auto perception = perception::MakePerception(options.perception, setup);
@@ -421,45 +506,7 @@ nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const Pr
       current_truth = desks.TruthOf(*current);
       const auto obs = perception->Observe(PerceptionFrame(current->frame));
       times_ms.push_back(obs.elapsed_ms);
-      std::vector<const perception::Detection*> ranked;
-      for (const auto& d : obs.detections) ranked.push_back(&d);
-      std::sort(ranked.begin(), ranked.end(), [](auto* a, auto* b) { return a->confidence > b->confidence; });
-      std::set<std::string> matched;
-      for (const auto* d : ranked) {
-        const Truth* best = nullptr;
-        double best_dist = 1e9;
-        for (const auto& t : current_truth) {
-          if (matched.count(t.name) || !t.footprint.Contains(d->position_world_m.head<2>(), 0.01)) continue;
-          const double dist = (t.footprint.center_xy_m - d->position_world_m.head<2>()).norm();
-          if (dist < best_dist) best = &t, best_dist = dist;
-        }
-        Scored s;
-        s.lighting = lighting;
-        s.predicted_class = d->class_name;
-        s.confidence = d->confidence;
-        if (best) {
-          matched.insert(best->name);
-          const auto truth = ObjectTruthOf(*best->info);
-          s.truth_class = truth.class_name;
-          s.class_right = d->class_name == truth.class_name;
-          s.tag_right = {{"color", d->tags.count("color") && d->tags.at("color") == truth.color},
-                         {"shape", d->tags.count("shape") && d->tags.at("shape") == truth.shape},
-                         {"material", d->tags.count("material") && d->tags.at("material") == truth.material}};
-          s.position_error_m = best_dist;
-          ++confusion[truth.class_name][d->class_name];
-        } else {
-          ++confusion["(none)"][d->class_name];
-        }
-        rows.push_back(std::move(s));
-      }
-      for (const auto& t : current_truth) {
-        if (matched.count(t.name) || t.visible_pixels < kMinVisiblePixels) continue;
-        Scored s;
-        s.lighting = lighting;
-        s.truth_class = ObjectTruthOf(*t.info).class_name;
-        ++confusion[s.truth_class]["(missed)"];
-        rows.push_back(std::move(s));
-      }
+      ScoreFrame(obs, current_truth, lighting, rows, confusion);
       if (progress) progress(++done, total, lighting + " " + Numbered(f));
     }
     std::vector<std::array<double, 3>> curve;
@@ -467,21 +514,7 @@ nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const Pr
     for (const auto& [threshold, precision, recall] : curve) pr << lighting << "," << threshold << "," << precision << "," << recall << "\n";
     scores["confusion"] = confusion;
     eval["lighting"][lighting] = scores;
-    // the confusion matrix as CSV: truth rows, predicted columns
-    std::vector<std::string> columns = classes;
-    columns.push_back("(missed)");
-    std::ofstream cm(staged.path() / ("confusion_" + lighting + ".csv"));
-    cm << "truth";
-    for (const auto& c : columns) cm << "," << c;
-    cm << "\n";
-    std::vector<std::string> truth_rows = classes;
-    truth_rows.push_back("(none)");
-    for (const auto& t : truth_rows) {
-      cm << t;
-      for (const auto& c : columns) cm << "," << (confusion.count(t) && confusion[t].count(c) ? confusion[t][c] : 0);
-      cm << "\n";
-    }
-    if (!cm) throw std::runtime_error("cannot write the confusion matrix into " + staged.path().string());
+    WriteConfusion(staged.path(), lighting, classes, confusion);
   }
   pr.close();
   if (!pr) throw std::runtime_error("cannot write pr_curve.csv into " + staged.path().string());

@@ -4,7 +4,7 @@
 #include <set>
 #include <sstream>
 
-#include "harness/harness.h"
+#include "harness/studies/text_benchmark.h"
 
 namespace hitf::harness {
 

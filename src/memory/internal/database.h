@@ -71,6 +71,11 @@ class Database {
   const std::filesystem::path& path() const { return path_; }
 
  private:
+  /// Reads the header in one snapshot: the schema version (returned), and InputError for a corrupt,
+  /// foreign or newer-schema file.
+  int64_t CheckHeader(const OpenSpec& spec);
+  /// Takes the schema from `version` to the latest in one transaction (InputError when read-only).
+  void Migrate(const OpenSpec& spec, int64_t version);
   Statement& Prepared(std::string_view sql);
   std::filesystem::path path_;
   Connection db_;

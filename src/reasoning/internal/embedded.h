@@ -95,6 +95,9 @@ class FeatureSpace {
   static Feature Pack(uint32_t family, uint32_t value) { return (uint64_t(family) << 32) | value; }
   std::string ModifierFamily(const std::string& word, std::string& value);
   std::string BaseForm(const std::string& word);  // a word's noun lemma ("pens" -> "pen"), else the word
+  /// The features of the words in front of the head noun and of the head noun's own words, into
+  /// `features`; a modifier's family that a tag gives (`tag_families`) is left to the tag.
+  void AddNameWords(const LexicalEntry& entry, const std::set<std::string>& tag_families, std::map<Feature, double>& features);
   std::shared_ptr<Lexicon> lexicon_;
   ModifierVocabulary vocabulary_;
   std::unordered_map<std::string, uint32_t> family_ids_, value_ids_;

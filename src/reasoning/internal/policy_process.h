@@ -39,6 +39,10 @@ class PolicyProcess {
  private:
   /// Spawns the command and does the handshake; on failure returns the reason and leaves nothing running.
   std::string Start();
+  /// Spawns the command with its stdin and stdout on a socket pair; on failure returns the reason.
+  std::string Spawn();
+  /// Sends the handshake and checks the reply (the policy's name from it); on failure returns the reason.
+  std::string Handshake();
   /// Closes the pipe, gives the policy `grace_s` to exit, then kills its process group.
   void Stop(double grace_s);
   /// The exit status of a process that closed its end ("exited with status 3", "killed by signal 11").

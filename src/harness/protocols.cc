@@ -1,0 +1,186 @@
+// The benchmark protocols: the paper protocol's trials and the sessions protocol's episodes.
+#include <algorithm>
+#include <random>
+#include <set>
+
+#include "harness/protocols.h"
+#include "common/enum_table.h"
+#include "harness/rater.h"
+
+namespace hitf::harness {
+
+namespace {
+
+// a task at the user's own desk: they arrange `desk`, step away and sit down again, so the
+// arrangement is the task's O_initial; then the 5 s grace passes. `arrive` is the template step.
+void SitDownToOwnDesk(std::vector<EpisodeStep>& steps, const EpisodeStep& arrive, std::vector<std::string> desk) {
+  EpisodeStep s = arrive;
+  steps.push_back(s);
+  s.kind = StepKind::kArrange;
+  s.objects = std::move(desk);
+  steps.push_back(s);
+  s.objects.clear();
+  s.kind = StepKind::kLeave;
+  steps.push_back(s);
+  s.kind = StepKind::kArrive;
+  steps.push_back(s);
+  s.kind = StepKind::kWait;
+  s.seconds = 5.0;
+  steps.push_back(s);
+}
+
+}  // namespace
+
+constexpr auto kProtocolNames =
+    MakeEnumTable<Protocol>({{Protocol::kPaper, "paper"}, {Protocol::kTidy, "tidy"}, {Protocol::kSessions, "sessions"}});
+
+Protocol ParseProtocol(std::string_view name, const std::string& field) { return kProtocolNames.Parse(name, field, "", "protocol"); }
+
+std::string_view ProtocolName(Protocol protocol) { return kProtocolNames.Name(protocol); }
+
+std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
+                                           const SessionOptions& o, uint64_t seed) {
+  if (o.sessions < 1 || o.desk_objects < 1 || o.new_objects < 1 || o.pool_objects < o.desk_objects + o.new_objects) {
+    throw InputError("sessions protocol", "options", "sessions and object counts must be positive, the pool at least desk + new objects");
+  }
+  if (library.objects().size() < size_t(o.pool_objects)) throw InputError("sessions protocol", "options", "the library is smaller than the pool");
+  std::vector<EpisodeScript> out;
+  for (const auto& [id, user] : users) {
+    std::mt19937_64 rng(SubSeed(seed, "sessions." + id));
+    std::vector<std::string> pool;
+    for (const auto& obj : library.objects()) pool.push_back(obj.name);
+    std::shuffle(pool.begin(), pool.end(), rng);
+    pool.resize(size_t(o.pool_objects));
+    EpisodeScript e;
+    e.name = "sessions_" + id;
+    e.seed = SubSeed(seed, e.name);
+    e.source = "sessions protocol (generated)";
+    for (int session = 1; session <= o.sessions; ++session) {
+      auto step = [&, &id = id](StepKind kind, std::string object = "") {
+        EpisodeStep st;
+        st.kind = kind;
+        st.user = id;
+        st.object = std::move(object);
+        st.session = session;
+        return st;
+      };
+      std::shuffle(pool.begin(), pool.end(), rng);
+      // the user sets the desk up with some of their things, steps away and sits down to it
+      SitDownToOwnDesk(e.steps, step(StepKind::kArrive), {pool.begin(), pool.begin() + o.desk_objects});
+      for (int k = 0; k < o.new_objects; ++k) {
+        const std::string& name = pool[size_t(o.desk_objects + k)];
+        e.steps.push_back(step(StepKind::kAdd, name));
+        e.steps.push_back(step(StepKind::kTidy));
+        e.steps.push_back(step(StepKind::kCorrect));
+        e.steps.push_back(step(StepKind::kRemove, name));
+      }
+      e.steps.push_back(step(StepKind::kLeave));
+      e.steps.push_back(step(StepKind::kClear));
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
+                                       const PaperTrialOptions& o, uint64_t seed) {
+  if (o.trials_per_user < 1 || o.desk_objects < 1 || o.new_objects < 1 || o.history_sessions < 0 || o.history_objects < 1 ||
+      o.history_pool < o.history_objects || o.inferable_share < 0 || o.inferable_share > 1 || o.handover_share < 0 || o.handover_share > 1) {
+    throw InputError("paper protocol", "options", "trials, desk, new and history object counts must be positive, the history pool "
+                                                  "at least a session's objects, and the inferable and handover shares in [0, 1]");
+  }
+  const size_t needed = size_t(o.desk_objects + o.new_objects + o.history_pool);
+  if (library.objects().size() < needed) {
+    throw InputError("paper protocol", "options", "the library has " + std::to_string(library.objects().size()) + " objects; a trial needs " +
+                                                      std::to_string(needed));
+  }
+  std::vector<EpisodeScript> out;
+  for (const auto& [id, user] : users) {
+    std::mt19937_64 rng(SubSeed(seed, "paper.trials." + id));
+    for (int t = 0; t < o.trials_per_user; ++t) {
+      std::vector<const sim::ObjectInfo*> pool;
+      for (const auto& obj : library.objects()) pool.push_back(&obj);
+      std::shuffle(pool.begin(), pool.end(), rng);
+      auto take = [&](size_t i) {
+        const auto* p = pool[i];
+        pool.erase(pool.begin() + std::ptrdiff_t(i));
+        return p->name;
+      };
+      std::vector<std::string> desk;
+      for (int k = 0; k < o.desk_objects; ++k) desk.push_back(take(0));
+      std::set<size_t> desk_rules;
+      for (const auto& name : desk) desk_rules.insert(user.RuleIndex(library.Get(name)));
+      // new objects: with probability inferable_share one whose rule some desk object shares
+      std::vector<std::string> fresh;
+      std::bernoulli_distribution inferable(o.inferable_share);
+      for (int k = 0; k < o.new_objects; ++k) {
+        const bool want = inferable(rng);
+        size_t pick = pool.size();
+        for (size_t i = 0; i < pool.size() && pick == pool.size(); ++i) {
+          if (bool(desk_rules.count(user.RuleIndex(*pool[i]))) == want) pick = i;
+        }
+        fresh.push_back(take(pick == pool.size() ? 0 : pick));  // none of the wanted kind: the next one
+      }
+      EpisodeScript e;
+      e.name = "paper_" + id + "_t" + std::to_string(t);
+      e.seed = SubSeed(seed, e.name);
+      e.source = "paper protocol (generated)";
+      auto step = [&, &id = id](StepKind kind) {  // (a structured binding is captured by name)
+        EpisodeStep st;
+        st.kind = kind;
+        st.user = id;
+        return st;
+      };
+      // earlier sessions with other objects (subsets of one pool, so habits repeat): what β holds for S3
+      std::vector<std::string> history_pool;
+      for (int k = 0; k < o.history_pool; ++k) history_pool.push_back(take(0));
+      for (int h = 0; h < o.history_sessions; ++h) {
+        e.steps.push_back(step(StepKind::kArrive));
+        auto arrange = step(StepKind::kArrange);
+        std::shuffle(history_pool.begin(), history_pool.end(), rng);
+        arrange.objects.assign(history_pool.begin(), history_pool.begin() + o.history_objects);
+        e.steps.push_back(std::move(arrange));
+        e.steps.push_back(step(StepKind::kLeave));
+        e.steps.push_back(step(StepKind::kClear));
+        for (size_t k = e.steps.size() - 4; k < e.steps.size(); ++k) e.steps[k].earlier_session = true;
+      }
+      // the trial: the user arranges the desk and steps away; sitting down again starts the task at
+      // their own arrangement (O_initial); after the grace, each new object is decided and taken away
+      SitDownToOwnDesk(e.steps, step(StepKind::kArrive), desk);
+      // an unannounced change of user (its own stream, so the trials' draws stay as they are):
+      // someone else of the same split sits down first, and the user takes the seat from them with
+      // no new task; only identity can tell the pipeline who sits now
+      std::mt19937_64 handover_rng(SubSeed(seed, "paper.handover." + e.name));
+      std::vector<std::string> others;
+      for (const auto& [other_id, other] : users) {
+        if (other_id != id && other.split == user.split) others.push_back(other_id);
+      }
+      if (!others.empty() && std::bernoulli_distribution(o.handover_share)(handover_rng)) {
+        const std::string other = others[std::uniform_int_distribution<size_t>(0, others.size() - 1)(handover_rng)];
+        // SitDownToOwnDesk ended with the user sitting down (arrive) and the grace (wait): the
+        // other person sits down instead, and the user takes the seat from them
+        const EpisodeStep grace = e.steps.back();
+        e.steps.pop_back();
+        if (e.steps.back().kind != StepKind::kArrive || grace.kind != StepKind::kWait) throw std::logic_error("PaperTrials: unexpected set-up steps");
+        e.steps.back().user = other;
+        e.steps.push_back(grace);
+        e.steps.push_back(step(StepKind::kSwap));
+        e.steps.push_back(grace);
+      }
+      for (const auto& name : fresh) {
+        auto add = step(StepKind::kAdd);
+        add.object = name;
+        e.steps.push_back(std::move(add));
+        e.steps.push_back(step(StepKind::kTidy));
+        auto remove = step(StepKind::kRemove);
+        remove.object = name;
+        e.steps.push_back(std::move(remove));
+      }
+      e.steps.push_back(step(StepKind::kLeave));
+      out.push_back(std::move(e));
+    }
+  }
+  return out;
+}
+
+}  // namespace hitf::harness

@@ -1,0 +1,28 @@
+// hitf_harness: the reporters of an ablation: summary.md from the typed Summary, and the results
+// folder's files (run.json, decisions.csv / decisions.jsonl, summary.json, summary.md).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/common.h"
+#include "harness/episode.h"
+#include "harness/summary.h"
+
+namespace hitf::harness {
+
+/// The summary's tables as markdown (what summary.md holds and the CLI prints).
+std::string SummaryMarkdown(const Summary& summary);
+
+/// Writes decisions.jsonl (DecisionRow::ToJson per line) and decisions.csv (the columns a
+/// spreadsheet needs) into `folder`. Throws std::runtime_error when they cannot be written.
+void WriteDecisionFiles(const std::filesystem::path& folder, const std::vector<DecisionRow>& rows);
+
+/// Writes a results folder's files into `staged` (run.json, the decisions, summary.json and
+/// summary.md), then commits it in place. The one writer of those files for a run and a merge.
+void WriteResultsFolder(StagedFolder& staged, const nlohmann::json& run, const std::vector<DecisionRow>& rows, const Summary& summary);
+
+}  // namespace hitf::harness

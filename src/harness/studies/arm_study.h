@@ -1,0 +1,41 @@
+// hitf_harness studies: the arm study (`hitf arm-eval`), which isolates pick-and-place from perception.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "harness/progress.h"
+
+namespace hitf::harness {
+
+/// `hitf arm-eval`: every chosen library object picked and placed at random reachable targets, on
+/// a clear desk and among other objects, with the object poses from ground truth (this isolates
+/// the arm from perception).
+struct ArmEvalOptions {
+  std::string scene = "desk_default";
+  std::vector<std::string> objects;   // empty: the whole library
+  int targets = 10;                   // targets per object and clutter level
+  std::vector<int> clutter = {0, 10}; // other objects on the desk
+  std::string executor = "arm";
+  std::string planner = "RRTConnect";
+  uint64_t seed = 1;
+  std::filesystem::path out;          // eval.json, summary.md, trials.csv
+};
+/// Runs the trials: per object and clutter level one desk (the object and `clutter` others drawn
+/// from the library by the seed, at seeded poses), then `targets` placements, each from the
+/// object's starting pose with the arm at home, to a target drawn uniformly over the desk among
+/// those that are free (footprint 1 cm clear of the others, inside the workspace margin) and
+/// reachable top-down (the draws that were not are counted). Per clutter level: success, per
+/// category and per grasp, every outcome's count, plan time, simulated and wall time (real-time
+/// factor), final position and yaw error, and the largest force the arm or the moved object put
+/// on another object. Returns eval.json (also written with summary.md and trials.csv when `out`
+/// is set).
+nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& progress = {});
+/// The study's tables as markdown.
+std::string ArmEvalMarkdown(const nlohmann::json& eval);
+
+}  // namespace hitf::harness
