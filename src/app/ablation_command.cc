@@ -52,6 +52,7 @@ void DrawPlots(const std::filesystem::path& out) {
 std::vector<OptionSpec> RunControlOptions() {
   return {
       {"spec", "FILE", "a recorded experiment: a run.json (its \"config\") or a spec object; the options given beside it override it", ""},
+      {"print-spec", "", "print the experiment's spec as JSON (the defaults, --spec's and the options given) and exit", ""},
       {"no-plots", "", "do not draw the results' PNGs (OUT/plots/, by tools/plot/ablation with matplotlib)", ""},
       {"jobs", "N", "worker processes, each running a share of the episode runs (results identical to --jobs 1; default: the number of cores)", ""},
       {"shard", "K/N|env|env/N", "run only the K-th of N disjoint slices of the config x seed x lighting x episode grid (env: from "
@@ -74,12 +75,12 @@ harness::AblationOptions ExperimentFromArgs(const Args& args) {
   harness::AblationOptions o = defaults;
   if (auto spec = args.Get("spec")) {
     o = harness::ExperimentSpecFromJson(ReadJsonFile(*spec, limits), *spec);
-    if (o.out.empty()) o.out = defaults.out;
+    o.out = defaults.out;  // the results go where this command says, never over the recorded folder unasked
   }
   ApplyArgs(harness::ExperimentParams(), args, defaults, o);
   o.reasoner = ReasonerOptionsFromArgs(args, o.reasoner);
   o.json_limits = limits;
-  harness::CheckExperimentSpec(o, args.Get("spec") ? *args.Get("spec") + " with the command line" : "the command line");
+  CheckOptions(o);
   return o;
 }
 
@@ -100,6 +101,10 @@ int AblationCommand(int argc, char** argv, int first) {
       "reruns a recorded experiment."},
       [&](const Args& args) -> int {
     harness::AblationOptions o = ExperimentFromArgs(args);
+  if (args.Flag("print-spec")) {
+    std::cout << JsonText(harness::ExperimentSpecJson(o), 2) << "\n";
+    return 0;
+  }
     // a shard's folder (or a worker's) is plotted once merged
     const bool plots = !args.Flag("no-plots") && !args.Get("shard") && !args.Get("progress-file");
     if (auto v = args.Get("shard")) o.shard = harness::ParseShard(*v);

@@ -91,9 +91,12 @@ void CheckParamValue(const Param<T>& p, const nlohmann::json& value, const std::
       return;
     case ParamType::kList:
       if (!value.is_array()) fail("must be a list of strings");
-      for (const auto& item : value) {
-        if (!item.is_string()) fail("must be a list of strings");
-        check_choice(item.get<std::string>());
+      for (size_t i = 0; i < value.size(); ++i) {
+        if (!value[i].is_string()) fail("must be a list of strings");
+        check_choice(value[i].get<std::string>());
+        for (size_t j = 0; j < i; ++j) {
+          if (value[j] == value[i]) fail("names '" + value[i].get<std::string>() + "' twice");
+        }
       }
       return;
     case ParamType::kJson:

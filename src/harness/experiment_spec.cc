@@ -96,7 +96,7 @@ std::vector<P> ProtocolParams() {
           [](auto& o) -> auto& { return o.paper.history_sessions; }),
       Int("paper.history_pool", "paper-history-pool", "N", 0, 60, "paper protocol: objects the earlier sessions draw from",
           [](auto& o) -> auto& { return o.paper.history_pool; }),
-      Int("paper.history_objects", "paper-history-objects", "N", 0, 40, "paper protocol: objects per earlier session",
+      Int("paper.history_objects", "paper-history-objects", "N", 1, 40, "paper protocol: objects per earlier session",
           [](auto& o) -> auto& { return o.paper.history_objects; }),
       Number("paper.inferable_share", "paper-inferable-share", "X", 0, 1,
              "paper protocol: the share of new objects built to have same-rule evidence on the desk",
@@ -107,7 +107,7 @@ std::vector<P> ProtocolParams() {
       Int("sessions.sessions", "sessions", "N", 1, 100, "sessions protocol: sessions per user", [](auto& o) -> auto& { return o.sessions.sessions; }),
       Int("sessions.pool_objects", "sessions-pool-objects", "N", 1, 60, "sessions protocol: the user's own objects, which recur",
           [](auto& o) -> auto& { return o.sessions.pool_objects; }),
-      Int("sessions.desk_objects", "sessions-desk-objects", "N", 0, 40, "sessions protocol: objects the user sets up per session",
+      Int("sessions.desk_objects", "sessions-desk-objects", "N", 1, 40, "sessions protocol: objects the user sets up per session",
           [](auto& o) -> auto& { return o.sessions.desk_objects; }),
       Int("sessions.new_objects", "sessions-new-objects", "N", 1, 20, "sessions protocol: objects brought one at a time per session",
           [](auto& o) -> auto& { return o.sessions.new_objects; }),
@@ -115,8 +115,7 @@ std::vector<P> ProtocolParams() {
 }
 
 std::vector<P> GridParams() {
-  P configs{"configs", "configs", ParamType::kList, "LIST", "ablation configs to run"};
-  configs.choices = {"S1", "S2", "S3"};
+  P configs{"configs", "configs", ParamType::kList, "LIST", "ablation configs to run (S1, S2, S3)"};
   configs.get = [](const O& o) {
     Json j = Json::array();
     for (auto c : o.configs) j.push_back(std::string(reasoning::AblationConfigName(c)));
@@ -217,7 +216,7 @@ std::vector<P> MatchParams() {
 std::vector<P> IdentityParams() {
   std::vector<P> params = {
       Text("identity", "identity", "NAME",
-           "S3's identity backend: embedded (the project's face detector and embedder), sface (your YuNet + SFace files) or oracle (the seated user)",
+           "identity backend (S3's in an ablation): embedded (the project's face detector and embedder), sface (your YuNet + SFace files) or oracle (the seated user)",
            [](auto& o) -> auto& { return o.identity; }),
       Flag("identity_reference", "identity-reference", "also run S3 with the oracle identity (S3_oracle_identity) beside S3's own",
            [](auto& o) -> auto& { return o.identity_reference; }),
@@ -262,6 +261,16 @@ const std::vector<Param<AblationOptions>>& ExperimentParams() {
   return params;
 }
 
+namespace {
+// the option of the parameter at `key`
+std::string FindKey(const std::string& key) {
+  for (const auto& p : ExperimentParams()) {
+    if (p.key == key) return p.flag;
+  }
+  return key;
+}
+}  // namespace
+
 const Param<AblationOptions>* FindExperimentParam(const std::string& name) {
   const std::string flag = Replace(name, '_', '-');
   for (const auto& p : ExperimentParams()) {
@@ -281,19 +290,36 @@ AblationOptions ExperimentSpecFromJson(const Json& json, const std::string& file
 
 void CheckExperimentSpec(const AblationOptions& o, const std::string& file) {
   auto fail = [&](const std::string& key, const std::string& reason) { throw InputError(file, key, reason); };
-  if (o.protocol != Protocol::kTidy && !o.episodes.empty()) fail("episodes", "is for --protocol tidy (the paper and sessions protocols build their trials from the users)");
-  if (!o.perception_models.empty() && o.perception != "embedded") fail("perception_models", "is for the embedded perception");
-  for (const auto& f : {o.onnx_files.detector, o.onnx_files.detector_classes, o.onnx_files.clip_image, o.onnx_files.clip_text}) {
-    if (!f.empty() && o.perception != "onnx") fail("onnx_files", "is for the onnx perception");
+  if (o.protocol != Protocol::kTidy && !o.episodes.empty()) {
+    fail("episodes", "--episodes is for --protocol tidy (the paper and sessions protocols build their trials from the users)");
   }
-  if (!o.identity_setup.models_dir.empty() && o.identity != "embedded") fail("identity_models", "is for the embedded identity");
-  if ((!o.identity_setup.sface.detector.empty() || !o.identity_setup.sface.recognizer.empty()) && o.identity != "sface") {
-    fail("sface_files", "is for the sface identity");
+  if (!o.perception_models.empty() && o.perception != "embedded") fail("perception_models", "--perception-models is for --perception embedded");
+  const std::pair<const char*, const std::filesystem::path*> onnx[] = {{"detector", &o.onnx_files.detector},
+                                                                        {"detector_classes", &o.onnx_files.detector_classes},
+                                                                        {"clip_image", &o.onnx_files.clip_image},
+                                                                        {"clip_text", &o.onnx_files.clip_text}};
+  for (const auto& [key, path] : onnx) {
+    if (!path->empty() && o.perception != "onnx") fail("onnx_files." + std::string(key), "--" + FindKey("onnx_files." + std::string(key)) + " is for --perception onnx");
   }
+  if (!o.identity_setup.models_dir.empty() && o.identity != "embedded") fail("identity_models", "--identity-models is for --identity embedded");
+  if (!o.identity_setup.sface.detector.empty() && o.identity != "sface") fail("sface_files.detector", "--yunet is for --identity sface");
+  if (!o.identity_setup.sface.recognizer.empty() && o.identity != "sface") fail("sface_files.recognizer", "--sface is for --identity sface");
   if (const auto& m = o.identity_setup.match; m && (m->metric == kNoMetric || std::isnan(m->threshold))) {
-    fail("identity_match", "the metric and the threshold go together");
+    fail("identity_match", "--identity-metric and --identity-threshold go together");
   }
-  if (o.identity_setup.vote.threshold > o.identity_setup.vote.window) fail("identity_vote.threshold", "must be at most the window");
+  if (o.identity_setup.vote.threshold > o.identity_setup.vote.window) fail("identity_vote.threshold", "--vote-threshold must be at most --vote-window");
+}
+
+std::vector<Param<AblationOptions>> ExperimentParamGroup(std::string_view group) {
+  if (group == "perception") return PerceptionParams();
+  if (group == "identity") {
+    std::vector<P> params;
+    for (auto& p : IdentityParams()) {
+      if (p.key != "identity_reference") params.push_back(std::move(p));
+    }
+    return params;
+  }
+  throw std::invalid_argument("ExperimentParamGroup: no group '" + std::string(group) + "'");
 }
 
 }  // namespace hitf::harness

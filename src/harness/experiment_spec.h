@@ -28,6 +28,11 @@ nlohmann::json ExperimentSpecJson(const AblationOptions& options);
 /// range and the checks of CheckExperimentSpec.
 AblationOptions ExperimentSpecFromJson(const nlohmann::json& json, const std::string& file);
 
+/// The parameters of one group, for the subcommands that take the group alone: "perception" (the
+/// backend, its model folder and files, the depth errors) or "identity" (the backend, its model
+/// folder and files, the vote and the matcher). std::invalid_argument for another name.
+std::vector<Param<AblationOptions>> ExperimentParamGroup(std::string_view group);
+
 /// The checks across parameters (an option for one backend given with another, a vote threshold
 /// above its window, episodes for a generated protocol, ...); InputError naming `file` and the key.
 void CheckExperimentSpec(const AblationOptions& options, const std::string& file);

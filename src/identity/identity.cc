@@ -1,6 +1,7 @@
 // The backend-independent parts of identity: the matcher, the temporal vote, the face crop and the
 // factory table.
 #include "identity/identity.h"
+#include "common/factory_table.h"
 #include "common/enum_table.h"
 
 #include <algorithm>
@@ -189,20 +190,11 @@ constexpr Backend kBackends[] = {
     {"oracle", internal::MakeOracleIdentifier, true},
 };
 
-const Backend& BackendNamed(std::string_view name) {
-  for (const auto& b : kBackends) {
-    if (name == b.name) return b;
-  }
-  throw InputError("--identity", "", "unknown identity backend '" + std::string(name) + "' (valid: " + JoinNames(IdentifierBackendNames()) + ")");
-}
+const Backend& BackendNamed(std::string_view name) { return FindBackend(kBackends, name, "--identity", "identity"); }
 
 }  // namespace
 
-std::vector<std::string> IdentifierBackendNames() {
-  std::vector<std::string> names;
-  for (const auto& b : kBackends) names.push_back(b.name);
-  return names;
-}
+std::vector<std::string> IdentifierBackendNames() { return BackendNamesOf(kBackends); }
 
 std::string DefaultIdentityBackend() { return kBackends[0].name; }
 

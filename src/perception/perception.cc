@@ -2,6 +2,7 @@
 #include "perception/perception.h"
 
 #include "common/common.h"
+#include "common/factory_table.h"
 #include "perception/internal/backends.h"
 
 namespace hitf::perception {
@@ -18,20 +19,11 @@ constexpr Backend kBackends[] = {
     {"oracle", internal::MakeOraclePerception, true},
 };
 
-const Backend& BackendNamed(std::string_view name) {
-  for (const auto& b : kBackends) {
-    if (name == b.name) return b;
-  }
-  throw InputError("--perception", "", "unknown perception backend '" + std::string(name) + "' (valid: " + JoinNames(PerceptionBackendNames()) + ")");
-}
+const Backend& BackendNamed(std::string_view name) { return FindBackend(kBackends, name, "--perception", "perception"); }
 
 }  // namespace
 
-std::vector<std::string> PerceptionBackendNames() {
-  std::vector<std::string> names;
-  for (const auto& b : kBackends) names.push_back(b.name);
-  return names;
-}
+std::vector<std::string> PerceptionBackendNames() { return BackendNamesOf(kBackends); }
 
 std::string DefaultPerceptionBackend() { return kBackends[0].name; }
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "planning/internal/motion.h"
+#include "common/factory_table.h"
 #include "common/enum_table.h"
 #include "planning/internal/placement.h"
 
@@ -170,20 +171,11 @@ constexpr Backend kBackends[] = {
     {"kinematic", MakeKinematicExecutor, false},
 };
 
-const Backend& BackendNamed(std::string_view name) {
-  for (const auto& b : kBackends) {
-    if (name == b.name) return b;
-  }
-  throw InputError("--executor", "", "unknown executor backend '" + std::string(name) + "' (valid: " + JoinNames(ExecutorBackendNames()) + ")");
-}
+const Backend& BackendNamed(std::string_view name) { return FindBackend(kBackends, name, "--executor", "executor"); }
 
 }  // namespace
 
-std::vector<std::string> ExecutorBackendNames() {
-  std::vector<std::string> names;
-  for (const auto& b : kBackends) names.push_back(b.name);
-  return names;
-}
+std::vector<std::string> ExecutorBackendNames() { return BackendNamesOf(kBackends); }
 std::string DefaultExecutorBackend() { return ExecutorBackendNames().front(); }
 
 std::unique_ptr<Executor> MakeExecutor(std::string_view name, const ExecutorConfig& config) {

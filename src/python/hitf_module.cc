@@ -239,11 +239,18 @@ class PyReasoner {
 // the experiment: `spec` (a run.json or spec dict) or the defaults, then every keyword argument
 // through the experiment spec's table (a keyword is a command-line option with '_' for '-'; a flag
 // whose default is true is given as keyword=False)
-harness::AblationOptions ExperimentOf(const std::string& out, const py::object& spec, const py::kwargs& params) {
+harness::AblationOptions ExperimentOf(const std::string& out, const py::object& spec, bool policy_given, const py::kwargs& params) {
   harness::AblationOptions o;
-  if (!spec.is_none()) o = harness::ExperimentSpecFromJson(FromPython(spec), "spec");
+  if (!spec.is_none()) {
+    nlohmann::json recorded = FromPython(spec);
+    nlohmann::json& config = recorded.contains("config") && recorded.contains("tool") ? recorded["config"] : recorded;
+    // a run whose policy was a Python callable records backend "python": the callable given now replaces it
+    if (policy_given && config.contains("reasoner") && config["reasoner"].value("backend", "") == "python") config["reasoner"]["backend"] = "embedded";
+    o = harness::ExperimentSpecFromJson(recorded, "spec");
+  }
   for (const auto& [key, value] : params) {
     const std::string name = py::str(key);
+    if (value.is_none()) continue;  // None: the default (or the spec's)
     const auto* p = harness::FindExperimentParam(name);
     if (!p) {
       std::vector<std::string> valid;
@@ -262,7 +269,7 @@ harness::AblationOptions ExperimentOf(const std::string& out, const py::object& 
 py::object RunAblation(const std::string& out, const py::object& policy, bool progress, const std::string& shard, const py::object& spec,
                        const std::optional<std::string>& backend, const py::object& reasoner_config,
                        const std::optional<std::string>& policy_cmd, const std::optional<double>& policy_timeout, const py::kwargs& params) {
-  harness::AblationOptions o = ExperimentOf(out, spec, params);
+  harness::AblationOptions o = ExperimentOf(out, spec, !policy.is_none(), params);
   o.shard = harness::ParseShard(shard, "shard");
   if (backend || !reasoner_config.is_none() || policy_cmd || policy_timeout) {
     o.reasoner = ReasonerOptionsOf(reasoner_config, backend, policy_cmd, policy_timeout);
@@ -340,7 +347,7 @@ PYBIND11_MODULE(_hitf, m) {
       .def("decide", &PyReasoner::Decide, py::arg("query"), py::arg("config") = "S3",
            "Decides where query['query'] goes (the hitf place query and answer, as dicts), seeing what `config` allows.");
 
-  m.def("run_ablation", &RunAblation, py::arg("out"), py::arg("policy") = py::none(), py::arg("progress") = false,
+  m.def("run_ablation", &RunAblation, py::arg("out"), py::kw_only(), py::arg("policy") = py::none(), py::arg("progress") = false,
         py::arg("shard") = "1/1", py::arg("spec") = py::none(), py::arg("backend") = py::none(), py::arg("reasoner_config") = py::none(),
         py::arg("policy_cmd") = py::none(), py::arg("policy_timeout") = py::none(),
         "Runs the ablation as `hitf ablation` does and returns the summary dict; the results folder `out` gets run.json, "

@@ -4,6 +4,7 @@
 #include <unordered_map>
 
 #include "reasoning/internal/backends.h"
+#include "common/factory_table.h"
 #include "reasoning/internal/policy_process.h"
 #include "reasoning/llm_client.h"
 
@@ -96,11 +97,7 @@ constexpr Backend kBackends[] = {
 
 }  // namespace
 
-std::vector<std::string> ReasonerBackendNames() {
-  std::vector<std::string> names;
-  for (const auto& b : kBackends) names.push_back(b.name);
-  return names;
-}
+std::vector<std::string> ReasonerBackendNames() { return BackendNamesOf(kBackends); }
 
 bool ReasonerRunsAsProcess(std::string_view backend) {
   for (const auto& b : kBackends) {

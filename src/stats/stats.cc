@@ -30,6 +30,12 @@ double Quantile(std::vector<double> values, double q) {
   return values[below] * (1 - fraction) + values[below + 1] * fraction;
 }
 
+double NearestRankQuantile(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  return values[std::min(values.size() - 1, size_t(std::clamp(q, 0.0, 1.0) * double(values.size() - 1) + 0.5))];
+}
+
 double Median(std::vector<double> values) { return Quantile(std::move(values), 0.5); }
 
 MeanEstimate EstimateMean(const std::vector<double>& values) {

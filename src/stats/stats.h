@@ -22,6 +22,10 @@ double SampleVariance(const std::vector<double>& values);
 /// Fan's type 7, NumPy's and R's default); 0 for no values. q outside [0, 1] is clamped.
 double Quantile(std::vector<double> values, double q);
 
+/// The q-quantile by nearest rank: the order statistic at round(q * (n - 1)), always one of the
+/// values (the studies' figures: a frame count stays a whole number); 0 for none.
+double NearestRankQuantile(std::vector<double> values, double q);
+
 /// The median: Quantile(values, 0.5) (the mean of the middle two for an even count); 0 for none.
 double Median(std::vector<double> values);
 

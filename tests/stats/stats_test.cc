@@ -25,6 +25,11 @@ TEST(Stats, QuantilesInterpolateBetweenOrderStatistics) {
   EXPECT_DOUBLE_EQ(Quantile({50, 15, 40, 20, 35}, 0.95), 48);  // position 3.8: 40 * 0.2 + 50 * 0.8
   EXPECT_DOUBLE_EQ(Quantile(v, -1), 15);     // clamped
   EXPECT_DOUBLE_EQ(Quantile(v, 2), 50);
+  // nearest rank: the order statistic at round(q (n - 1)), never between two
+  EXPECT_EQ(NearestRankQuantile({}, 0.9), 0);
+  EXPECT_DOUBLE_EQ(NearestRankQuantile(v, 0.4), 35);   // round(1.6) = 2
+  EXPECT_DOUBLE_EQ(NearestRankQuantile(v, 0.95), 50);  // round(3.8) = 4
+  EXPECT_DOUBLE_EQ(NearestRankQuantile(v, 0.3), 20);   // round(1.2) = 1
   EXPECT_DOUBLE_EQ(Median({1, 3, 2, 4}), 2.5);
   EXPECT_DOUBLE_EQ(Median({7}), 7);
 }

@@ -9,7 +9,8 @@
 namespace hitf::app {
 
 /// --identity, --identity-models, --yunet, --sface, --identity-metric, --identity-threshold,
-/// --vote-window, --vote-threshold, --vote-floor.
+/// --identity-best-of, --vote-window, --vote-threshold, --vote-floor: the experiment spec's identity
+/// parameters (harness/experiment_spec.h), declared there once.
 std::vector<OptionSpec> IdentityOptionSpecs();
 
 /// What those options say.
@@ -17,7 +18,7 @@ struct IdentityArgs {
   std::string backend;
   identity::IdentitySetup setup;  // model files, vote, matcher override (no truth)
 };
-/// Reads them; UsageError for files given with another backend, or a malformed number.
+/// Reads them; UsageError or InputError for files given with another backend, or a malformed number.
 IdentityArgs IdentityArgsFrom(const Args& args);
 
 }  // namespace hitf::app

@@ -8,7 +8,8 @@
 
 namespace hitf::app {
 
-/// --perception, --perception-models, --yolo, --yolo-classes, --clip-image, --clip-text, --no-depth-noise.
+/// --perception, --perception-models, --yolo, --yolo-classes, --clip-image, --clip-text, --no-depth-noise:
+/// the experiment spec's perception parameters (harness/experiment_spec.h), declared there once.
 std::vector<OptionSpec> PerceptionOptionSpecs();
 
 /// What those options say.
@@ -18,7 +19,7 @@ struct PerceptionArgs {
   perception::OnnxModelFiles onnx;
   bool depth_noise = true;
 };
-/// Reads them; UsageError for onnx files given with another backend.
+/// Reads them; UsageError or InputError for onnx files given with another backend.
 PerceptionArgs PerceptionArgsFrom(const Args& args);
 
 }  // namespace hitf::app

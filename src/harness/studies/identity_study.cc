@@ -19,7 +19,6 @@ namespace hitf::harness {
 namespace {
 
 using stats::Median;
-using stats::Quantile;
 
 double Round4(double x) { return std::round(x * 1e4) / 1e4; }
 
@@ -303,12 +302,12 @@ nlohmann::json EvaluateLighting(IdentityRun& run, const std::string& lighting, s
   l["per_frame"]["no_face_pct"] = Round4(100.0 * pr.no_face / std::max<size_t>(1, probes.size()));
   l["per_window"] = Rates(probes, pr.truth, true);
   l["switch_frames_median"] = Median(sr.switch_frames);
-  l["switch_frames_p95"] = Quantile(sr.switch_frames, 0.95);
+  l["switch_frames_p95"] = stats::NearestRankQuantile(sr.switch_frames, 0.95);
   l["switch_trials"] = members.size() >= 2 ? members.size() : 0;
   l["switch_failures"] = sr.switch_failures;
   l["switch_first_unconfirmed"] = sr.first_unconfirmed;
   l["verification_eer_pct"] = Round4(eer);
-  l["identify_ms"] = {{"median", Round4(Median(pr.times))}, {"p90", Round4(Quantile(pr.times, 0.9))}, {"frames", pr.times.size()}};
+  l["identify_ms"] = {{"median", Round4(Median(pr.times))}, {"p90", Round4(stats::NearestRankQuantile(pr.times, 0.9))}, {"frames", pr.times.size()}};
   return l;
 }
 

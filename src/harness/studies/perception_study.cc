@@ -20,7 +20,6 @@
 namespace hitf::harness {
 using stats::Median;
 using internal::NpyU8Writer;
-using stats::Quantile;
 namespace {
 
 constexpr int kMinVisiblePixels = 25;  // an object showing fewer pixels is not expected to be found
@@ -380,8 +379,8 @@ nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<
   out["per_class"] = pc;
   for (const auto& [tag, counts] : tags) out["attribute_accuracy"][tag] = ratio(counts[0], counts[1]);
   out["attributes_scored_on"] = "detections matched to an object";
-  out["position_error_m"] = {{"median", Round4(Median(position_errors))}, {"p90", Round4(Quantile(position_errors, 0.9))}, {"n", position_errors.size()}};
-  out["perception_ms"] = {{"median", Round4(Median(times_ms))}, {"p90", Round4(Quantile(times_ms, 0.9))}, {"frames", times_ms.size()}};
+  out["position_error_m"] = {{"median", Round4(Median(position_errors))}, {"p90", Round4(stats::NearestRankQuantile(position_errors, 0.9))}, {"n", position_errors.size()}};
+  out["perception_ms"] = {{"median", Round4(Median(times_ms))}, {"p90", Round4(stats::NearestRankQuantile(times_ms, 0.9))}, {"frames", times_ms.size()}};
   // the precision-recall curve over the confidence threshold, and its average precision
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   int seen_tp = 0;
