@@ -94,7 +94,7 @@ if(HITF_PYTHON)
     message(STATUS "pybind11 not found (Debian: pybind11-dev): the Python module is not built")
   endif()
 endif()
-add_subdirectory(tools/policies)  # the example policies (README: "Write your own policy")
+add_subdirectory(tools/policies)  # the example policies (docs/policies.md)
 
 if(HITF_BUILD_TESTS)
   enable_testing()

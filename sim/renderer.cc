@@ -5,27 +5,19 @@
 #include <mujoco/mujoco.h>
 
 #include "sim/internal/gl_context.h"
+#include "common/enum_table.h"
 #include "sim/internal/world_state.h"
 
 namespace hitf::sim {
 
-GlBackend ParseGlBackend(std::string_view name) {
-  if (name == "auto") return GlBackend::kAuto;
-  if (name == "egl") return GlBackend::kEgl;
-  if (name == "osmesa") return GlBackend::kOsmesa;
-  if (name == "none") return GlBackend::kNone;
-  throw InputError("--gl", "", "unknown GL backend '" + std::string(name) + "' (valid: auto, egl, osmesa, none)");
-}
+namespace {
+constexpr auto kGlBackendNames = MakeEnumTable<GlBackend>(
+    {{GlBackend::kAuto, "auto"}, {GlBackend::kEgl, "egl"}, {GlBackend::kOsmesa, "osmesa"}, {GlBackend::kNone, "none"}});
+}  // namespace
 
-std::string_view GlBackendName(GlBackend backend) {
-  switch (backend) {
-    case GlBackend::kAuto: return "auto";
-    case GlBackend::kEgl: return "egl";
-    case GlBackend::kOsmesa: return "osmesa";
-    case GlBackend::kNone: return "none";
-  }
-  return "none";
-}
+GlBackend ParseGlBackend(std::string_view name) { return kGlBackendNames.Parse(name, "--gl", "", "GL backend"); }
+
+std::string_view GlBackendName(GlBackend backend) { return kGlBackendNames.Name(backend); }
 
 GlBackend GlBackendFromEnvironment(GlBackend fallback) {
   const char* env = std::getenv("HITF_GL");
@@ -33,7 +25,7 @@ GlBackend GlBackendFromEnvironment(GlBackend fallback) {
   try {
     return ParseGlBackend(env);
   } catch (const InputError&) {
-    throw InputError("HITF_GL", "", "unknown GL backend '" + std::string(env) + "' (valid: auto, egl, osmesa, none)");
+    throw InputError("HITF_GL", "", "unknown GL backend '" + std::string(env) + "' (valid: " + kGlBackendNames.ValidNames() + ")");
   }
 }
 

@@ -14,7 +14,7 @@ std::vector<OptionSpec> ReasonerOptionSpecs() {
       {"llm-cache-mode", "MODE", "off | read | readwrite", ""},
       {"replay", "FILE", "recorded answers (replay backend)", ""},
       {"prompt-template", "FILE", "prompt template instead of the paper's assets/prompts/placement.txt (assets/prompts/placement_strict.txt is a stricter one)", ""},
-      {"policy-cmd", "\"CMD ARGS\"", "the policy command of the exec backend (JSONL on its stdin and stdout; see the README's \"Write your own policy\")", ""},
+      {"policy-cmd", "\"CMD ARGS\"", "the policy command of the exec backend (JSONL on its stdin and stdout; see docs/policies.md)", ""},
       {"policy-timeout", "S", "exec backend: seconds per decision before the policy is stopped and restarted (default 10)", ""},
       {"no-fallback", "", "report a failed LLM, replay or exec answer instead of letting the embedded reasoner decide", ""},
   };

@@ -73,7 +73,8 @@ void SplitTable(const Summary& summary, std::ostream& md) {
   md << "\n" << Header({"config", "split", "satisfaction, new objects", "inferable", "not inferable", "oracle", "random", "majority", "normalized"});
   for (const auto& [name, c] : summary.configs) {
     for (const auto& [split, sc] : c.by_split) {
-      auto baseline = [&](const char* b) { return sc.baselines.count(b) ? Sat(sc.baselines.at(b).scores.new_objects) : std::string("-"); };
+      const SplitSummary& scores = sc;  // (a structured binding cannot be captured in C++20 by clang 14)
+      auto baseline = [&](const char* b) { return scores.baselines.count(b) ? Sat(scores.baselines.at(b).scores.new_objects) : std::string("-"); };
       md << "| " << name << " | " << split << " | " << Sat(sc.scores.new_objects) << " | " << SatOf(sc.scores.by_stratum, "inferable")
          << " | " << SatOf(sc.scores.by_stratum, "not_inferable") << " | " << baseline("oracle") << " | " << baseline("random") << " | "
          << baseline("majority") << " | " << Norm(sc.normalized_score) << " |\n";
@@ -86,7 +87,8 @@ void GapTable(const Summary& summary, std::ostream& md) {
   md << "\nGaps between configs on the same new-object decision points (paired; points of satisfaction, 95 % CI):\n\n"
      << Header({"gap", "all users", "dev", "test"});
   for (const auto& [name, g] : summary.gaps) {
-    auto split = [&](const char* s) { return g.by_split.count(s) ? &g.by_split.at(s) : nullptr; };
+    const GapRow& row = g;  // (a structured binding cannot be captured in C++20 by clang 14)
+    auto split = [&](const char* s) { return row.by_split.count(s) ? &row.by_split.at(s) : nullptr; };
     md << "| " << name << " | " << GapText(&g.all) << " | " << GapText(split("dev")) << " | " << GapText(split("test")) << " |\n";
   }
 }

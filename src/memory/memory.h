@@ -292,6 +292,8 @@ class Store {
 enum class CacheMode { kOff, kRead, kReadWrite };
 /// "off" | "read" | "readwrite"; throws InputError otherwise.
 CacheMode ParseCacheMode(std::string_view name);
+/// "off" | "read" | "readwrite".
+std::string_view CacheModeName(CacheMode mode);
 
 /// What identifies a reply: the endpoint, the model, the request parameters (canonical JSON) and
 /// the prompt. Two requests hit the same entry only if all four are equal, byte for byte.

@@ -1,6 +1,7 @@
 #include <ctime>
 
 #include "memory/internal/database.h"
+#include "common/enum_table.h"
 #include "memory/memory.h"
 
 namespace hitf::memory {
@@ -35,12 +36,14 @@ int64_t KeyHash(const CacheKey& k) {
 
 }  // namespace
 
-CacheMode ParseCacheMode(std::string_view name) {
-  if (name == "off") return CacheMode::kOff;
-  if (name == "read") return CacheMode::kRead;
-  if (name == "readwrite") return CacheMode::kReadWrite;
-  throw InputError("--llm-cache-mode", "", "unknown cache mode '" + std::string(name) + "' (valid: off, read, readwrite)");
-}
+namespace {
+constexpr auto kCacheModeNames =
+    MakeEnumTable<CacheMode>({{CacheMode::kOff, "off"}, {CacheMode::kRead, "read"}, {CacheMode::kReadWrite, "readwrite"}});
+}  // namespace
+
+CacheMode ParseCacheMode(std::string_view name) { return kCacheModeNames.Parse(name, "--llm-cache-mode", "", "cache mode"); }
+
+std::string_view CacheModeName(CacheMode mode) { return kCacheModeNames.Name(mode); }
 
 struct ResponseCache::Impl {
   CacheMode mode = CacheMode::kOff;

@@ -13,7 +13,7 @@ namespace hitf::reasoning::internal {
 namespace {
 
 // (each value was chosen on the text benchmark's dev split and kept only where the test split did
-// not drop; see README, "Embedded reasoner")
+// not drop; see docs/backends.md, "The embedded reasoner")
 constexpr double kM = 0.5;              // m-estimate weight
 constexpr double kPriorWeight = 1.0;    // pseudo-count of the prior accuracy in a reliability
 constexpr double kFloor = 0.2;          // a family keeps this share of its prior however it fares (with two or more locations)

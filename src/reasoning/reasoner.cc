@@ -224,7 +224,6 @@ ReasonerOptions ReasonerOptions::FromJson(const nlohmann::json& json, const std:
 }
 
 nlohmann::json ReasonerOptions::ToJson() const {
-  const auto mode = cache_mode == memory::CacheMode::kOff ? "off" : cache_mode == memory::CacheMode::kRead ? "read" : "readwrite";
   return {{"backend", backend},
           {"llm",
            {{"base_url", llm.base_url}, {"model", llm.model}, {"temperature", llm.temperature}, {"max_tokens", llm.max_tokens},
@@ -233,7 +232,7 @@ nlohmann::json ReasonerOptions::ToJson() const {
             {"backoff_initial_s", llm.backoff_initial_s}, {"backoff_max_s", llm.backoff_max_s},
             {"max_response_bytes", llm.max_response_bytes}}},
           {"llm_cache", llm_cache.string()},
-          {"cache_mode", mode},
+          {"cache_mode", memory::CacheModeName(cache_mode)},
           {"replay_file", replay_file.string()},
           {"prompt_template", prompt_template.string()},
           {"policy",

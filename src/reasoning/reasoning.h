@@ -173,7 +173,7 @@ class Reasoner {
 };
 
 /// The exec backend's command: a policy in any language, started once and spoken to in JSONL on
-/// its stdin and stdout (the README's "Write your own policy"). Times in seconds.
+/// its stdin and stdout (docs/policies.md). Times in seconds.
 struct PolicyCommandOptions {
   std::string command;              // run through /bin/sh -c, in the current folder
   double timeout_s = 10;            // per decision; past it the policy is stopped and restarted

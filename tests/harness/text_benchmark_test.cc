@@ -1,6 +1,6 @@
 // The text benchmark (tests/data/placement_benchmark.jsonl) and `hitf textbench`: the embedded
 // reasoner per split and kind, beside majority and random, held at the accuracy it reached when it
-// was last changed (see README, "Embedded reasoner"); the reader's errors; the CLI on another backend.
+// was last changed (see docs/backends.md, "The embedded reasoner"); the reader's errors; the CLI on another backend.
 #include <fstream>
 #include <iostream>
 #include <set>

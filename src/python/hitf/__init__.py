@@ -8,7 +8,7 @@
 
 A policy is a callable from the query dict to the answer dict: {"location": "B"} or
 {"next_to": "mug"}, optionally with "analysis" and "rationale", or {"error": "..."} to decline.
-See the README's "Write your own policy".
+See docs/policies.md.
 """
 import json
 import os
