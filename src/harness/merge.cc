@@ -116,7 +116,8 @@ nlohmann::json MergedRun(const std::vector<Part>& parts, nlohmann::json runs, co
   std::string started, finished;
   double longest = 0;
   for (const auto& p : parts) {
-    for (const auto& [scene, c] : p.run.value("calibration", nlohmann::json::object()).items()) calibration[scene] = c;
+    const nlohmann::json fits = p.run.value("calibration", nlohmann::json::object());  // alive while iterated
+    for (const auto& [scene, c] : fits.items()) calibration[scene] = c;
     longest = std::max(longest, p.run.value("wall_s", 0.0));
     const std::string s = p.run.value("started", ""), f = p.run.value("finished", "");
     if (started.empty() || s < started) started = s;
