@@ -88,15 +88,4 @@ struct CommandHelp {
 int RunCommand(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional, const CommandHelp& help,
                const std::function<int(const Args& args)>& body);
 
-/// Runs `work` for a command that writes `out` through a StagedFolder: an error it throws comes
-/// back with " (OUT was left as it was)" added (see RethrowKeepingOutput).
-template <typename F>
-auto KeepingOutput(const std::string& out, F&& work) -> decltype(work()) {
-  try {
-    return work();
-  } catch (const std::exception&) {
-    RethrowKeepingOutput(out);
-  }
-}
-
 }  // namespace hitf::app

@@ -34,8 +34,6 @@ class Recorder {
   void ShowDecision(const std::string& object, const DecisionRow& row, const UserProfile& rater, bool executed);
   /// The overview camera as a PNG for step `index` ("before" or "after" a tidy), when asked for.
   void Picture(int index, const char* when);
-  /// Whether a video is being recorded.
-  bool recording() const { return video_.has_value(); }
 
  private:
   EpisodeState& s_;
