@@ -20,6 +20,14 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+# Unity build: each target's sources compiled in batches of a few files, so that the headers and the
+# template code they share (nlohmann::json, Eigen, OpenCV) are compiled once per batch, not once per
+# file: the cold build takes about half the time. -DHITF_UNITY_BUILD=OFF compiles file by file (a
+# change then rebuilds one file instead of its batch).
+option(HITF_UNITY_BUILD "Compile each target's sources in batches (faster cold builds)" ON)
+set(CMAKE_UNITY_BUILD ${HITF_UNITY_BUILD})
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 6)
+
 option(HITF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HITF_BUILD_BENCH "Build the Google Benchmark binary" ON)
 option(HITF_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

@@ -10,7 +10,7 @@
 namespace hitf::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+using geometry::kDeg;
 
 Eigen::Isometry3d PoseOf(const mjtNum* pos, const mjtNum* mat) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();

@@ -17,7 +17,7 @@ namespace {
 
 constexpr char kObjectsMarker[] = "<!-- hitf:objects -->";
 constexpr char kAssetsMarker[] = "<!-- hitf:assets -->";
-constexpr double kDeg = M_PI / 180.0;
+using geometry::kDeg;
 
 std::string ReadText(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

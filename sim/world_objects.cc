@@ -13,7 +13,7 @@
 namespace hitf::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+using geometry::kDeg;
 
 std::string Fmt(double v) {
   std::ostringstream s;

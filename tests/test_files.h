@@ -20,6 +20,14 @@ inline std::filesystem::path TestTempDir(const std::string& prefix) {
   return dir;
 }
 
+/// `name` in this process's scratch folder /tmp/hitf_<prefix>_<pid> (made if missing, never emptied:
+/// the files of earlier tests of the process stay).
+inline std::filesystem::path ProcessTempPath(const std::string& prefix, const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("hitf_" + prefix + "_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
 /// Writes `text` to `path` (binary) and returns the path.
 inline std::filesystem::path WriteTestFile(const std::filesystem::path& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;

@@ -77,7 +77,7 @@ harness::AblationOptions ExperimentFromArgs(const Args& args) {
     o = harness::ExperimentSpecFromJson(ReadJsonFile(*spec, limits), *spec);
     o.out = defaults.out;  // the results go where this command says, never over the recorded folder unasked
   }
-  ApplyArgs(harness::ExperimentParams(), args, defaults, o);
+  ApplyArgs(harness::ExperimentParams(), args, o);
   o.reasoner = ReasonerOptionsFromArgs(args, o.reasoner);
   o.json_limits = limits;
   CheckOptions(o);

@@ -9,7 +9,7 @@ std::vector<OptionSpec> IdentityOptionSpecs() { return OptionSpecsOf(harness::Ex
 
 IdentityArgs IdentityArgsFrom(const Args& args) {
   harness::AblationOptions o;
-  ApplyArgs(harness::ExperimentParamGroup("identity"), args, harness::AblationOptions{}, o);
+  ApplyArgs(harness::ExperimentParamGroup("identity"), args, o);
   CheckOptions(o);
   return {o.identity, o.identity_setup};
 }

@@ -11,7 +11,7 @@ std::vector<OptionSpec> PerceptionOptionSpecs() {
 
 PerceptionArgs PerceptionArgsFrom(const Args& args) {
   harness::AblationOptions o;
-  ApplyArgs(harness::ExperimentParamGroup("perception"), args, harness::AblationOptions{}, o);
+  ApplyArgs(harness::ExperimentParamGroup("perception"), args, o);
   CheckOptions(o);
   return {o.perception, o.perception_models, o.onnx_files, o.depth_noise};
 }

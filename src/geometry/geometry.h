@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <map>
 #include <optional>
 #include <string>
@@ -14,6 +15,9 @@
 #include <Eigen/Geometry>
 
 namespace hitf::geometry {
+
+/// One degree in radians.
+inline constexpr double kDeg = M_PI / 180.0;
 
 /// An oriented rectangle on the desk top (world frame): what an object covers.
 struct Footprint {

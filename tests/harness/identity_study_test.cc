@@ -20,8 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::filesystem::path TempDir() { return testing_files::TestTempDir("identity_study"); }
-
 // a profile file for one person, with or without biometric consent
 fs::path WriteProfile(const fs::path& dir, const std::string& id, uint64_t face_seed, bool biometric) {
   const fs::path path = dir / (id + ".json");
@@ -53,7 +51,7 @@ TEST(SyntheticIdentities, AreDeterministicDistinctAndSplitApart) {
 }
 
 TEST(Enroll, StoresTemplatesOnlyWithConsentAndForgetRemovesThem) {
-  const fs::path dir = TempDir();
+  const fs::path dir = testing_files::TestTempDir("identity_study");
   EnrollOptions o;
   o.db = dir / "beta.db";
   o.frames = 4;
@@ -94,7 +92,7 @@ TEST(Enroll, StoresTemplatesOnlyWithConsentAndForgetRemovesThem) {
 }
 
 TEST(Enroll, TheCommandRefusesWithoutConsentAndNamesTheProfile) {
-  const fs::path dir = TempDir();
+  const fs::path dir = testing_files::TestTempDir("identity_study");
   const fs::path profile = WriteProfile(dir, "jon", 43, false);
   std::string out;
   const int rc = RunCommand(std::string(HITF_BINARY) + " enroll --db " + (dir / "b.db").string() + " --user jon --profile " + profile.string() +
@@ -110,7 +108,7 @@ TEST(Enroll, TheCommandRefusesWithoutConsentAndNamesTheProfile) {
 }
 
 TEST(FaceDataset, WritesFramesTargetsAndCropsThatAgree) {
-  const fs::path dir = TempDir();
+  const fs::path dir = testing_files::TestTempDir("identity_study");
   FaceDatasetOptions o;
   o.identities = 3;
   o.frames_per_identity = 4;
@@ -144,7 +142,7 @@ TEST(EmbeddedIdentity, TellsPeopleItNeverSawApartFarBetterThanChance) {
   o.enroll_frames = 6;
   o.switch_frames = 12;
   o.lighting = {"bright"};
-  o.out = TempDir() / "eval";
+  o.out = testing_files::TestTempDir("identity_study") / "eval";
   const auto eval = EvaluateIdentity(o);
   const auto& bright = eval["lighting"]["bright"];
   EXPECT_EQ(eval["gallery"], 5);  // five in eight

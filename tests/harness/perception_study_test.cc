@@ -20,8 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::filesystem::path TempDir() { return testing_files::TestTempDir("perception_study"); }
-
 size_t LinesOf(const fs::path& path) {
   std::ifstream in(path);
   size_t n = 0;
@@ -30,7 +28,7 @@ size_t LinesOf(const fs::path& path) {
 }
 
 TEST(Dataset, WritesImagesYoloCocoAndCropsThatAgree) {
-  const fs::path dir = TempDir();
+  const fs::path dir = testing_files::TestTempDir("perception_study");
   DatasetOptions o;
   o.frames = 4;
   o.seed = 3;
@@ -80,7 +78,7 @@ TEST(Dataset, WritesImagesYoloCocoAndCropsThatAgree) {
 }
 
 TEST(PerceptionEval, TheOracleScoresPerfectlyOnBothLightings) {
-  const fs::path dir = TempDir();
+  const fs::path dir = testing_files::TestTempDir("perception_study");
   PerceptionEvalOptions o;
   o.frames = 3;
   o.perception = "oracle";
@@ -103,7 +101,7 @@ TEST(PerceptionEval, TheOracleScoresPerfectlyOnBothLightings) {
 // tools/train_perception on a few frames: the tool works end to end and its model loads (CI does
 // not retrain the shipped model)
 TEST(TrainPerception, ATinyModelTrainsAndTheEmbeddedBackendLoadsIt) {
-  const fs::path dir = TempDir();
+  const fs::path dir = testing_files::TestTempDir("perception_study");
   DatasetOptions o;
   o.frames = 6;
   o.seed = 5;

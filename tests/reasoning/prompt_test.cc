@@ -7,16 +7,16 @@
 namespace hitf::reasoning {
 namespace {
 
-const std::vector<ObjectView> kDesk = {{"mug_green_ceramic", {{"color", "green"}, {"material", "ceramic"}}, "B"},
+const std::vector<ObjectView> kDeskViews = {{"mug_green_ceramic", {{"color", "green"}, {"material", "ceramic"}}, "B"},
                                        {"pen_blue_plastic", {{"color", "blue"}, {"material", "plastic"}}, "A"}};
 const ObjectView kNew = {"cup_white_ceramic", {{"color", "white"}, {"material", "ceramic"}}, ""};
 const std::string kHistory = "- mug_green_ceramic: usually in region B (5 of 5 sightings)";
 
 TEST(Prompt, EachConfigSeesOnlyItsEvidence) {
   const PromptTemplate t = PromptTemplate::LoadDefault();
-  const std::string s1 = t.Build(AblationConfig::kS1, kHistory, kDesk, kNew);
-  const std::string s2 = t.Build(AblationConfig::kS2, kHistory, kDesk, kNew);
-  const std::string s3 = t.Build(AblationConfig::kS3, kHistory, kDesk, kNew);
+  const std::string s1 = t.Build(AblationConfig::kS1, kHistory, kDeskViews, kNew);
+  const std::string s2 = t.Build(AblationConfig::kS2, kHistory, kDeskViews, kNew);
+  const std::string s3 = t.Build(AblationConfig::kS3, kHistory, kDeskViews, kNew);
   for (const std::string* p : {&s1, &s2, &s3}) {
     EXPECT_NE(p->find("You are an assistant that analyzes users' desktop organization habits."), std::string::npos);
     EXPECT_NE(p->find("- mug_green_ceramic at B"), std::string::npos) << *p;
@@ -45,7 +45,7 @@ TEST(Prompt, TheDefaultIsThePapersAppendixBAndTheStrictOneAddsAnInstruction) {
   EXPECT_EQ(paper.find("must be the name"), std::string::npos) << "the paper's prompt has no extra instruction";
   const PromptTemplate strict = PromptTemplate::LoadStrict();
   EXPECT_NE(strict.text().find("<OBJECT_NAME> must be the name of one of the items currently on the desk"), std::string::npos);
-  const std::string built = strict.Build(AblationConfig::kS2, kHistory, kDesk, kNew);
+  const std::string built = strict.Build(AblationConfig::kS2, kHistory, kDeskViews, kNew);
   EXPECT_NE(built.find("- name: cup_white_ceramic\n- tags: color=white, material=ceramic"), std::string::npos) << built;
   // a template in the older spelling of the new object's placeholders still works
   const auto path = std::filesystem::temp_directory_path() / "hitf_prompt_old.txt";
@@ -59,7 +59,7 @@ TEST(Prompt, ValuesAreNotExpandedAndTemplatesAreChecked) {
   const PromptTemplate t = PromptTemplate::LoadDefault();
   ObjectView odd = kNew;
   odd.name = "{history_summary}";
-  const std::string p = t.Build(AblationConfig::kS3, kHistory, kDesk, odd);
+  const std::string p = t.Build(AblationConfig::kS3, kHistory, kDeskViews, odd);
   EXPECT_NE(p.find("- name: {history_summary}"), std::string::npos) << "a value is inserted verbatim";
   EXPECT_EQ(p.find("- name: - mug_green_ceramic: usually"), std::string::npos);
 

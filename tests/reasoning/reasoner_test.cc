@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_files.h"
+
 #include "reasoning/reasoning.h"
 #include "tests/reasoning/fake_llm_server.h"
 
@@ -22,11 +24,6 @@ PlacementQuery ColorQuery() {
   return q;
 }
 
-std::filesystem::path TempPath(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("hitf_reasoner_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return dir / name;
-}
 
 TEST(VisibleQuery, EachConfigSeesOnlyItsEvidence) {
   const auto q = ColorQuery();
@@ -114,7 +111,7 @@ TEST(ReasonerFactory, ListsTheBackendsAndRefusesUnknownOnes) {
     EXPECT_NE(std::string(e.what()).find("hidden rules"), std::string::npos) << e.what();
   }
   o.backend = "replay";
-  o.replay_file = TempPath("missing.jsonl");
+  o.replay_file = testing_files::ProcessTempPath("reasoner_test", "missing.jsonl");
   EXPECT_THROW(MakeReasoner(o), InputError);
 }
 
@@ -236,7 +233,7 @@ TEST(ReasonerContract, EveryBackendDecidesConsistently) {
   ASSERT_TRUE(reference.ok());
   const std::string prompt = BuildPrompt(PromptTemplate::LoadDefault(), VisibleQuery(q, AblationConfig::kS2), AblationConfig::kS2);
 
-  const auto replay_file = TempPath("contract_replay.jsonl");
+  const auto replay_file = testing_files::ProcessTempPath("reasoner_test", "contract_replay.jsonl");
   std::ofstream(replay_file) << ReplayLine(prompt, reference.answer_text) << "\n";
   FakeLlmServer server([&](int, const httplib::Request&, httplib::Response& res) {
     res.set_content(Completion(reference.answer_text), "application/json");
@@ -248,11 +245,11 @@ TEST(ReasonerContract, EveryBackendDecidesConsistently) {
     o.replay_file = replay_file;
     o.llm = FastConfig(server.url());
     // exec: a policy that answers what the reference decided
-    std::ofstream(TempPath("contract_policy.sh")) << "read -r h\necho '{\"protocol\": \"hitf-policy\", \"version\": 1}'\n"
+    std::ofstream(testing_files::ProcessTempPath("reasoner_test", "contract_policy.sh")) << "read -r h\necho '{\"protocol\": \"hitf-policy\", \"version\": 1}'\n"
                                                      "while read -r q; do echo '"
                                                   << nlohmann::json{{"location", reference.location}, {"next_to", reference.next_to}}.dump()
                                                   << "'; done\n";
-    o.policy.command = "sh " + TempPath("contract_policy.sh").string();
+    o.policy.command = "sh " + testing_files::ProcessTempPath("reasoner_test", "contract_policy.sh").string();
     auto r = MakeReasoner(o);
     EXPECT_EQ(r->name(), name);
     const auto d = r->Decide(q, AblationConfig::kS2);
@@ -270,7 +267,7 @@ TEST(ReasonerContract, EveryBackendDecidesConsistently) {
 
 TEST(TextBackends, FailuresFallBackToEmbeddedAndAreRecorded) {
   const auto q = ColorQuery();
-  const auto replay_file = TempPath("fallback_replay.jsonl");
+  const auto replay_file = testing_files::ProcessTempPath("reasoner_test", "fallback_replay.jsonl");
   const std::string prompt = BuildPrompt(PromptTemplate::LoadDefault(), VisibleQuery(q, AblationConfig::kS3), AblationConfig::kS3);
   std::ofstream(replay_file) << ReplayLine("some other prompt", "1. Analysis: x\n2. Recommendation: place next to mug\n3. Rationale: y") << "\n";
   ReasonerOptions o;
@@ -311,7 +308,7 @@ TEST(TextBackends, FailuresFallBackToEmbeddedAndAreRecorded) {
 }
 
 TEST(TextBackends, ReplayFilesWithBadLinesAreRefusedNamingTheLine) {
-  const auto f = TempPath("bad_replay.jsonl");
+  const auto f = testing_files::ProcessTempPath("reasoner_test", "bad_replay.jsonl");
   std::ofstream(f) << ReplayLine("p", "a") << "\n{\"prompt\": \"p\"\n";
   try {
     ReadReplayFile(f);
@@ -336,7 +333,7 @@ TEST(OpenAiBackend, CachesRepliesAndFallsBackWithoutLeakingTheKey) {
     res.set_content(Completion("**1. Analysis:** groups by colour\n**2. Recommendation:** place next to Mug.\n**3. Rationale:** red"),
                     "application/json");
   });
-  const auto cache = TempPath("cache.db");
+  const auto cache = testing_files::ProcessTempPath("reasoner_test", "cache.db");
   std::filesystem::remove(cache);
   ReasonerOptions o;
   o.backend = "openai";

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_files.h"
+
 #include "reasoning/reasoning.h"
 
 namespace hitf::reasoning {
@@ -67,11 +69,6 @@ std::string Strings(const PlacementQuery& q) {
   return all;
 }
 
-std::filesystem::path TempPath(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("hitf_visibility_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return dir / name;
-}
 
 TEST(AttributeVocabulary, KnowsEveryShippedValueAndItsSynonyms) {
   const auto& v = AttributeVocabulary::Shipped();
@@ -121,14 +118,14 @@ TEST(VisibleQuery, NoBackendReceivesAnAttributeWordInS1) {
       o.llm.total_budget_s = 1;
     }
     if (name == "replay") {
-      o.replay_file = TempPath("empty.jsonl");
+      o.replay_file = testing_files::ProcessTempPath("visibility_test", "empty.jsonl");
       std::ofstream(o.replay_file) << "";
     }
     if (name == "exec") {  // a policy that keeps the last query it read
-      std::ofstream(TempPath("keep_query.sh")) << "read -r h\necho '{\"protocol\": \"hitf-policy\", \"version\": 1}'\n"
-                                                  "while read -r q; do printf '%s\\n' \"$q\" > " << TempPath("exec_query.json").string()
+      std::ofstream(testing_files::ProcessTempPath("visibility_test", "keep_query.sh")) << "read -r h\necho '{\"protocol\": \"hitf-policy\", \"version\": 1}'\n"
+                                                  "while read -r q; do printf '%s\\n' \"$q\" > " << testing_files::ProcessTempPath("visibility_test", "exec_query.json").string()
                                                << "; echo '{\"location\": \"A\"}'; done\n";
-      o.policy.command = "sh " + TempPath("keep_query.sh").string();
+      o.policy.command = "sh " + testing_files::ProcessTempPath("visibility_test", "keep_query.sh").string();
     }
     backends.push_back(MakeReasoner(o));
   }
@@ -144,7 +141,7 @@ TEST(VisibleQuery, NoBackendReceivesAnAttributeWordInS1) {
       EXPECT_EQ(d.prompt.find("function"), std::string::npos) << d.prompt;
     }
     auto exec_query = [] {
-      std::ifstream in(TempPath("exec_query.json"));
+      std::ifstream in(testing_files::ProcessTempPath("visibility_test", "exec_query.json"));
       return std::string(std::istreambuf_iterator<char>(in), {});
     };
     if (b->name() == "exec") {

@@ -55,7 +55,7 @@ std::vector<OptionSpec> OptionSpecsOf(const std::vector<Param<T>>& params, const
 /// UsageError or InputError naming the option for a malformed value, one out of range or not
 /// among the choices.
 template <typename T>
-void ApplyArgs(const std::vector<Param<T>>& params, const Args& args, const T& defaults, T& config) {
+void ApplyArgs(const std::vector<Param<T>>& params, const Args& args, T& config) {
   for (const auto& p : params) {
     if (p.flag.empty()) continue;
     const bool flag = p.type == ParamType::kFlag;

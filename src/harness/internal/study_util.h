@@ -1,4 +1,5 @@
-// Small helpers the studies share (perception and identity): a streaming uint8 .npy writer.
+// Small helpers the studies share (perception and identity): rounding for reports, JSON files and a
+// streaming uint8 .npy writer.
 #pragma once
 
 #include <algorithm>
@@ -10,7 +11,17 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "common/common.h"
+#include "sim/sim.h"
+
 namespace hitf::harness::internal {
+
+/// `x` rounded to four decimals (report figures).
+inline double Round4(double x) { return std::round(x * 1e4) / 1e4; }
+/// Writes `json` to `path`, indented by one space, with a final newline.
+inline void WriteJson(const std::filesystem::path& path, const nlohmann::json& json) { sim::WriteTextFile(path, JsonText(json, 1) + "\n"); }
 
 // a uint8 NumPy array [N, C, H, W] written as rows come in; the header is rewritten with N at the end
 class NpyU8Writer {

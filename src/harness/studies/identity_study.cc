@@ -18,11 +18,12 @@
 namespace hitf::harness {
 namespace {
 
+using internal::Round4;
+using internal::WriteJson;
+
 using stats::Median;
 
-double Round4(double x) { return std::round(x * 1e4) / 1e4; }
 
-void WriteJson(const std::filesystem::path& path, const nlohmann::json& json) { sim::WriteTextFile(path, JsonText(json, 1) + "\n"); }
 
 }  // namespace
 

@@ -22,6 +22,9 @@ using stats::Median;
 using internal::NpyU8Writer;
 namespace {
 
+using internal::Round4;
+using internal::WriteJson;
+
 constexpr int kMinVisiblePixels = 25;  // an object showing fewer pixels is not expected to be found
 
 // one randomized look at the desk, with its ground truth
@@ -260,7 +263,6 @@ void AppendCrops(const Shot& shot, const std::vector<Truth>& truths, const geome
   }
 }
 
-void WriteJson(const std::filesystem::path& path, const nlohmann::json& json) { sim::WriteTextFile(path, JsonText(json, 1) + "\n"); }
 
 }  // namespace
 
@@ -334,7 +336,6 @@ struct Scored {
   double position_error_m = -1;
 };
 
-double Round4(double x) { return std::round(x * 1e4) / 1e4; }
 
 nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<double>& times_ms, const std::vector<std::string>& classes,
                              std::vector<std::array<double, 3>>* pr_curve) {
