@@ -54,7 +54,7 @@ void DepthNoise::Apply(const World& world, Frame& frame) {
       if (!(z[u] > 0)) continue;
       // an edge: a 4-neighbour at a depth jump
       bool edge = false;
-      for (const auto [du, dv] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      for (const auto& [du, dv] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
         const int uu = u + du, vv = v + dv;
         if (uu < 0 || vv < 0 || uu >= clean.cols || vv >= clean.rows) continue;
         if (std::abs(clean.at<float>(vv, uu) - z[u]) > jump) edge = true;

@@ -3,6 +3,7 @@
 add_library(hitf_harness
   users.cc scripts.cc rater.cc protocols.cc faces.cc
   episode.cc decision_row.cc internal/sensing.cc internal/recorder.cc internal/simulated_user.cc internal/decision_loop.cc
+  internal/feasibility.cc
   summary.cc report.cc experiment.cc experiment_spec.cc shard.cc merge.cc
   studies/text_benchmark.cc studies/perception_study.cc studies/identity_study.cc studies/arm_study.cc)
 target_include_directories(hitf_harness PUBLIC ${HITF_SOURCE_ROOT}/src ${HITF_SOURCE_ROOT})

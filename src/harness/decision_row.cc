@@ -54,7 +54,8 @@ nlohmann::json DecisionRow::ToJson() const {
           {"draws_mean_likert", draws_mean_likert}, {"policy", policy}, {"user_split", user_split}, {"session", session},
           {"stratum", stratum}, {"lighting", lighting},
           {"latency_ms", latency_ms}, {"perception_ms", perception_ms}, {"memory_ms", memory_ms}, {"reasoning_ms", reasoning_ms},
-          {"grasp", grasp}, {"plan_ms", plan_ms}, {"execution_sim_s", execution_sim_s}, {"execution_wall_s", execution_wall_s}};
+          {"grasp", grasp}, {"plan_ms", plan_ms}, {"execution_sim_s", execution_sim_s}, {"execution_wall_s", execution_wall_s},
+          {"target_note", target_note}, {"made_room", made_room}, {"retried", retried}, {"confirmed", confirmed}};
 }
 
 DecisionRow DecisionRow::FromJson(const nlohmann::json& j, const std::string& where) {
@@ -89,6 +90,11 @@ DecisionRow DecisionRow::FromJson(const nlohmann::json& j, const std::string& wh
                             {"plan_ms", &d.plan_ms}, {"execution_sim_s", &d.execution_sim_s}, {"execution_wall_s", &d.execution_wall_s}}) {
     *field = r.Number(key);
   }
+  // the closed loop's fields came later: rows without them read as before it
+  d.target_note = r.String("target_note", "");
+  d.made_room = int(r.Integer("made_room", 0));
+  d.retried = r.Bool("retried", false);
+  d.confirmed = r.Bool("confirmed", false);
   const auto target = r.Numbers("target_xy_m", 2), rest = r.Numbers("rest_xy_m", 2);
   d.target_x_m = target[0], d.target_y_m = target[1], d.rest_x_m = rest[0], d.rest_y_m = rest[1];
   return d;

@@ -101,6 +101,10 @@ struct DecisionRow {
   double latency_ms = 0, perception_ms = 0, memory_ms = 0, reasoning_ms = 0;
   std::string grasp;                                     // the arm's grasp ("pinch" | "suction"; "" otherwise)
   double plan_ms = 0, execution_sim_s = 0, execution_wall_s = 0;  // the executor's planning, simulated and wall time
+  std::string target_note;  // why the target lies outside the decided region, or which objects were slid aside first
+  int made_room = 0;        // objects slid aside in the region before placing (each through the executor)
+  bool retried = false;     // the desk look after the placement did not find it at its target: placed again once
+  bool confirmed = false;   // the desk look after the (last) placement found the object at its target
   nlohmann::json ToJson() const;
   /// Reads a row back from ToJson's form (a decisions.jsonl line); InputError naming `where`.
   static DecisionRow FromJson(const nlohmann::json& json, const std::string& where);

@@ -115,6 +115,30 @@ void LearningCurve(const Summary& summary, std::ostream& md) {
   }
 }
 
+std::string DeskGap(const DeskVersusDecision& d) {
+  if (d.n == 0) return "-";
+  return (d.gap_pct >= 0 ? "+" : "") + Fixed(d.gap_pct, 1) + (d.gap_ci95_pct ? " ± " + Fixed(*d.gap_ci95_pct, 1) : std::string()) + " pt";
+}
+
+// the desk as the user finds it beside the decision (new objects), overall and per user split,
+// with how the targets were reached
+void DeskTable(const Summary& summary, std::ostream& md) {
+  md << "\nThe desk as the user finds it beside the decision (new objects): the paired gap is desk - decision per decision, in "
+        "points of satisfaction. Outside region: the decided region was full and no room could be made. Made room: objects slid "
+        "aside first. Retried: the desk look after a placement did not find the object at its target. Confirmed: the last look did.\n\n"
+     << Header({"config", "split", "decision", "desk", "gap", "no target", "outside region", "made room", "retried", "confirmed"});
+  for (const auto& [name, c] : summary.configs) {
+    const ExecutionSummary& e = c.execution;
+    const auto no_target = e.statuses.find("no_target");
+    md << "| " << name << " | all | " << Sat(e.desk_vs_decision.decision) << " | " << Sat(e.desk_vs_decision.desk) << " | "
+       << DeskGap(e.desk_vs_decision) << " | " << (no_target != e.statuses.end() ? no_target->second : 0) << " | " << e.outside_region
+       << " | " << e.made_room << " | " << e.retried << " | " << e.confirmed << " |\n";
+    for (const auto& [split, d] : e.by_split) {
+      md << "| " << name << " | " << split << " | " << Sat(d.decision) << " | " << Sat(d.desk) << " | " << DeskGap(d) << " | | | | | |\n";
+    }
+  }
+}
+
 // what the executor achieved, apart from what was decided, overall and per category
 void ExecutionTables(const Summary& summary, std::ostream& md) {
   md << "\nExecution (executor `" << summary.executor << "`): placements attempted and placed; the decision scores above do not depend on it.\n\n"
@@ -130,6 +154,7 @@ void ExecutionTables(const Summary& summary, std::ostream& md) {
        << Fixed(e.wall_s_median, 2) << " | " << others << " |\n";
     for (const auto& [category, _] : e.by_category) categories.insert(category);
   }
+  DeskTable(summary, md);
   if (categories.empty()) return;
   std::vector<std::string> columns = {"category"};
   for (const auto& [name, _] : summary.configs) columns.push_back(name);
@@ -222,7 +247,8 @@ void WriteDecisionFiles(const std::filesystem::path& out, const std::vector<Deci
   std::ofstream jsonl(out / "decisions.jsonl"), csv(out / "decisions.csv");
   csv << "episode,seed,step,config,policy,user,user_split,believed_user,object,is_new,stratum,source,backend,fallback,next_to,"
          "decided_region,target_region,target_x_m,target_y_m,status,rest_region,rest_x_m,rest_y_m,preferred_region,likert,distance,"
-         "execution_likert,execution_distance,lighting,latency_ms,perception_ms,memory_ms,reasoning_ms,failure\n";
+         "execution_likert,execution_distance,made_room,retried,confirmed,lighting,latency_ms,perception_ms,memory_ms,reasoning_ms,failure,"
+         "target_note\n";
   for (const auto& r : rows) {
     jsonl << JsonText(r.ToJson()) << "\n";
     csv << Csv(r.episode) << "," << r.seed << "," << r.step << "," << r.config << "," << r.policy << "," << Csv(r.user) << ","
@@ -230,8 +256,9 @@ void WriteDecisionFiles(const std::filesystem::path& out, const std::vector<Deci
         << r.source << "," << r.backend << "," << (r.fallback ? 1 : 0) << "," << Csv(r.next_to) << "," << r.decided_region << ","
         << r.target_region << "," << r.target_x_m << "," << r.target_y_m << "," << DecisionOutcomeName(r.status) << "," << r.rest_region << "," << r.rest_x_m
         << "," << r.rest_y_m << "," << r.preferred_region << "," << r.likert << "," << r.distance << "," << r.execution_likert << ","
-        << r.execution_distance << "," << r.lighting << "," << r.latency_ms << "," << r.perception_ms << "," << r.memory_ms << ","
-        << r.reasoning_ms << "," << Csv(r.failure) << "\n";
+        << r.execution_distance << "," << r.made_room << "," << (r.retried ? 1 : 0) << "," << (r.confirmed ? 1 : 0) << "," << r.lighting
+        << "," << r.latency_ms << "," << r.perception_ms << "," << r.memory_ms << "," << r.reasoning_ms << "," << Csv(r.failure) << ","
+        << Csv(r.target_note) << "\n";
   }
   if (!jsonl || !csv) throw std::runtime_error("cannot write the decisions files in " + out.string());
 }

@@ -112,18 +112,41 @@ LatencySummary LatencyOf(const Rows& rows) {
           stats::Median(reasoning)};
 }
 
+// the desk beside the decision on the same rows, with their paired gap
+DeskVersusDecision DeskVersusDecisionOf(const Rows& rows) {
+  DeskVersusDecision d;
+  d.decision = SatisfactionOf(rows, Rated::kDecision);
+  d.desk = SatisfactionOf(rows, Rated::kExecution);
+  std::vector<double> gaps;
+  for (const auto* r : rows) gaps.push_back(100.0 * (r->execution_likert - r->likert) / 5);
+  const stats::PairedDifference gap = stats::EstimatePairedDifference(gaps);
+  d.n = gap.n;
+  d.gap_pct = gap.mean;
+  d.gap_ci95_pct = gap.ci95_half;
+  return d;
+}
+
 // what the executor achieved with the policy's decisions
 ExecutionSummary ExecutionOf(const Rows& policy, const Rows& fresh, const sim::ObjectLibrary& library) {
   ExecutionSummary e;
   e.new_objects = SatisfactionOf(fresh, Rated::kExecution);
   e.all_decisions = SatisfactionOf(policy, Rated::kExecution);
+  e.desk_vs_decision = DeskVersusDecisionOf(fresh);
+  for (const char* split : {"dev", "test"}) {
+    const Rows rows = Where(fresh, [&](const DecisionRow& r) { return r.user_split == split; });
+    if (!rows.empty()) e.by_split[split] = DeskVersusDecisionOf(rows);
+  }
   std::vector<double> plan_ms, wall_s;
   int placed_all = 0;
   for (const auto* r : policy) {
     const bool placed = r->status == DecisionOutcome::kPlaced;
     ++e.statuses[std::string(DecisionOutcomeName(r->status))];
     e.not_placed += !(placed || r->status == DecisionOutcome::kAlreadyInPlace);
+    e.made_room += r->made_room > 0;
+    e.outside_region += !r->target_region.empty() && r->target_region != r->decided_region && r->status != DecisionOutcome::kAlreadyInPlace;
     if (!IsAttempt(r->status)) continue;
+    e.confirmed += r->confirmed;
+    e.retried += r->retried;
     auto& category = e.by_category[library.Get(r->object).category];
     category.placed += placed;
     ++category.attempted;
@@ -349,14 +372,21 @@ nlohmann::json LatencySummary::ToJson() const {
           {"memory_median_ms", memory_median_ms}, {"reasoning_median_ms", reasoning_median_ms}};
 }
 
+nlohmann::json DeskVersusDecision::ToJson() const {
+  return {{"decision", decision.ToJson()}, {"desk", desk.ToJson()}, {"n", n}, {"gap_pct", gap_pct}, {"gap_ci95_pct", OptionalNumber(gap_ci95_pct)}};
+}
+
 nlohmann::json ExecutionSummary::ToJson() const {
+  nlohmann::json splits = nlohmann::json::object();
+  for (const auto& [split, s] : by_split) splits[split] = s.ToJson();
   nlohmann::json categories = nlohmann::json::object();
   for (const auto& [category, c] : by_category) {
     categories[category] = {{"placed", c.placed}, {"attempted", c.attempted}, {"success_pct", 100.0 * c.placed / c.attempted}};
   }
   return {{"new_objects", new_objects.ToJson()}, {"all_decisions", all_decisions.ToJson()}, {"statuses", statuses},
           {"not_placed", not_placed}, {"attempted", attempted}, {"success_pct", success_pct}, {"by_category", categories},
-          {"plan_ms_median", plan_ms_median}, {"wall_s_median", wall_s_median}};
+          {"plan_ms_median", plan_ms_median}, {"wall_s_median", wall_s_median}, {"desk_vs_decision", desk_vs_decision.ToJson()},
+          {"by_split", splits}, {"confirmed", confirmed}, {"retried", retried}, {"made_room", made_room}, {"outside_region", outside_region}};
 }
 
 nlohmann::json ConfigSummary::ToJson() const {

@@ -65,10 +65,23 @@ struct CategoryExecution {
   int placed = 0, attempted = 0;
 };
 
+/// The desk as the user finds it beside the decision, on the same rows: both satisfactions and
+/// their paired gap (desk - decision, % points of 5, per row) with its 95 % interval.
+struct DeskVersusDecision {
+  Satisfaction decision, desk;
+  size_t n = 0;
+  double gap_pct = 0;
+  std::optional<double> gap_ci95_pct;
+  nlohmann::json ToJson() const;
+};
+
 /// What the executor achieved, rated where the objects came to rest. An attempt is a decision the
 /// executor was asked to carry out (not: already in place, no free target, never perceived).
 struct ExecutionSummary {
   Satisfaction new_objects, all_decisions;
+  DeskVersusDecision desk_vs_decision;                    // new objects
+  std::map<std::string, DeskVersusDecision> by_split;     // new objects per user split
+  int confirmed = 0, retried = 0, made_room = 0, outside_region = 0;  // over the attempts; made_room: decisions that slid objects aside
   std::map<std::string, int> statuses;  // every decision's outcome -> count
   int not_placed = 0, attempted = 0;
   double success_pct = 0;  // placed of attempted

@@ -27,7 +27,7 @@ std::vector<cv::Point> DeskCorners(const RgbdFrame& frame, const geometry::Desk&
   const auto& k = frame.camera.intrinsics;
   const Eigen::Isometry3d T_cam_world = frame.camera.T_world_cam.inverse();
   std::vector<cv::Point> corners;
-  for (const auto [sx, sy] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
+  for (const auto& [sx, sy] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
     const Eigen::Vector3d p_world(desk.center_xy_m.x() + sx * desk.size_xy_m.x() / 2, desk.center_xy_m.y() + sy * desk.size_xy_m.y() / 2, desk.top_z_m);
     const Eigen::Vector3d p_cam = T_cam_world * p_world;
     if (p_cam.z() <= 0) continue;
@@ -231,6 +231,34 @@ std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& d
   return out;
 }
 
+geometry::Footprint FitFootprint(const std::vector<cv::Point2f>& xy, double trim) {
+  if (xy.size() < 3) throw std::invalid_argument("FitFootprint: needs at least 3 points");
+  // the orientation of the minimum-area rectangle, the extent between the trimmed quantiles along
+  // each of its axes: a few stray returns (where depth blends an object's edge with the desk
+  // behind it) do not widen the footprint
+  const cv::RotatedRect rect = cv::minAreaRect(xy);
+  const double yaw = rect.angle * M_PI / 180.0;
+  const Eigen::Vector2d ax(std::cos(yaw), std::sin(yaw)), ay(-std::sin(yaw), std::cos(yaw));
+  std::vector<double> u, v;
+  u.reserve(xy.size());
+  v.reserve(xy.size());
+  for (const auto& p : xy) {
+    u.push_back(ax.x() * p.x + ax.y() * p.y);
+    v.push_back(ay.x() * p.x + ay.y() * p.y);
+  }
+  auto quantile = [](std::vector<double>& values, double q) {
+    const size_t k = std::min(values.size() - 1, size_t(std::lround(q * double(values.size() - 1))));
+    std::nth_element(values.begin(), values.begin() + long(k), values.end());
+    return values[k];
+  };
+  const double u0 = quantile(u, trim), u1 = quantile(u, 1 - trim), v0 = quantile(v, trim), v1 = quantile(v, 1 - trim);
+  geometry::Footprint f;
+  f.yaw_rad = yaw;
+  f.half_extents_m = {std::max(0.0, u1 - u0) / 2, std::max(0.0, v1 - v0) / 2};
+  f.center_xy_m = ax * (u0 + u1) / 2 + ay * (v0 + v1) / 2;
+  return f;
+}
+
 bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Rect& box, const cv::Mat& mask, Detection* d) {
   CheckFrame(frame);
   if ((box & cv::Rect(0, 0, frame.depth_m.cols, frame.depth_m.rows)) != box || mask.size() != box.size() || mask.type() != CV_8UC1) {
@@ -257,11 +285,8 @@ bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::
     }
   }
   if (xy.size() < 10) return false;
-  const cv::RotatedRect rect = cv::minAreaRect(xy);
-  d->footprint.center_xy_m = {rect.center.x, rect.center.y};
-  d->footprint.half_extents_m = {rect.size.width / 2.0, rect.size.height / 2.0};
-  d->footprint.yaw_rad = rect.angle * M_PI / 180.0;
-  d->position_world_m = {rect.center.x, rect.center.y, desk.top_z_m};
+  d->footprint = FitFootprint(xy);
+  d->position_world_m = {d->footprint.center_xy_m.x(), d->footprint.center_xy_m.y(), desk.top_z_m};
   const size_t top = std::min(heights.size() - 1, size_t(0.98 * double(heights.size())));
   std::nth_element(heights.begin(), heights.begin() + long(top), heights.end());
   d->height_m = heights[top];

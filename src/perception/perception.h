@@ -125,6 +125,9 @@ inline constexpr int kEmbeddedCropSize = 64, kEmbeddedCropChannels = 6;
 /// The embedded backend's candidates in one frame (segments that anchor on the desk).
 std::vector<EmbeddedCandidate> EmbeddedCandidates(const RgbdFrame& frame, const geometry::Desk& desk);
 
+/// Intersection over union of two footprints (oriented rectangles), in 0..1; 0 where either is empty.
+double FootprintIoU(const geometry::Footprint& a, const geometry::Footprint& b);
+
 /// Backend names, default first.
 std::vector<std::string> PerceptionBackendNames();
 /// The default backend's name ("embedded").

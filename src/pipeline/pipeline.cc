@@ -27,13 +27,6 @@ nlohmann::json SnapshotJson(const perception::Observation& obs, const geometry::
   return {{"sim_time_s", obs.sim_time_s}, {"objects", objects}};
 }
 
-const perception::Detection* FindDetection(const std::vector<perception::Detection>& scene, const std::string& label) {
-  for (const auto& d : scene) {
-    if (d.label == label) return &d;
-  }
-  return nullptr;
-}
-
 // the evidence: every object the user was seen with (no caps), once per sighting in a desk
 // region, oldest object first and its usual region last; reasoning summarizes it (one summary
 // for the prompt and the embedded reasoner alike)
@@ -128,112 +121,6 @@ std::vector<SceneEvent> SceneEventTracker::Update(const perception::Observation&
     events.push_back(changed);
   }
   return events;
-}
-
-// ---------------------------------------------------------------------------------------------
-// TargetResolver
-
-geometry::Footprint TargetResolver::Shape(const std::string& object, const std::vector<perception::Detection>& scene) {
-  if (const auto* d = FindDetection(scene, object)) return d->footprint;
-  geometry::Footprint unknown;
-  unknown.half_extents_m = {0.05, 0.05};
-  return unknown;
-}
-
-bool TargetResolver::Free(const std::string& object, const geometry::Footprint& candidate, const std::vector<perception::Detection>& scene) const {
-  if (!desk_.Contains(candidate, edge_margin_m_)) return false;
-  for (const auto& d : scene) {
-    if (d.label != object && candidate.Overlaps(d.footprint, clearance_m_)) return false;
-  }
-  return true;
-}
-
-namespace {
-// the object's footprint set down square to the desk at `xy` (its long side along x, or along y)
-std::array<geometry::Footprint, 2> SquareShapes(const geometry::Footprint& shape, const Eigen::Vector2d& xy) {
-  std::array<geometry::Footprint, 2> out;
-  for (int k = 0; k < 2; ++k) {
-    out[size_t(k)].center_xy_m = xy;
-    out[size_t(k)].half_extents_m = shape.half_extents_m;
-    out[size_t(k)].yaw_rad = k * M_PI / 2;
-  }
-  return out;
-}
-}  // namespace
-
-Target TargetResolver::NextTo(const std::string& object, const std::string& anchor, const std::vector<perception::Detection>& scene) const {
-  Target t;
-  const perception::Detection* other = FindDetection(scene, anchor);
-  if (!other) {
-    t.reason = "the anchor " + anchor + " is not on the desk";
-    return t;
-  }
-  const geometry::Footprint shape = Shape(object, scene);
-  const Eigen::Vector2d a = other->footprint.center_xy_m;
-  const auto anchor_region = desk_.RegionAt(a.x(), a.y());
-  // rings of spots around the anchor: its reach and the object's along each direction, plus clearance
-  std::optional<geometry::Footprint> elsewhere;
-  for (int ring = 0; ring < 4; ++ring) {
-    for (int k = 0; k < 8; ++k) {
-      const double angle = M_PI * (k < 4 ? k : k - 4 + 0.5) / 2.0;  // the four sides first, then the diagonals
-      const Eigen::Vector2d dir(std::cos(angle), std::sin(angle));
-      for (const auto& candidate : SquareShapes(shape, a)) {
-        geometry::Footprint c = candidate;
-        c.center_xy_m = a + dir * (other->footprint.Reach(dir) + c.Reach(dir) + clearance_m_ + 0.005 + 0.03 * ring);
-        if (!Free(object, c, scene)) continue;
-        if (desk_.RegionAt(c.center_xy_m.x(), c.center_xy_m.y()) == anchor_region) {
-          t.found = true;
-          t.xy_m = c.center_xy_m;
-          t.yaw_rad = c.yaw_rad;
-          t.half_extents_m = c.half_extents_m;
-          t.region = anchor_region.value_or(0);
-          return t;
-        }
-        if (!elsewhere) elsewhere = c;
-      }
-    }
-  }
-  if (!elsewhere) {
-    t.reason = "no free spot beside " + anchor;
-    return t;
-  }
-  t.found = true;
-  t.xy_m = elsewhere->center_xy_m;
-  t.yaw_rad = elsewhere->yaw_rad;
-  t.half_extents_m = elsewhere->half_extents_m;
-  t.region = desk_.RegionAt(t.xy_m.x(), t.xy_m.y()).value_or(0);
-  return t;
-}
-
-Target TargetResolver::InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene) const {
-  Target t;
-  const geometry::DeskRegion* cell = desk_.Region(region);
-  if (!cell) {
-    t.reason = std::string("no desk region '") + region + "'";
-    return t;
-  }
-  const geometry::Footprint shape = Shape(object, scene);
-  const Eigen::Vector2d c = desk_.LetterToCoord().at(region).head<2>();
-  // a spiral of 1.5 cm steps from letter_to_coord, with the footprint centre inside the cell
-  for (int ring = 0; ring < 16; ++ring) {
-    const int n = ring == 0 ? 1 : 8 * ring;
-    for (int k = 0; k < n; ++k) {
-      const double angle = 2 * M_PI * k / n;
-      const Eigen::Vector2d p = c + 0.015 * ring * Eigen::Vector2d(std::cos(angle), std::sin(angle));
-      if (p.x() < cell->min_xy_m.x() || p.y() < cell->min_xy_m.y() || p.x() > cell->max_xy_m.x() || p.y() > cell->max_xy_m.y()) continue;
-      for (const auto& candidate : SquareShapes(shape, p)) {
-        if (!Free(object, candidate, scene)) continue;
-        t.found = true;
-        t.xy_m = p;
-        t.yaw_rad = candidate.yaw_rad;
-        t.half_extents_m = candidate.half_extents_m;
-        t.region = region;
-        return t;
-      }
-    }
-  }
-  t.reason = std::string("region ") + region + " has no free spot";
-  return t;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -402,10 +289,10 @@ Decision DecisionPipeline::Decide(const std::string& object, const perception::O
     d.already_in_place = true;
     d.target = {true, self->footprint.center_xy_m, self->footprint.yaw_rad, self->footprint.half_extents_m, d.decided_region, ""};
   } else {
-    if (d.reasoning && !d.reasoning->next_to.empty()) d.target = resolver_.NextTo(object, d.reasoning->next_to, obs.detections);
+    if (d.reasoning && !d.reasoning->next_to.empty()) d.target = resolver_.NextTo(object, d.reasoning->next_to, obs.detections, obs.sim_time_s);
     if (!d.target.found || d.target.region != d.decided_region) {
       // beside the neighbour but outside the decided region is not what was decided
-      d.target = resolver_.InRegion(object, d.decided_region, obs.detections);
+      d.target = resolver_.InRegionOrNearest(object, d.decided_region, obs.detections, obs.sim_time_s);
     }
     if (!d.target.found) d.failure = d.target.reason;
   }

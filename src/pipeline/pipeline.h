@@ -16,6 +16,7 @@
 #include "perception/perception.h"
 #include "reasoning/reasoning.h"
 #include "geometry/geometry.h"
+#include "pipeline/target_resolver.h"
 
 namespace hitf::pipeline {
 
@@ -65,38 +66,6 @@ class SceneEventTracker {
   memory::ObjectMemory object_memory_;
   std::map<std::string, Eigen::Vector2d> last_xy_;
   std::set<std::string> new_objects_;
-};
-
-// ---------------------------------------------------------------------------------------------
-// Targets
-
-/// Where a decided object should go.
-struct Target {
-  bool found = false;
-  Eigen::Vector2d xy_m = Eigen::Vector2d::Zero();  // where the object's footprint centre goes
-  double yaw_rad = 0;                              // the footprint's orientation there
-  Eigen::Vector2d half_extents_m = Eigen::Vector2d::Zero();  // the footprint as perceived
-  char region = 0;
-  std::string reason;  // when !found: why no free spot exists
-};
-
-/// Finds free spots on the desk among the perceived objects' footprints. Objects are set down
-/// square to the desk (footprint yaw 0 or 90 degrees), whichever fits.
-class TargetResolver {
- public:
-  TargetResolver(const geometry::Desk& desk, double clearance_m = 0.015, double edge_margin_m = 0.03)
-      : desk_(desk), clearance_m_(clearance_m), edge_margin_m_(edge_margin_m) {}
-  /// A free spot for `object` beside `anchor`: the sides of the anchor at a lateral offset of the
-  /// two footprints' reaches plus clearance, the anchor's own region first, then farther rings.
-  Target NextTo(const std::string& object, const std::string& anchor, const std::vector<perception::Detection>& scene) const;
-  /// A free spot in a region (letter_to_coord first, then a spiral inside the region's cell).
-  Target InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene) const;
-
- private:
-  bool Free(const std::string& object, const geometry::Footprint& candidate, const std::vector<perception::Detection>& scene) const;
-  static geometry::Footprint Shape(const std::string& object, const std::vector<perception::Detection>& scene);
-  const geometry::Desk& desk_;
-  double clearance_m_, edge_margin_m_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -166,6 +135,8 @@ class DecisionPipeline {
   DecisionPipeline(PipelineOptions options, reasoning::Reasoner& reasoner, memory::Store* store, const geometry::Desk& desk);
 
   memory::ExchangeCache& alpha() { return alpha_; }
+  /// Targets are asked of `check` (nullptr: geometry alone): the robot's feasibility. Not owned.
+  void SetPlacementCheck(PlacementCheck* check) { resolver_.SetCheck(check); }
   const SceneEventTracker& tracker() const { return tracker_; }
 
   /// A task starts (a user sat down): α's task namespace is reset and the tracker restarts.

@@ -26,12 +26,17 @@ std::shared_ptr<fcl::CollisionGeometryd> GeometryOf(const sim::CollisionShape& s
   return nullptr;
 }
 
+}  // namespace
+
+namespace internal {
+// one named collision object of the planning scene (a named namespace: CollisionChecker::State
+// holds them, and a unity build puts this file beside others)
 struct Body {
   std::string name;
   std::unique_ptr<fcl::CollisionObjectd> object;
 };
-
-}  // namespace
+}  // namespace internal
+using internal::Body;
 
 struct CollisionChecker::State {
   const sim::ArmKinematics* kinematics = nullptr;

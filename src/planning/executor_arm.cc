@@ -125,7 +125,36 @@ class ArmExecutor : public Executor {
     return out;
   }
 
+  std::optional<Infeasibility> Check(const sim::World& world, const PlaceRequest& request) override {
+    if (!request.seen) return Infeasibility{ExecutionStatus::kNotSeen, "the arm needs to know where '" + request.object + "' is"};
+    Job job = MakeJob(world, request);
+    if (auto refusal = internal::RefuseTarget(job.desk, job.to, job.others, config_)) return Infeasibility{refusal->first, refusal->second};
+    sim::ArmKinematics kin(world);
+    CollisionChecker checker(kin, job.desk);
+    const GraspSearch search = ChooseGrasp(world, kin, checker, job);
+    if (!search.grasp) return Infeasibility{search.why_status, search.why_not};
+    return std::nullopt;
+  }
+
  private:
+  // the object, its target and the others around it, with the grasp's geometry sized up
+  Job MakeJob(const sim::World& world, const PlaceRequest& request) const {
+    const SeenObject& seen = *request.seen;
+    Job job{request, seen, world.manifest().desk, seen.footprint, TargetFootprint(seen.footprint, request)};
+    for (const auto& o : request.obstacles) {
+      if (o.name == request.object) continue;
+      job.others.emplace_back(o.name, o.footprint);
+      job.tallest = std::max(job.tallest, o.height_m);
+    }
+    SizeUpGrasp(&job);
+    job.scene = request.obstacles;
+    job.scene.erase(std::remove_if(job.scene.begin(), job.scene.end(), [&](const SeenObject& o) { return o.name == request.object; }),
+                    job.scene.end());
+    job.with_target = job.scene;
+    job.with_target.push_back(seen);
+    return job;
+  }
+
   ExecutionOutcome Attempt(sim::World& world, const PlaceRequest& request) {
     ExecutionOutcome out;
     const auto names = world.ObjectNames();
@@ -140,27 +169,14 @@ class ArmExecutor : public Executor {
       out.detail = "the arm needs to know where '" + request.object + "' is";
       return out;
     }
-    const SeenObject& seen = *request.seen;
-    Job job{request, seen, world.manifest().desk, seen.footprint, TargetFootprint(seen.footprint, request)};
-    for (const auto& o : request.obstacles) {
-      if (o.name == request.object) continue;
-      job.others.emplace_back(o.name, o.footprint);
-      job.tallest = std::max(job.tallest, o.height_m);
-    }
+    Job job = MakeJob(world, request);
     if (auto refusal = internal::RefuseTarget(job.desk, job.to, job.others, config_)) {
       out.status = refusal->first;
       out.detail = refusal->second;
       return out;
     }
-    SizeUpGrasp(&job);
-
     sim::ArmKinematics kin(world);
     CollisionChecker checker(kin, job.desk);
-    job.scene = request.obstacles;
-    job.scene.erase(std::remove_if(job.scene.begin(), job.scene.end(), [&](const SeenObject& o) { return o.name == request.object; }),
-                    job.scene.end());
-    job.with_target = job.scene;
-    job.with_target.push_back(seen);
 
     const auto t_ik = std::chrono::steady_clock::now();
     const GraspSearch search = ChooseGrasp(world, kin, checker, job);
@@ -191,7 +207,7 @@ class ArmExecutor : public Executor {
 
   // the first candidate (pinch before suction where both may hold it) with a joint solution for
   // every key pose, a free grasp pose and room for the fingers at the target
-  GraspSearch ChooseGrasp(const sim::World& world, const sim::ArmKinematics& kin, CollisionChecker& checker, const Job& job) {
+  GraspSearch ChooseGrasp(const sim::World& world, const sim::ArmKinematics& kin, CollisionChecker& checker, const Job& job) const {
     const sim::ArmDescription& arm = world.arm();
     const geometry::Desk& desk = job.desk;
     const double narrow = job.narrow, h = job.h;
@@ -228,6 +244,7 @@ class ArmExecutor : public Executor {
           checker.SetHeld(held_here);
           checker.SetGripperGap(p ? narrow : gap);
           auto hit = checker.FirstCollision(k->place);
+          if (!hit) hit = checker.FirstCollision(k->preplace);  // the pre-place pose, holding it
           checker.SetHeld(std::nullopt);
           checker.SetGripperGap(release);
           if (!hit) hit = checker.FirstCollision(k->place);
@@ -397,7 +414,7 @@ class ArmExecutor : public Executor {
   // IK for the pick's key poses (pre-grasp, grasp, lift) with the fingers closing along
   // `grasp_yaw`; std::nullopt if one has no solution
   std::optional<KeyPoses> SolvePick(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& from,
-                                    double grasp_z, double rise, double grasp_yaw) {
+                                    double grasp_z, double rise, double grasp_yaw) const {
     KeyPoses k;
     k.closing_yaw = grasp_yaw;
     return SolveAt(kin, world, from, grasp_z + rise, grasp_yaw, world.ArmJointPositions(), &k.pregrasp) &&
@@ -410,7 +427,7 @@ class ArmExecutor : public Executor {
   // IK for the place's key poses (pre-place, place) at `to` with the fingers along `place_yaw`,
   // into `k`; false if one has no solution
   bool SolvePlace(const sim::ArmKinematics& kin, const sim::World& world, const Eigen::Vector2d& to, double grasp_z, double rise,
-                  double place_yaw, KeyPoses* k) {
+                  double place_yaw, KeyPoses* k) const {
     return SolveAt(kin, world, to, grasp_z + kRelease + rise, place_yaw, k->lift, &k->preplace) &&
            SolveAt(kin, world, to, grasp_z + kRelease, place_yaw, k->preplace, &k->place);
   }

@@ -15,6 +15,21 @@ class KinematicExecutor : public Executor {
   explicit KinematicExecutor(ExecutorConfig config) : config_(config) {}
   std::string_view name() const override { return "kinematic"; }
 
+  // the refusals Place gives, judged among the obstacles as seen
+  std::optional<Infeasibility> Check(const sim::World& world, const PlaceRequest& request) override {
+    geometry::Footprint at;
+    at.center_xy_m = request.target_xy_m;
+    at.yaw_rad = request.yaw_rad;
+    at.half_extents_m = request.half_extents_m ? *request.half_extents_m
+                                               : (request.seen ? request.seen->footprint.half_extents_m : Eigen::Vector2d(0.05, 0.05));
+    std::vector<std::pair<std::string, geometry::Footprint>> others;
+    for (const auto& o : request.obstacles) {
+      if (o.name != request.object) others.emplace_back(o.name, o.footprint);
+    }
+    if (auto refusal = internal::RefuseTarget(world.manifest().desk, at, others, config_)) return Infeasibility{refusal->first, refusal->second};
+    return std::nullopt;
+  }
+
   ExecutionOutcome Place(sim::World& world, const PlaceRequest& request) override {
     ExecutionOutcome out;
     const double start = world.time_s();

@@ -293,12 +293,24 @@ struct ExecutorConfig {
   uint64_t seed = 0;                  // OMPL's seed (the episode's)
 };
 
+/// Why a placement cannot be carried out as asked (what Place would answer without trying).
+struct Infeasibility {
+  ExecutionStatus status = ExecutionStatus::kNoIk;
+  std::string detail;
+};
+
 /// An execution backend. Place never throws for what the scene does; one thread at a time.
 class Executor {
  public:
   virtual ~Executor() = default;
   virtual std::string_view name() const = 0;
   virtual ExecutionOutcome Place(sim::World& world, const PlaceRequest& request) = 0;
+  /// Whether `request` could be carried out, judged from the request alone (the object as seen,
+  /// the obstacles as seen) and the arm's own state, moving nothing: the refusals Place gives (off
+  /// the desk, outside the workspace, target taken) and, for the arm, a joint solution for every
+  /// key pose of a pinch or a suction grasp and room for the fingers at the grasp and at the
+  /// target. std::nullopt where it could. `request.object` need not name a world object.
+  virtual std::optional<Infeasibility> Check(const sim::World& world, const PlaceRequest& request) = 0;
   /// Calls `observer` every `period_s` of simulated time while executing (videos).
   void SetObserver(std::function<void(const sim::World&)> observer, double period_s);
 

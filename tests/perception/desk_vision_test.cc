@@ -133,5 +133,44 @@ TEST(DeskVision, FramesOfTheWrongKindAreMisuse) {
   EXPECT_THROW(HeightAboveDesk(g, TestDesk()), std::invalid_argument);
 }
 
+TEST(FitFootprint, StrayPointsDoNotWidenIt) {
+  // a 10 x 4 cm rectangle turned 30 degrees, sampled on a grid, and 1 % stray points 6 cm off
+  const double yaw = M_PI / 6;
+  const Eigen::Vector2d c(0.1, -0.05), ax(std::cos(yaw), std::sin(yaw)), ay(-std::sin(yaw), std::cos(yaw));
+  std::vector<cv::Point2f> xy;
+  for (double u = -0.05; u <= 0.05 + 1e-9; u += 0.002)
+    for (double v = -0.02; v <= 0.02 + 1e-9; v += 0.002) {
+      const Eigen::Vector2d p = c + u * ax + v * ay;
+      xy.emplace_back(float(p.x()), float(p.y()));
+    }
+  const size_t inside = xy.size();
+  for (size_t k = 0; k < inside / 200; ++k) {
+    const Eigen::Vector2d p = c + (0.05 + 0.06) * ax;
+    xy.emplace_back(float(p.x()), float(p.y()));
+  }
+  const geometry::Footprint f = FitFootprint(xy);
+  EXPECT_LT((f.center_xy_m - c).norm(), 0.003);
+  const double long_half = f.half_extents_m.maxCoeff(), short_half = f.half_extents_m.minCoeff();
+  EXPECT_NEAR(long_half, 0.05, 0.003);
+  EXPECT_NEAR(short_half, 0.02, 0.003);
+  geometry::Footprint truth{c, {0.05, 0.02}, yaw};
+  EXPECT_GT(FootprintIoU(f, truth), 0.9);
+  EXPECT_THROW(FitFootprint({{0, 0}, {1, 1}}), std::invalid_argument);
+}
+
+TEST(FootprintIoU, IsOneForTheSameAThirdForAHalfShiftAndZeroApart) {
+  const geometry::Footprint a{{0, 0}, {0.05, 0.05}, 0};
+  EXPECT_NEAR(FootprintIoU(a, a), 1.0, 1e-6);
+  geometry::Footprint b = a;
+  b.center_xy_m = {0.05, 0};  // half of each covers half of the other: 1/2 / (2 - 1/2)
+  EXPECT_NEAR(FootprintIoU(a, b), 1.0 / 3.0, 1e-4);
+  b.yaw_rad = M_PI / 2;  // a square turned a quarter is the same square
+  EXPECT_NEAR(FootprintIoU(a, b), 1.0 / 3.0, 1e-4);
+  b.center_xy_m = {0.5, 0};
+  EXPECT_EQ(FootprintIoU(a, b), 0.0);
+  geometry::Footprint empty;
+  EXPECT_EQ(FootprintIoU(a, empty), 0.0);
+}
+
 }  // namespace
 }  // namespace hitf::perception::internal

@@ -118,6 +118,98 @@ TEST(TargetResolver, FindsFreeSpotsBesideAnchorsAndInRegions) {
   EXPECT_FALSE(r.InRegion("obj", 'I', full).found);
 }
 
+// a robot that cannot reach past x = `max_x`, counting what it is asked
+class ReachUpTo : public PlacementCheck {
+ public:
+  explicit ReachUpTo(double max_x) : max_x_(max_x) {}
+  std::optional<std::string> WhyNot(const std::string&, const geometry::Footprint& at, const std::vector<perception::Detection>&,
+                                    double) override {
+    ++asked;
+    if (at.center_xy_m.x() > max_x_) return "no_ik: out of reach";
+    return std::nullopt;
+  }
+  int asked = 0;
+
+ private:
+  double max_x_;
+};
+
+TEST(TargetResolver, TakesTheRoomiestSpotTheRobotCanUse) {
+  const geometry::Desk desk = TestDesk();
+  TargetResolver r(desk);
+  const auto* cell = desk.Region('E');
+  const Eigen::Vector2d e = desk.LetterToCoord().at('E').head<2>();
+  // an object at the region's centre: the spot keeps the most room from it
+  std::vector<perception::Detection> scene = {Det("obj", -0.45, -0.3), Det("centre", e.x(), e.y())};
+  const auto free = r.InRegion("obj", 'E', scene);
+  ASSERT_TRUE(free.found) << free.reason;
+  const double room = (free.xy_m - e).norm();
+  EXPECT_GT(room, 0.08 + 0.015 + 0.04);  // well past the nearest free ring
+  // a robot that reaches only the left half of the region: the spot is in that half
+  ReachUpTo reach(e.x() - 0.02);
+  r.SetCheck(&reach);
+  const auto reachable = r.InRegion("obj", 'E', scene);
+  ASSERT_TRUE(reachable.found) << reachable.reason;
+  EXPECT_LE(reachable.xy_m.x(), e.x() - 0.02);
+  EXPECT_GE(reachable.xy_m.x(), cell->min_xy_m.x());
+  EXPECT_GT(reach.asked, 0);
+  // a robot that reaches nothing of the region: no spot there, and the reason says why
+  ReachUpTo none(cell->min_xy_m.x() - 0.05);
+  r.SetCheck(&none);
+  const auto refused = r.InRegion("obj", 'E', scene);
+  EXPECT_FALSE(refused.found);
+  EXPECT_NE(refused.reason.find("none the arm can use (no_ik: out of reach)"), std::string::npos) << refused.reason;
+}
+
+// a robot that can set "obj" down only once "w1" has left where it stands, and cannot move "w2"
+class NeedsRoomFromW1 : public PlacementCheck {
+ public:
+  explicit NeedsRoomFromW1(Eigen::Vector2d w1_at) : w1_at_(std::move(w1_at)) {}
+  std::optional<std::string> WhyNot(const std::string& object, const geometry::Footprint&, const std::vector<perception::Detection>& scene,
+                                    double) override {
+    if (object == "w2") return "no_ik: w2 is out of reach";
+    if (object != "obj") return std::nullopt;
+    for (const auto& d : scene) {
+      if (d.label == "w1" && (d.footprint.center_xy_m - w1_at_).norm() < 1e-9) return "target_occupied: w1 is in the way";
+    }
+    return std::nullopt;
+  }
+
+ private:
+  Eigen::Vector2d w1_at_;
+};
+
+TEST(TargetResolver, AFullRegionIsMadeRoomInOrTheNearestSpotIsTaken) {
+  const geometry::Desk desk = TestDesk();
+  TargetResolver r(desk);
+  const auto* cell = desk.Region('E');
+  const Eigen::Vector2d e = desk.LetterToCoord().at('E').head<2>();
+  std::vector<perception::Detection> scene = {Det("obj", -0.45, -0.3), Det("w1", e.x() - 0.06, e.y()), Det("w2", e.x() + 0.06, e.y())};
+  NeedsRoomFromW1 robot(scene[1].footprint.center_xy_m);
+  r.SetCheck(&robot);
+  EXPECT_FALSE(r.InRegion("obj", 'E', scene).found);
+  // w1 slid aside within the region frees a spot; the move comes with the target
+  const auto room = r.InRegionOrNearest("obj", 'E', scene);
+  ASSERT_TRUE(room.found) << room.reason;
+  EXPECT_EQ(room.region, 'E');
+  ASSERT_EQ(room.make_room.size(), 1u);
+  const auto& move = room.make_room.front();
+  EXPECT_EQ(move.object, "w1");
+  EXPECT_EQ(desk.RegionAt(move.xy_m.x(), move.xy_m.y()), 'E');
+  const geometry::Footprint slid{move.xy_m, move.half_extents_m, move.yaw_rad}, placed{room.xy_m, room.half_extents_m, room.yaw_rad};
+  EXPECT_FALSE(slid.Overlaps(placed, 0.015));
+  EXPECT_FALSE(slid.Overlaps(scene[2].footprint, 0.015));
+  // a region nothing can be placed in (a robot that reaches none of it): the nearest region it
+  // reaches (B and H lie nearer, and as far right as E)
+  ReachUpTo none(cell->min_xy_m.x() - 0.01);
+  r.SetCheck(&none);
+  const auto nearest = r.InRegionOrNearest("obj", 'E', scene);
+  ASSERT_TRUE(nearest.found) << nearest.reason;
+  EXPECT_TRUE(nearest.make_room.empty());
+  EXPECT_EQ(nearest.region, 'D');
+  EXPECT_NE(nearest.reason.find("the nearest spot is in region D"), std::string::npos) << nearest.reason;
+}
+
 TEST(ViewScene, NamesByClassWordAndNumbersNamesakesByPositionNotByLabel) {
   const auto desk = TestDesk();
   const auto c = desk.LetterToCoord();

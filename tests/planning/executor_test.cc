@@ -55,5 +55,35 @@ TEST_F(ExecutorTest, PlacesOnAFreeSpotTurnedToTheRequestedFootprint) {
   EXPECT_GT(out.sim_time_s, 0);
 }
 
+TEST_F(ExecutorTest, ChecksAPlacementWithoutMovingAnything) {
+  const SeenObject ruler = SeenFromTruth(*world_, "ruler_brown_wood");
+  const std::vector<SeenObject> others = SeenOthersFromTruth(*world_, "ruler_brown_wood");
+  const double t0 = world_->time_s();
+  const auto q0 = world_->ArmJointPositions();
+  for (const char* name : {"kinematic", "arm"}) {
+    auto executor = MakeExecutor(name);
+    SCOPED_TRACE(name);
+    // a free spot in reach: feasible
+    PlaceRequest free{"ruler_brown_wood", {0.15, -0.12}, 0.0, ruler.footprint.half_extents_m, ruler, others};
+    const auto ok = executor->Check(*world_, free);
+    EXPECT_FALSE(ok) << (ok ? ok->detail : "");
+    // on the book: taken, as Place would say
+    PlaceRequest taken = free;
+    taken.target_xy_m = {-0.2, 0.0};
+    const auto no = executor->Check(*world_, taken);
+    ASSERT_TRUE(no);
+    EXPECT_EQ(no->status, ExecutionStatus::kTargetOccupied);
+    EXPECT_NE(no->detail.find("book_red_paper"), std::string::npos) << no->detail;
+  }
+  // the arm also needs to know where the object is
+  PlaceRequest unseen{"ruler_brown_wood", {0.15, -0.12}, 0.0};
+  const auto no_seen = MakeExecutor("arm")->Check(*world_, unseen);
+  ASSERT_TRUE(no_seen);
+  EXPECT_EQ(no_seen->status, ExecutionStatus::kNotSeen);
+  // nothing moved, no time passed
+  EXPECT_EQ(world_->time_s(), t0);
+  EXPECT_LT((world_->ArmJointPositions() - q0).norm(), 1e-12);
+}
+
 }  // namespace
 }  // namespace hitf::planning

@@ -1,5 +1,6 @@
 #include "harness/internal/decision_loop.h"
 
+#include "harness/internal/feasibility.h"
 #include "harness/rater.h"
 
 namespace hitf::harness::internal {
@@ -39,7 +40,8 @@ void FillReasoning(const pipeline::Decision& d, DecisionRow& row) {
 }  // namespace
 
 DecisionLoop::DecisionLoop(EpisodeState& state, Sensing& sensing, Recorder& recorder)
-    : s_(state), sensing_(sensing), recorder_(recorder) {
+    : s_(state), sensing_(sensing), recorder_(recorder), feasibility_(*state.world, *state.executor) {
+  s_.pipeline->SetPlacementCheck(&feasibility_);
   if (s_.options.baselines) {
     // the ceiling reads the seated user's hidden rules for the object being decided (set in AskBaselines)
     oracle_ = reasoning::MakeOracleReasoner([this](const reasoning::PlacementQuery&) { return truth_; });
@@ -103,13 +105,16 @@ void DecisionLoop::DecideAndExecute(int index, const UserProfile& rater, const s
   s_.result.decisions.push_back(std::move(row));
 }
 
-// the executor on the decided target (when there is one); the row's status and timings
+// the executor on the decided target (when there is one): room made first where the target asks
+// for it, then the placement, confirmed by the next desk look and retried once where that look
+// does not find the object at its target; the row's status and timings
 void DecisionLoop::Execute(const std::string& label, const std::string& object, const pipeline::Decision& d,
                            const perception::Observation& obs, const std::optional<std::string>& believed, DecisionRow& row, bool& placed) {
   if (d.target.found) {
     row.target_region = EpisodeState::Letter(d.target.region);
     row.target_x_m = d.target.xy_m.x();
     row.target_y_m = d.target.xy_m.y();
+    if (d.target.region != d.decided_region) row.target_note = d.target.reason;
   }
   if (d.already_in_place) {
     placed = true;
@@ -120,20 +125,90 @@ void DecisionLoop::Execute(const std::string& label, const std::string& object, 
     row.status = DecisionOutcome::kNoTarget;
     return;
   }
-  const auto outcome = s_.executor->Place(*s_.world, Request(label, object, d.target, obs));
-  // a missed target, a fall, a drop or a push still put the object somewhere: the rater judges
-  // where it is; after a refusal or a failed grasp it was not placed
-  using planning::ExecutionStatus;
-  placed = outcome.ok() || outcome.status == ExecutionStatus::kMissedTarget || outcome.status == ExecutionStatus::kFellOver ||
-           outcome.status == ExecutionStatus::kDropped || outcome.status == ExecutionStatus::kCollision;
+  perception::Observation now = obs;
+  if (!d.target.make_room.empty()) {
+    for (const auto& move : d.target.make_room) {
+      if (!SlideAside(move, now, row)) break;
+      ++row.made_room;
+    }
+    now = sensing_.Look();  // the desk after the slides
+  }
+  const geometry::Footprint at{d.target.xy_m, d.target.half_extents_m, d.target.yaw_rad};
+  auto outcome = PlaceOnce(label, object, at, now, row);
+  placed = planning::ObjectMayHaveMoved(outcome.status);
+  if (placed) {
+    auto after = sensing_.Look();
+    row.confirmed = SeenAt(after, label, at, now);
+    if (!row.confirmed && Retry(label, at, after)) {
+      // the object as the look found it, placed again once
+      row.retried = true;
+      const std::string again = RetryLabel(label, at, after);
+      const auto truth = sensing_.truth_of_label().find(again);
+      if (truth != sensing_.truth_of_label().end() && truth->second == object) {
+        outcome = PlaceOnce(again, object, at, after, row);
+        after = sensing_.Look();
+        row.confirmed = SeenAt(after, again, at, now);
+      }
+    }
+  }
   row.status = OutcomeOf(outcome.status);
   if (!outcome.ok()) row.failure = outcome.detail;
   row.grasp = outcome.grasp;
-  row.plan_ms = 1000 * outcome.plan_time_s;
-  row.execution_sim_s = outcome.sim_time_s;
-  row.execution_wall_s = outcome.wall_s;
   s_.pipeline->RecordExecution(believed, label, d.target.region, std::string(DecisionOutcomeName(row.status)), row.latency_ms / 1000,
                                s_.world->time_s());
+}
+
+// one placement through the executor, its timings added to the row's
+planning::ExecutionOutcome DecisionLoop::PlaceOnce(const std::string& label, const std::string& object, const geometry::Footprint& at,
+                                                   const perception::Observation& obs, DecisionRow& row) {
+  const auto outcome = s_.executor->Place(*s_.world, PlaceRequestFor(label, object, at, obs.detections));
+  row.plan_ms += 1000 * outcome.plan_time_s;
+  row.execution_sim_s += outcome.sim_time_s;
+  row.execution_wall_s += outcome.wall_s;
+  return outcome;
+}
+
+// slides one of the region's objects aside (to make room), through the executor; whether it went
+bool DecisionLoop::SlideAside(const pipeline::MakeRoomMove& move, const perception::Observation& obs, DecisionRow& row) {
+  const auto truth = sensing_.truth_of_label().find(move.object);
+  if (truth == sensing_.truth_of_label().end()) return false;  // nothing there to move
+  const geometry::Footprint at{move.xy_m, move.half_extents_m, move.yaw_rad};
+  const auto outcome = PlaceOnce(move.object, truth->second, at, obs, row);
+  row.target_note += (row.target_note.empty() ? "" : "; ") + std::string("slid ") + move.object + " aside: " +
+                     std::string(planning::ExecutionStatusName(outcome.status));
+  s_.Event("make room: " + move.object + " " + std::string(planning::ExecutionStatusName(outcome.status)));
+  return outcome.ok();
+}
+
+// whether a look shows the object at its target: a detection (the same label, or any) centred
+// within the executor's tolerance of it and standing as tall as it stood before (not fallen)
+bool DecisionLoop::SeenAt(const perception::Observation& look, const std::string& label, const geometry::Footprint& at,
+                          const perception::Observation& before) const {
+  const auto* was = pipeline::FindDetection(before.detections, label);
+  for (const auto& det : look.detections) {
+    if ((det.footprint.center_xy_m - at.center_xy_m).norm() > planning::ExecutorConfig{}.max_target_error_m) continue;
+    if (was && std::abs(det.height_m - was->height_m) > std::max(0.02, 0.35 * was->height_m)) continue;
+    return true;
+  }
+  return false;
+}
+
+// whether a miss is worth another try: the object is seen on the desk, away from its target
+bool DecisionLoop::Retry(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const {
+  return pipeline::FindDetection(look.detections, RetryLabel(label, at, look)) != nullptr;
+}
+
+// the label the object has in a look after a miss: its own where perception kept it, else the
+// detection nearest its target
+std::string DecisionLoop::RetryLabel(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const {
+  if (pipeline::FindDetection(look.detections, label)) return label;
+  const perception::Detection* nearest = nullptr;
+  for (const auto& det : look.detections) {
+    if (!nearest || (det.footprint.center_xy_m - at.center_xy_m).norm() < (nearest->footprint.center_xy_m - at.center_xy_m).norm()) {
+      nearest = &det;
+    }
+  }
+  return nearest ? nearest->label : std::string();
 }
 
 // the user's rating of where the object came to rest
@@ -145,24 +220,6 @@ void DecisionLoop::RateRest(const UserProfile& rater, const std::string& object,
   row.rest_region = EpisodeState::Letter(rating.rest);
   row.execution_likert = rating.likert;
   row.execution_distance = rating.distance;
-}
-
-// what the executor is asked: the target, and the desk as perceived in `obs` (the decided object's
-// detection, and the others as obstacles under their perceived labels); only the object's name is
-// the world's, for the executor to act on and judge
-planning::PlaceRequest DecisionLoop::Request(const std::string& label, const std::string& object, const pipeline::Target& target,
-                                             const perception::Observation& obs) const {
-  planning::PlaceRequest request{object, target.xy_m, target.yaw_rad, target.half_extents_m, std::nullopt, {}};
-  for (const auto& det : obs.detections) {
-    planning::SeenObject seen{det.label, det.footprint, det.height_m};
-    if (det.label == label) {
-      seen.name = object;
-      request.seen = seen;
-    } else {
-      request.obstacles.push_back(std::move(seen));
-    }
-  }
-  return request;
 }
 
 // a row for deciding `object` at step `index`, rated by `rater`: where and when, nothing decided yet

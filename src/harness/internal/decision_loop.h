@@ -10,6 +10,7 @@
 #include <string>
 
 #include "harness/internal/episode_state.h"
+#include "harness/internal/feasibility.h"
 #include "harness/internal/recorder.h"
 #include "harness/internal/sensing.h"
 #include "reasoning/reasoning.h"
@@ -31,8 +32,13 @@ class DecisionLoop {
   void DecideAndExecute(int index, const UserProfile& rater, const std::string& label, std::set<std::string>& expected);
   void Execute(const std::string& label, const std::string& object, const pipeline::Decision& d, const perception::Observation& obs,
                const std::optional<std::string>& believed, DecisionRow& row, bool& placed);
-  planning::PlaceRequest Request(const std::string& label, const std::string& object, const pipeline::Target& target,
-                                 const perception::Observation& obs) const;
+  planning::ExecutionOutcome PlaceOnce(const std::string& label, const std::string& object, const geometry::Footprint& at,
+                                       const perception::Observation& obs, DecisionRow& row);
+  bool SlideAside(const pipeline::MakeRoomMove& move, const perception::Observation& obs, DecisionRow& row);
+  bool SeenAt(const perception::Observation& look, const std::string& label, const geometry::Footprint& at,
+              const perception::Observation& before) const;
+  bool Retry(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const;
+  std::string RetryLabel(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const;
   DecisionRow RowAt(int index, const UserProfile& rater, const std::string& object) const;
   DecisionRow MissedRow(int index, const UserProfile& rater, const std::string& object);
   void RateRest(const UserProfile& rater, const std::string& object, bool placed, DecisionRow& row) const;
@@ -44,6 +50,7 @@ class DecisionLoop {
   EpisodeState& s_;
   Sensing& sensing_;
   Recorder& recorder_;
+  ExecutorFeasibility feasibility_;  // the pipeline's PlacementCheck: the executor's dry run
   std::unique_ptr<reasoning::Reasoner> oracle_, majority_;  // the baselines (when options.baselines)
   std::optional<std::string> truth_;  // the oracle's ground truth for the decision being made
 };

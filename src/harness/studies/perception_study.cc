@@ -334,6 +334,8 @@ struct Scored {
   bool class_right = false;
   std::map<std::string, bool> tag_right;
   double position_error_m = -1;
+  double footprint_iou = -1;         // the perceived footprint against the true one (matched detections)
+  double footprint_area_ratio = -1;  // perceived area / true area
 };
 
 
@@ -343,7 +345,7 @@ nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<
   int positives = 0, detections = 0, tp = 0;
   std::map<std::string, std::array<int, 3>> per_class;  // tp, fp, fn
   std::map<std::string, std::array<int, 2>> tags;        // right, seen
-  std::vector<double> position_errors;
+  std::vector<double> position_errors, footprint_ious, area_ratios;
   std::vector<std::pair<double, bool>> ranked;  // confidence, true positive
   for (const auto& r : rows) {
     if (!r.truth_class.empty()) ++positives;
@@ -364,6 +366,8 @@ nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<
         ++tags[tag][1];
       }
       position_errors.push_back(r.position_error_m);
+      footprint_ious.push_back(r.footprint_iou);
+      area_ratios.push_back(r.footprint_area_ratio);
     }
   }
   auto ratio = [](int a, int b) { return b ? Round4(double(a) / b) : 0.0; };
@@ -381,6 +385,9 @@ nlohmann::json ScoreLighting(const std::vector<Scored>& rows, const std::vector<
   for (const auto& [tag, counts] : tags) out["attribute_accuracy"][tag] = ratio(counts[0], counts[1]);
   out["attributes_scored_on"] = "detections matched to an object";
   out["position_error_m"] = {{"median", Round4(Median(position_errors))}, {"p90", Round4(stats::NearestRankQuantile(position_errors, 0.9))}, {"n", position_errors.size()}};
+  out["footprint_iou"] = {{"median", Round4(Median(footprint_ious))}, {"p10", Round4(stats::NearestRankQuantile(footprint_ious, 0.1))},
+                          {"n", footprint_ious.size()}};
+  out["footprint_area_ratio"] = {{"median", Round4(Median(area_ratios))}, {"p90", Round4(stats::NearestRankQuantile(area_ratios, 0.9))}};
   out["perception_ms"] = {{"median", Round4(Median(times_ms))}, {"p90", Round4(stats::NearestRankQuantile(times_ms, 0.9))}, {"frames", times_ms.size()}};
   // the precision-recall curve over the confidence threshold, and its average precision
   std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
@@ -426,6 +433,8 @@ void ScoreFrame(const perception::Observation& obs, const std::vector<Truth>& cu
                      {"shape", d->tags.count("shape") && d->tags.at("shape") == truth.shape},
                      {"material", d->tags.count("material") && d->tags.at("material") == truth.material}};
       s.position_error_m = best_dist;
+      s.footprint_iou = perception::FootprintIoU(d->footprint, best->footprint);
+      s.footprint_area_ratio = d->footprint.half_extents_m.prod() / std::max(1e-12, best->footprint.half_extents_m.prod());
       ++confusion[truth.class_name][d->class_name];
     } else {
       ++confusion["(none)"][d->class_name];
@@ -537,15 +546,17 @@ std::string PerceptionEvalMarkdown(const nlohmann::json& eval) {
     std::snprintf(buf, sizeof buf, fmt, v);
     return std::string(buf);
   };
-  md += "| lighting | objects | detections | precision % | recall % | AP % | color % | shape % | material % | position error median (cm) | p90 (cm) | ms/frame median |\n";
-  md += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md += "| lighting | objects | detections | precision % | recall % | AP % | color % | shape % | material % | position error median (cm) | p90 (cm) | footprint IoU median | p10 | area / true median | ms/frame median |\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [lighting, s] : eval["lighting"].items()) {
     const auto& a = s["attribute_accuracy"];
     md += "| " + lighting + " | " + std::to_string(s["objects"].get<int>()) + " | " + std::to_string(s["detections"].get<int>()) + " | " +
           pct(s["precision"]) + " | " + pct(s["recall"]) + " | " + pct(s["average_precision"]) + " | " +
           (a.contains("color") ? pct(a["color"]) : "-") + " | " + (a.contains("shape") ? pct(a["shape"]) : "-") + " | " +
           (a.contains("material") ? pct(a["material"]) : "-") + " | " + num(100 * s["position_error_m"]["median"].get<double>(), "%.2f") +
-          " | " + num(100 * s["position_error_m"]["p90"].get<double>(), "%.2f") + " | " + num(s["perception_ms"]["median"].get<double>(), "%.1f") + " |\n";
+          " | " + num(100 * s["position_error_m"]["p90"].get<double>(), "%.2f") + " | " + num(s["footprint_iou"]["median"].get<double>(), "%.2f") +
+          " | " + num(s["footprint_iou"]["p10"].get<double>(), "%.2f") + " | " + num(s["footprint_area_ratio"]["median"].get<double>(), "%.2f") +
+          " | " + num(s["perception_ms"]["median"].get<double>(), "%.1f") + " |\n";
   }
   md += "\nPer class (precision / recall %, at the operating point):\n\n| class |";
   std::vector<std::string> lightings;

@@ -47,9 +47,14 @@ struct Segment {
 std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Mat& height_m,
                                  const SegmentationParams& params = {});
 
+/// The footprint of points on the desk top: the minimum-area rectangle's orientation, and along
+/// each of its axes the extent between the `trim` and 1 - `trim` quantiles of the points.
+/// std::invalid_argument for fewer than 3 points.
+geometry::Footprint FitFootprint(const std::vector<cv::Point2f>& xy, double trim = 0.01);
+
 /// Fills `d`'s position, footprint, box and pixel count from the mask's pixels with a depth return
 /// more than 1 mm above the desk, deprojected to the world and projected on the desk top
-/// (minimum-area rectangle). Returns false when fewer than 10 such pixels exist.
+/// (FitFootprint). Returns false when fewer than 10 such pixels exist.
 /// std::invalid_argument when the box leaves the frame or the mask is not CV_8UC1 of its size.
 bool AnchorOnDesk(const RgbdFrame& frame, const geometry::Desk& desk, const cv::Rect& box, const cv::Mat& mask, Detection* d);
 
