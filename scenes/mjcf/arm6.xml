@@ -6,7 +6,8 @@
      cup presses on) reaches 8 mm past the fingertips; an adhesion actuator is its vacuum, for
      objects too flat or too wide to pinch. A self-lit magenta sphere on the palm's side is the
      marker that camera-to-robot calibration observes.
-     In the zero configuration the arm points straight up. Lengths: upper arm 0.45 m, forearm 0.40 m,
+     In the zero configuration the arm points straight up. Lengths: upper arm 0.53 m, forearm 0.48 m
+     (long enough for top-down poses over the whole desk, its far corners included),
      wrist 0.06 + 0.06 m, palm to fingertip 0.13 m. Position actuators with force limits; joint
      limits via autolimits. Arm geoms collide with the desk and objects but not with each other
      (contype 2 / conaffinity 1). Included by scene files inside <mujoco>. -->
@@ -42,12 +43,12 @@
           <body name="arm/upper" pos="0 0 0.1">
             <joint name="arm/j2_shoulder" axis="1 0 0" range="-150 150"/>
             <geom name="arm/upper_joint" type="cylinder" size="0.055 0.06" euler="0 90 0" material="arm_blue" mass="1"/>
-            <geom name="arm/upper" type="capsule" fromto="0 0 0.05 0 0 0.40" size="0.045" mass="3"/>
-            <body name="arm/fore" pos="0 0 0.45">
+            <geom name="arm/upper" type="capsule" fromto="0 0 0.05 0 0 0.48" size="0.045" mass="3"/>
+            <body name="arm/fore" pos="0 0 0.53">
               <joint name="arm/j3_elbow" axis="1 0 0" range="-165 165"/>
               <geom name="arm/elbow" type="cylinder" size="0.048 0.05" euler="0 90 0" material="arm_blue" mass="0.8"/>
-              <geom name="arm/fore" type="capsule" fromto="0 0 0.05 0 0 0.36" size="0.038" mass="1.8"/>
-              <body name="arm/wrist1" pos="0 0 0.40">
+              <geom name="arm/fore" type="capsule" fromto="0 0 0.05 0 0 0.44" size="0.038" mass="1.8"/>
+              <body name="arm/wrist1" pos="0 0 0.48">
                 <joint name="arm/j4_wrist_pitch" axis="1 0 0" range="-170 170"/>
                 <geom name="arm/wrist1" type="cylinder" size="0.04 0.04" euler="0 90 0" material="arm_blue" mass="0.5"/>
                 <body name="arm/wrist2" pos="0 0 0.06">

@@ -153,7 +153,7 @@ int ArmEvalCommand(int argc, char** argv, int first) {
   const std::vector<OptionSpec> specs = {
       {"scene", "NAME|PATH", "shipped scene name or manifest", "desk_default"},
       {"objects", "A,B,...", "library objects to move (default: all)", ""},
-      {"targets", "N", "random reachable targets per object and clutter level", "10"},
+      {"targets", "N", "random free targets (over the whole desk) per object and clutter level", "10"},
       {"clutter", "LIST", "numbers of other objects on the desk", "0,10"},
       {"executor", "NAME", "arm | kinematic", "arm"},
       {"planner", "NAME", "OMPL planner (" + JoinNames(planning::PlannerNames()) + ")", "RRTConnect"},
@@ -162,7 +162,7 @@ int ArmEvalCommand(int argc, char** argv, int first) {
       {"json", "", "print eval.json instead of the tables", ""},
   };
   return RunCommand(specs, argc, argv, first, 0, {"hitf arm-eval [--objects LIST] [--targets N] [--clutter 0,10] --out DIR [--json]",
-      "The arm study: each object picked and placed at random free, reachable targets, on a clear desk and\n"
+      "The arm study: each object picked and placed at random free targets over the whole desk, on a clear desk and\n"
       "among other objects (poses from ground truth), tabulated per clutter level, category and grasp."},
       [&](const Args& args) -> int {
     harness::ArmEvalOptions o;

@@ -33,7 +33,7 @@ constexpr Subcommand kSubcommands[] = {
     {"identity-eval", "the identity study: FAR, FRR, switch delay and ROC per lighting, through the vote", IdentityEvalCommand},
     {"pick-place", "one pick-and-place by the arm (or the kinematic executor), with its outcome and an optional video", PickPlaceCommand},
     {"calibrate", "fit the desk camera's pose to the robot base from a marker on the gripper (Umeyama)", CalibrateCommand},
-    {"arm-eval", "the arm study: pick-and-place of every object at random reachable targets, clear and cluttered", ArmEvalCommand},
+    {"arm-eval", "the arm study: pick-and-place of every object at random free targets over the whole desk, clear and cluttered", ArmEvalCommand},
     {"textbench", "score a reasoner on the text benchmark (per split and kind, beside majority and random)", TextBenchCommand},
 };
 

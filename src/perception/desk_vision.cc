@@ -234,8 +234,8 @@ std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& d
 geometry::Footprint FitFootprint(const std::vector<cv::Point2f>& xy, double trim) {
   if (xy.size() < 3) throw std::invalid_argument("FitFootprint: needs at least 3 points");
   // the orientation of the minimum-area rectangle, the extent between the trimmed quantiles along
-  // each of its axes: a few stray returns (where depth blends an object's edge with the desk
-  // behind it) do not widen the footprint
+  // each of its axes (widened by what the trimming takes from evenly spread points): a few stray
+  // returns (where depth blends an object's edge with the desk behind it) do not widen it
   const cv::RotatedRect rect = cv::minAreaRect(xy);
   const double yaw = rect.angle * M_PI / 180.0;
   const Eigen::Vector2d ax(std::cos(yaw), std::sin(yaw)), ay(-std::sin(yaw), std::cos(yaw));
@@ -254,7 +254,9 @@ geometry::Footprint FitFootprint(const std::vector<cv::Point2f>& xy, double trim
   const double u0 = quantile(u, trim), u1 = quantile(u, 1 - trim), v0 = quantile(v, trim), v1 = quantile(v, 1 - trim);
   geometry::Footprint f;
   f.yaw_rad = yaw;
-  f.half_extents_m = {std::max(0.0, u1 - u0) / 2, std::max(0.0, v1 - v0) / 2};
+  // the quantiles of points spread evenly over an extent lie `trim` of it inside its ends
+  const double widen = 1 / (1 - 2 * trim);
+  f.half_extents_m = {widen * std::max(0.0, u1 - u0) / 2, widen * std::max(0.0, v1 - v0) / 2};
   f.center_xy_m = ax * (u0 + u1) / 2 + ay * (v0 + v1) / 2;
   return f;
 }

@@ -23,7 +23,8 @@ namespace hitf::pipeline {
 class PlacementCheck {
  public:
   virtual ~PlacementCheck() = default;
-  /// std::nullopt where it can; otherwise why not. Equal non-negative `revision`s name the same
+  /// std::nullopt where it can (or where nothing about `at` is the matter: the object cannot be
+  /// taken where it stands, which the executor reports when asked to place it); otherwise why not. Equal non-negative `revision`s name the same
   /// scene (an implementation may cache its answers per revision); a negative one, a scene that
   /// does not exist yet (after a move the pipeline plans), never cached.
   virtual std::optional<std::string> WhyNot(const std::string& object, const geometry::Footprint& at,

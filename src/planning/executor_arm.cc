@@ -13,6 +13,8 @@ namespace {
 
 constexpr double kRelease = 0.003;   // the object's bottom above the desk when it is let go
 constexpr double kSuctionPress = 0.005;  // how far the cup is pressed past the object's top
+constexpr double kGuardStep = 0.002;     // the suction cup's further descent per step where it has not met the object
+constexpr double kGuardDepth = 0.016;    // ... and at most (a perceived top may lie this much above the true one)
 constexpr double kMinPinchGap = 0.004;   // fingers closer than this hold nothing
 constexpr double kPinchTipLow = 0.003;   // the fingertips' lowest height above the desk when pinching
 constexpr double kPinchDepth = 0.06;     // how far down a tall object the fingertips reach
@@ -68,6 +70,7 @@ struct Grasp {
 // the grasp search's result: the grasp, or why there is none
 struct GraspSearch {
   std::optional<Grasp> grasp;
+  bool picked = false;  // some candidate could take the object where it stands
   std::string why_not = "no joint solution for a top-down grasp at the object or at the target";
   ExecutionStatus why_status = ExecutionStatus::kNoIk;
 };
@@ -132,7 +135,7 @@ class ArmExecutor : public Executor {
     sim::ArmKinematics kin(world);
     CollisionChecker checker(kin, job.desk);
     const GraspSearch search = ChooseGrasp(world, kin, checker, job);
-    if (!search.grasp) return Infeasibility{search.why_status, search.why_not};
+    if (!search.grasp) return Infeasibility{search.why_status, search.why_not, !search.picked};
     return std::nullopt;
   }
 
@@ -226,6 +229,7 @@ class ArmExecutor : public Executor {
           s.why_status = ExecutionStatus::kNoPlan;
           continue;
         }
+        s.picked = true;
         // at the target, holding it and then letting go, the fingers need room among the others:
         // where they have none, the object may go down up to kTargetNudge off the target (within
         // what counts as placed) if the footprint is free there
@@ -340,6 +344,7 @@ class ArmExecutor : public Executor {
         Hold(world, 0.5);
         holding = world.GripperGap() > kMinPinchGap;
       } else {
+        PressUntilContact(r);
         world.SetSuction(true);
         Hold(world, 0.3);
         holding = world.SuctionSealed();
@@ -356,6 +361,23 @@ class ArmExecutor : public Executor {
     }
     --out.attempts;
     return holding;
+  }
+
+  // a guarded descent: where the cup has not met the object at the grasp pose (the perceived top
+  // lay above the true one), straight down in small steps until the plunger is pushed in by
+  // kSuctionPress, at most kGuardDepth further
+  void PressUntilContact(Run& r) {
+    sim::World& world = r.world;
+    IkOptions step = config_.ik;
+    step.restarts = 0;
+    for (double extra = kGuardStep; extra <= kGuardDepth + 1e-9 && world.SuctionCompression() < 0.6 * kSuctionPress; extra += kGuardStep) {
+      const sim::ArmJoints q = world.ArmJointPositions();
+      Eigen::Isometry3d tool = r.kin.ToolPose(q);
+      tool.translation().z() -= kGuardStep;
+      const IkResult down = SolveIk(r.kin, tool, q, q, step);
+      if (!down.ok()) return;
+      Move(world, {q, down.q}, 0.2, Trajectory::Timing::kThroughWaypoints);
+    }
   }
 
   // puts the object back where it was taken from, and goes home

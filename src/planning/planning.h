@@ -286,7 +286,7 @@ struct ExecutorConfig {
   double lift_clearance_m = 0.03;     // the held object's bottom above the tallest obstacle in transit
   double grip_force_n = 18;           // finger force limit when pinching
   double max_pinch_width_m = 0.09;    // wider footprints (at their narrow side) are taken by suction
-  double min_pinch_height_m = 0.01;   // flatter objects are taken by suction
+  double min_pinch_height_m = 0.015;  // flatter objects (and thin rollers: pencils) are taken by suction
   std::string grasp = "auto";         // "auto" (pinch where it may hold, else suction) | "pinch" | "suction"
   double contact_force_limit_n = 5;   // a larger force on another object counts as a collision
   int max_attempts = 2;               // grasp attempts
@@ -297,6 +297,7 @@ struct ExecutorConfig {
 struct Infeasibility {
   ExecutionStatus status = ExecutionStatus::kNoIk;
   std::string detail;
+  bool at_grasp = false;  // the object cannot be taken where it stands: no other target would do
 };
 
 /// An execution backend. Place never throws for what the scene does; one thread at a time.

@@ -253,6 +253,15 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
     EXPECT_EQ(cfg["by_split"]["dev"]["new_objects"]["n"].get<int>(), 3) << c;
     EXPECT_EQ(cfg["by_split"]["test"]["new_objects"]["n"].get<int>(), 3) << c;
     EXPECT_EQ(cfg["execution"]["new_objects"]["n"].get<int>(), 6) << c;
+    // the desk beside the decision on the same rows: the paired gap is the difference of the means
+    const auto& dvd = cfg["execution"]["desk_vs_decision"];
+    EXPECT_EQ(dvd["n"].get<int>(), 6) << c;
+    EXPECT_DOUBLE_EQ(dvd["decision"]["satisfaction_pct"].get<double>(), fresh["satisfaction_pct"].get<double>()) << c;
+    EXPECT_DOUBLE_EQ(dvd["desk"]["satisfaction_pct"].get<double>(), cfg["execution"]["new_objects"]["satisfaction_pct"].get<double>()) << c;
+    EXPECT_NEAR(dvd["gap_pct"].get<double>(), dvd["desk"]["satisfaction_pct"].get<double>() - dvd["decision"]["satisfaction_pct"].get<double>(),
+                1e-9) << c;
+    EXPECT_EQ(cfg["execution"]["by_split"]["dev"]["n"].get<int>() + cfg["execution"]["by_split"]["test"]["n"].get<int>(), 6) << c;
+    EXPECT_LE(cfg["execution"]["confirmed"].get<int>(), cfg["execution"]["attempted"].get<int>()) << c;
   }
   EXPECT_TRUE(summary["baselines"].contains("oracle"));
   // the paired gap covers the same 6 decision points, so it is the difference of the two means
@@ -276,6 +285,9 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
     // no library name reaches a reasoner: the policy's prompt-side text names class words only
     if (j["policy"] == "policy") {
       ++policy_rows;
+      // a retry and a slide say what they did
+      if (j["retried"].get<bool>()) EXPECT_NE(j["target_note"].get<std::string>().find("retried: "), std::string::npos) << line;
+      if (j["made_room"].get<int>() > 0) EXPECT_NE(j["target_note"].get<std::string>().find("slid "), std::string::npos) << line;
       EXPECT_EQ(j["analysis"].get<std::string>().find(j["object"].get<std::string>()), std::string::npos) << line;
     }
     ++rows;

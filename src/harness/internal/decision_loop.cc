@@ -138,16 +138,19 @@ void DecisionLoop::Execute(const std::string& label, const std::string& object, 
   placed = planning::ObjectMayHaveMoved(outcome.status);
   if (placed) {
     auto after = sensing_.Look();
-    row.confirmed = SeenAt(after, label, at, now);
-    if (!row.confirmed && Retry(label, at, after)) {
-      // the object as the look found it, placed again once
+    row.confirmed = SeenAt(after, at);
+    const std::string again = row.confirmed ? std::string() : RetryLabel(label, after);
+    const auto truth = sensing_.truth_of_label().find(again);
+    if (!again.empty() && truth != sensing_.truth_of_label().end() && truth->second == object) {
+      // the object where the look found it, away from its target: placed again, once; a retry
+      // that moves nothing (refused, or the grasp failed) leaves the first outcome standing
       row.retried = true;
-      const std::string again = RetryLabel(label, at, after);
-      const auto truth = sensing_.truth_of_label().find(again);
-      if (truth != sensing_.truth_of_label().end() && truth->second == object) {
-        outcome = PlaceOnce(again, object, at, after, row);
-        after = sensing_.Look();
-        row.confirmed = SeenAt(after, again, at, now);
+      const auto retry = PlaceOnce(again, object, at, after, row);
+      row.target_note += (row.target_note.empty() ? "" : "; ") + std::string("retried: ") +
+                         std::string(planning::ExecutionStatusName(retry.status));
+      if (planning::ObjectMayHaveMoved(retry.status)) {
+        outcome = retry;
+        row.confirmed = SeenAt(sensing_.Look(), at);
       }
     }
   }
@@ -180,35 +183,20 @@ bool DecisionLoop::SlideAside(const pipeline::MakeRoomMove& move, const percepti
   return outcome.ok();
 }
 
-// whether a look shows the object at its target: a detection (the same label, or any) centred
-// within the executor's tolerance of it and standing as tall as it stood before (not fallen)
-bool DecisionLoop::SeenAt(const perception::Observation& look, const std::string& label, const geometry::Footprint& at,
-                          const perception::Observation& before) const {
-  const auto* was = pipeline::FindDetection(before.detections, label);
+// whether a look shows an object at the target: a detection centred within the executor's
+// tolerance of it, plus perception's own error (an object that fell over where it was set down
+// counts: this arm cannot stand it up again)
+bool DecisionLoop::SeenAt(const perception::Observation& look, const geometry::Footprint& at) const {
+  constexpr double kPerceptionSlack_m = 0.01;
   for (const auto& det : look.detections) {
-    if ((det.footprint.center_xy_m - at.center_xy_m).norm() > planning::ExecutorConfig{}.max_target_error_m) continue;
-    if (was && std::abs(det.height_m - was->height_m) > std::max(0.02, 0.35 * was->height_m)) continue;
-    return true;
+    if ((det.footprint.center_xy_m - at.center_xy_m).norm() <= planning::ExecutorConfig{}.max_target_error_m + kPerceptionSlack_m) return true;
   }
   return false;
 }
 
-// whether a miss is worth another try: the object is seen on the desk, away from its target
-bool DecisionLoop::Retry(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const {
-  return pipeline::FindDetection(look.detections, RetryLabel(label, at, look)) != nullptr;
-}
-
-// the label the object has in a look after a miss: its own where perception kept it, else the
-// detection nearest its target
-std::string DecisionLoop::RetryLabel(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const {
-  if (pipeline::FindDetection(look.detections, label)) return label;
-  const perception::Detection* nearest = nullptr;
-  for (const auto& det : look.detections) {
-    if (!nearest || (det.footprint.center_xy_m - at.center_xy_m).norm() < (nearest->footprint.center_xy_m - at.center_xy_m).norm()) {
-      nearest = &det;
-    }
-  }
-  return nearest ? nearest->label : std::string();
+// the label the object has in a look after a miss: its own where perception kept it, else none
+std::string DecisionLoop::RetryLabel(const std::string& label, const perception::Observation& look) const {
+  return pipeline::FindDetection(look.detections, label) ? label : std::string();
 }
 
 // the user's rating of where the object came to rest

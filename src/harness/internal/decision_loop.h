@@ -35,10 +35,8 @@ class DecisionLoop {
   planning::ExecutionOutcome PlaceOnce(const std::string& label, const std::string& object, const geometry::Footprint& at,
                                        const perception::Observation& obs, DecisionRow& row);
   bool SlideAside(const pipeline::MakeRoomMove& move, const perception::Observation& obs, DecisionRow& row);
-  bool SeenAt(const perception::Observation& look, const std::string& label, const geometry::Footprint& at,
-              const perception::Observation& before) const;
-  bool Retry(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const;
-  std::string RetryLabel(const std::string& label, const geometry::Footprint& at, const perception::Observation& look) const;
+  bool SeenAt(const perception::Observation& look, const geometry::Footprint& at) const;
+  std::string RetryLabel(const std::string& label, const perception::Observation& look) const;
   DecisionRow RowAt(int index, const UserProfile& rater, const std::string& object) const;
   DecisionRow MissedRow(int index, const UserProfile& rater, const std::string& object);
   void RateRest(const UserProfile& rater, const std::string& object, bool placed, DecisionRow& row) const;

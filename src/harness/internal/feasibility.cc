@@ -28,16 +28,23 @@ std::optional<std::string> ExecutorFeasibility::WhyNot(const std::string& object
   if (cacheable) {
     if (revision != revision_) {
       cache_.clear();
+      untakeable_.clear();
       revision_ = revision;
     }
     if (const auto it = cache_.find(key); it != cache_.end()) {
       ++cached_;
       return it->second;
     }
+    if (untakeable_.count(object)) {
+      ++cached_;
+      return std::nullopt;
+    }
   }
   std::optional<std::string> why;
+  // an object the arm cannot take where it stands rules out no target: the executor says so itself
   if (const auto no = executor_.Check(world_, PlaceRequestFor(object, object, at, scene))) {
-    why = std::string(planning::ExecutionStatusName(no->status)) + ": " + no->detail;
+    if (!no->at_grasp) why = std::string(planning::ExecutionStatusName(no->status)) + ": " + no->detail;
+    else if (cacheable) untakeable_.insert(object);
   }
   if (cacheable) cache_[key] = why;
   return why;

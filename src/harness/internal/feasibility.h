@@ -6,6 +6,7 @@
 
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -22,7 +23,8 @@ namespace hitf::harness::internal {
 planning::PlaceRequest PlaceRequestFor(const std::string& label, const std::string& object, const geometry::Footprint& at,
                                        const std::vector<perception::Detection>& detections);
 
-/// A PlacementCheck answered by an executor on a world's arm. Not thread-safe.
+/// A PlacementCheck answered by an executor on a world's arm: a spot is refused for what the arm
+/// cannot do there; an object it cannot take where it stands refuses no spot. Not thread-safe.
 class ExecutorFeasibility : public pipeline::PlacementCheck {
  public:
   /// Both must outlive this object.
@@ -39,6 +41,7 @@ class ExecutorFeasibility : public pipeline::PlacementCheck {
   planning::Executor& executor_;
   double revision_ = -1;
   std::map<Key, std::optional<std::string>> cache_;  // for revision_
+  std::set<std::string> untakeable_;                 // for revision_: objects the arm cannot take where they stand
   int asked_ = 0, cached_ = 0;
 };
 

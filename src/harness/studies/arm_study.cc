@@ -1,5 +1,5 @@
-// The arm study: pick-and-place of library objects at random reachable targets, clear and
-// cluttered, with the outcomes tabulated per category and grasp.
+// The arm study: pick-and-place of library objects at random free targets over the whole desk,
+// clear and cluttered, with the outcomes tabulated per category and grasp.
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -93,7 +93,7 @@ struct PoseSampler {
 
   std::optional<std::pair<Eigen::Vector2d, double>> operator()(const geometry::Footprint& footprint,
                                                                const std::vector<planning::SeenObject>& obstacles,
-                                                               bool away_from_current, int* rejected_unreachable,
+                                                               bool away_from_current, bool need_reach, int* rejected_unreachable,
                                                                int* rejected_occupied) {
     for (int draw = 0; draw < 500; ++draw) {
       geometry::Footprint at = footprint;
@@ -106,7 +106,7 @@ struct PoseSampler {
         ++*rejected_occupied;
         continue;
       }
-      if (!Reachable(kin, world, at.center_xy_m, at.yaw_rad)) {
+      if (need_reach && !Reachable(kin, world, at.center_xy_m, at.yaw_rad)) {
         ++*rejected_unreachable;
         continue;
       }
@@ -158,7 +158,7 @@ bool MoveStartIntoReach(sim::World& world, const sim::ArmKinematics& kin, const 
   if (!Reachable(kin, world, seen.footprint.center_xy_m, seen.footprint.yaw_rad)) {
     ++*starts_moved;
     int ignored = 0;
-    const auto start = draw_pose(seen.footprint, planning::SeenOthersFromTruth(world, object), false, &ignored, &ignored);
+    const auto start = draw_pose(seen.footprint, planning::SeenOthersFromTruth(world, object), false, true, &ignored, &ignored);
     if (!start) return false;
     // the footprint's centre is not the object's origin: shift by the difference
     const sim::ObjectState now = world.ObjectStateOf(object);
@@ -193,8 +193,8 @@ void RunObject(ArmRun& run, size_t oi, const std::string& object, int clutter) {
     world.Step(int(0.3 / world.timestep_s()));
     const planning::SeenObject seen = planning::SeenFromTruth(world, object);
     const auto obstacles = planning::SeenOthersFromTruth(world, object);
-    // a free, reachable target
-    const auto target = draw_pose(seen.footprint, obstacles, true, &run.unreachable, &run.occupied);
+    // a free target anywhere on the desk: whether the arm reaches it is what the trial measures
+    const auto target = draw_pose(seen.footprint, obstacles, true, false, &run.unreachable, &run.occupied);
     if (!target) continue;
     planning::PlaceRequest request;
     request.object = object;
@@ -263,7 +263,6 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
   eval["targets_per_object"] = options.targets;
   eval["pose_source"] = "ground_truth";
   eval["contact_force_limit_n"] = config.contact_force_limit_n;
-  eval["target_draws_unreachable"] = run.unreachable;
   eval["target_draws_occupied"] = run.occupied;
   eval["starts_moved_into_reach"] = run.starts_moved;
   for (int clutter : options.clutter) {
@@ -282,10 +281,10 @@ std::string ArmEvalMarkdown(const nlohmann::json& eval) {
   md << std::fixed;
   md.precision(1);
   md << "# Arm study\n\n" << eval["objects"].get<int>() << " objects x " << eval["targets_per_object"].get<int>()
-     << " random reachable targets, executor `" << eval["executor"].get<std::string>() << "`, planner `"
-     << eval["planner"].get<std::string>() << "`, object poses from ground truth. Target draws rejected: "
-     << eval["target_draws_unreachable"].get<int>() << " unreachable, " << eval["target_draws_occupied"].get<int>()
-     << " taken. Starts out of the arm's reach moved into it: " << eval["starts_moved_into_reach"].get<int>() << ".\n\n";
+     << " random free targets over the whole desk, executor `" << eval["executor"].get<std::string>() << "`, planner `"
+     << eval["planner"].get<std::string>() << "`, object poses from ground truth. Target draws rejected as taken: "
+     << eval["target_draws_occupied"].get<int>() << ". Starts out of the arm's reach moved into it: "
+     << eval["starts_moved_into_reach"].get<int>() << ".\n\n";
   md << "| other objects | trials | success | plan ms (median / p95) | sim s | wall s | real time x | error mm (median / p95) | yaw err deg | force N (p95 / max) | over " 
      << eval["contact_force_limit_n"].get<double>() << " N |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [clutter, s] : eval["by_clutter"].items()) {

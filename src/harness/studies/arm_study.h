@@ -12,9 +12,9 @@
 
 namespace hitf::harness {
 
-/// `hitf arm-eval`: every chosen library object picked and placed at random reachable targets, on
-/// a clear desk and among other objects, with the object poses from ground truth (this isolates
-/// the arm from perception).
+/// `hitf arm-eval`: every chosen library object picked and placed at random free targets over the
+/// whole desk, on a clear desk and among other objects, with the object poses from ground truth
+/// (this isolates the arm from perception).
 struct ArmEvalOptions {
   std::string scene = "desk_default";
   std::vector<std::string> objects;   // empty: the whole library
@@ -28,8 +28,8 @@ struct ArmEvalOptions {
 /// Runs the trials: per object and clutter level one desk (the object and `clutter` others drawn
 /// from the library by the seed, at seeded poses), then `targets` placements, each from the
 /// object's starting pose with the arm at home, to a target drawn uniformly over the desk among
-/// those that are free (footprint 1 cm clear of the others, inside the workspace margin) and
-/// reachable top-down (the draws that were not are counted). Per clutter level: success, per
+/// those that are free (footprint 1 cm clear of the others, inside the workspace margin; the
+/// draws that were not are counted), reachable or not. Per clutter level: success, per
 /// category and per grasp, every outcome's count, plan time, simulated and wall time (real-time
 /// factor), final position and yaw error, and the largest force the arm or the moved object put
 /// on another object. Returns eval.json (also written with summary.md and trials.csv when `out`

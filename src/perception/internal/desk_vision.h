@@ -48,7 +48,8 @@ std::vector<Segment> SegmentDesk(const RgbdFrame& frame, const geometry::Desk& d
                                  const SegmentationParams& params = {});
 
 /// The footprint of points on the desk top: the minimum-area rectangle's orientation, and along
-/// each of its axes the extent between the `trim` and 1 - `trim` quantiles of the points.
+/// each of its axes the extent between the `trim` and 1 - `trim` quantiles of the points, widened
+/// by 1 / (1 - 2 trim) (exact for points spread evenly over a rectangle).
 /// std::invalid_argument for fewer than 3 points.
 geometry::Footprint FitFootprint(const std::vector<cv::Point2f>& xy, double trim = 0.01);
 
