@@ -20,7 +20,7 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 SCRIPT = os.path.join(ROOT, "tools", "plot", "ablation")
 RESULTS = os.path.join(ROOT, "results")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-FIGURES = {"satisfaction.png", "strata.png", "latency.png", "learning_curve.png"}
+FIGURES = {"satisfaction.png", "desk.png", "strata.png", "latency.png", "learning_curve.png"}
 
 
 def copy_results(name, destination, files):
@@ -87,7 +87,7 @@ def test_the_paper_folder_gives_satisfaction_strata_and_latency(paper):
     folder, proc = paper
     assert proc.returncode == 0, proc.stderr
     plots = os.path.join(folder, "plots")
-    expected = [os.path.join(plots, n) for n in ("satisfaction.png", "strata.png", "latency.png")]
+    expected = [os.path.join(plots, n) for n in ("satisfaction.png", "desk.png", "strata.png", "latency.png")]
     assert written(proc) == expected
     for path in expected:
         check_png(path)
@@ -98,7 +98,7 @@ def test_the_paper_folder_gives_satisfaction_strata_and_latency(paper):
 def test_the_sessions_folder_gives_the_learning_curve_and_no_latency(sessions):
     _, _, out, _, proc = sessions
     assert proc.returncode == 0, proc.stderr
-    expected = [os.path.join(out, n) for n in ("satisfaction.png", "strata.png", "learning_curve.png")]
+    expected = [os.path.join(out, n) for n in ("satisfaction.png", "desk.png", "strata.png", "learning_curve.png")]
     assert written(proc) == expected
     for path in expected:
         check_png(path)
