@@ -69,14 +69,18 @@ add_dependencies(hitf_harness_tests hitf nearest_neighbour)
 hitf_test(hitf_planning_tests planning/executor_test.cc planning/arm_test.cc)
 target_link_libraries(hitf_planning_tests PRIVATE hitf_planning hitf_sim hitf_common mujoco::mujoco)
 
-# the Python module's pytest suite (tests/python), where the module is built
+# the Python module's pytest suite (tests/python), where the module is built. Each pytest run has
+# its own --basetemp: two runs at once under the shared /tmp/pytest-of-USER would prune each
+# other's folders (pytest keeps the newest three).
 if(TARGET hitf_python)
-  add_test(NAME python_module COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${HITF_SOURCE_ROOT}/tests/python)
+  add_test(NAME python_module COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+           --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest_python_module ${HITF_SOURCE_ROOT}/tests/python)
   set_tests_properties(python_module PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
 endif()
 
 # the plotting tool (tools/plot/ablation) on copies of committed results folders
-add_test(NAME plot_tool COMMAND ${HITF_PLOT_PYTHON} -m pytest -q -p no:cacheprovider ${HITF_SOURCE_ROOT}/tests/tools)
+add_test(NAME plot_tool COMMAND ${HITF_PLOT_PYTHON} -m pytest -q -p no:cacheprovider
+         --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest_plot_tool ${HITF_SOURCE_ROOT}/tests/tools)
 set_tests_properties(plot_tool PROPERTIES TIMEOUT 300)
 
 # the Slurm recipe end to end (tests/slurm): a single-node Slurm in a temporary folder runs a
