@@ -139,13 +139,14 @@ void DecisionLoop::Execute(const std::string& label, const std::string& object, 
   if (placed) {
     auto after = sensing_.Look();
     row.confirmed = SeenAt(after, at);
-    const std::string again = row.confirmed ? std::string() : RetryLabel(label, after);
-    const auto truth = sensing_.truth_of_label().find(again);
-    if (!again.empty() && truth != sensing_.truth_of_label().end() && truth->second == object) {
-      // the object where the look found it, away from its target: placed again, once; a retry
-      // that moves nothing (refused, or the grasp failed) leaves the first outcome standing
+    // the object where the look found it (perception kept its label), away from its target
+    const auto truth = sensing_.truth_of_label().find(label);
+    if (!row.confirmed && pipeline::FindDetection(after.detections, label) && truth != sensing_.truth_of_label().end() &&
+        truth->second == object) {
+      // placed again, once; a retry that moves nothing (refused, or the grasp failed) leaves the
+      // first outcome standing
       row.retried = true;
-      const auto retry = PlaceOnce(again, object, at, after, row);
+      const auto retry = PlaceOnce(label, object, at, after, row);
       row.target_note += (row.target_note.empty() ? "" : "; ") + std::string("retried: ") +
                          std::string(planning::ExecutionStatusName(retry.status));
       if (planning::ObjectMayHaveMoved(retry.status)) {
@@ -192,11 +193,6 @@ bool DecisionLoop::SeenAt(const perception::Observation& look, const geometry::F
     if ((det.footprint.center_xy_m - at.center_xy_m).norm() <= planning::ExecutorConfig{}.max_target_error_m + kPerceptionSlack_m) return true;
   }
   return false;
-}
-
-// the label the object has in a look after a miss: its own where perception kept it, else none
-std::string DecisionLoop::RetryLabel(const std::string& label, const perception::Observation& look) const {
-  return pipeline::FindDetection(look.detections, label) ? label : std::string();
 }
 
 // the user's rating of where the object came to rest

@@ -36,7 +36,6 @@ class DecisionLoop {
                                        const perception::Observation& obs, DecisionRow& row);
   bool SlideAside(const pipeline::MakeRoomMove& move, const perception::Observation& obs, DecisionRow& row);
   bool SeenAt(const perception::Observation& look, const geometry::Footprint& at) const;
-  std::string RetryLabel(const std::string& label, const perception::Observation& look) const;
   DecisionRow RowAt(int index, const UserProfile& rater, const std::string& object) const;
   DecisionRow MissedRow(int index, const UserProfile& rater, const std::string& object);
   void RateRest(const UserProfile& rater, const std::string& object, bool placed, DecisionRow& row) const;

@@ -21,7 +21,6 @@ planning::PlaceRequest PlaceRequestFor(const std::string& label, const std::stri
 
 std::optional<std::string> ExecutorFeasibility::WhyNot(const std::string& object, const geometry::Footprint& at,
                                                        const std::vector<perception::Detection>& scene, double revision) {
-  ++asked_;
   const bool cacheable = revision >= 0;
   const Key key{object, std::lround(at.center_xy_m.x() * 1000), std::lround(at.center_xy_m.y() * 1000),
                 std::lround(at.yaw_rad * 1800 / M_PI)};
@@ -32,11 +31,9 @@ std::optional<std::string> ExecutorFeasibility::WhyNot(const std::string& object
       revision_ = revision;
     }
     if (const auto it = cache_.find(key); it != cache_.end()) {
-      ++cached_;
       return it->second;
     }
     if (untakeable_.count(object)) {
-      ++cached_;
       return std::nullopt;
     }
   }

@@ -31,9 +31,6 @@ class ExecutorFeasibility : public pipeline::PlacementCheck {
   ExecutorFeasibility(const sim::World& world, planning::Executor& executor) : world_(world), executor_(executor) {}
   std::optional<std::string> WhyNot(const std::string& object, const geometry::Footprint& at,
                                     const std::vector<perception::Detection>& scene, double revision) override;
-  /// Checks asked, and of them answered from the cache.
-  int asked() const { return asked_; }
-  int cached() const { return cached_; }
 
  private:
   using Key = std::tuple<std::string, long, long, long>;  // label, x and y in mm, yaw in 0.1 degrees
@@ -42,7 +39,6 @@ class ExecutorFeasibility : public pipeline::PlacementCheck {
   double revision_ = -1;
   std::map<Key, std::optional<std::string>> cache_;  // for revision_
   std::set<std::string> untakeable_;                 // for revision_: objects the arm cannot take where they stand
-  int asked_ = 0, cached_ = 0;
 };
 
 }  // namespace hitf::harness::internal
