@@ -152,6 +152,11 @@ class DecisionPipeline {
   /// otherwise the history map in S3 (the reasoner if the object has no history); in S1/S2 the
   /// reasoner with the current scene. Writes α's recommendation keys.
   Decision Decide(const std::string& object, const perception::Observation& observation, const std::optional<std::string>& user);
+  /// A decided object's target again on a new look (after room was made for it, or the attempt
+  /// failed): a spot in `region`, else the nearest one outside it; no further room is made.
+  Target Retarget(const std::string& object, char region, const perception::Observation& observation) const {
+    return resolver_.InRegionOrNearest(object, region, observation.detections, observation.sim_time_s, /*make_room=*/false);
+  }
   /// Marks the end of a trigger (α's flags back to 0); under kTidyUps the next settled scene is the
   /// tidy's outcome and is committed.
   void FinishTrigger(double sim_time_s);

@@ -210,11 +210,13 @@ Target TargetResolver::MakeRoom(const std::string& object, char region, const st
 }
 
 Target TargetResolver::InRegionOrNearest(const std::string& object, char region, const std::vector<perception::Detection>& scene,
-                                         double revision) const {
+                                         double revision, bool make_room) const {
   Target in = InRegion(object, region, scene, revision);
   if (in.found || !desk_.Region(region)) return in;
-  Target room = MakeRoom(object, region, scene, revision);
-  if (room.found) return room;
+  if (make_room) {
+    Target room = MakeRoom(object, region, scene, revision);
+    if (room.found) return room;
+  }
   // the nearest region first (by the distance between the cells' centres), then its best spot
   const geometry::DeskRegion& cell = *desk_.Region(region);
   std::vector<const geometry::DeskRegion*> others;
@@ -227,10 +229,10 @@ Target TargetResolver::InRegionOrNearest(const std::string& object, char region,
   for (const auto* r : others) {
     Target near = InRegion(object, r->letter, scene, revision);
     if (!near.found) continue;
-    near.reason = in.reason + "; no room could be made: the nearest spot is in region " + std::string(1, r->letter);
+    near.reason = in.reason + (make_room ? "; no room could be made: " : "; ") + "the nearest spot is in region " + std::string(1, r->letter);
     return near;
   }
-  in.reason += "; no room could be made, and no other region has a spot";
+  in.reason += make_room ? "; no room could be made, and no other region has a spot" : "; no other region has a spot";
   return in;
 }
 

@@ -68,10 +68,11 @@ class TargetResolver {
   /// A spot in a region: of the free ones (a spiral from letter_to_coord inside the region's cell),
   /// those with the most room around them first.
   Target InRegion(const std::string& object, char region, const std::vector<perception::Detection>& scene, double revision = 0) const;
-  /// InRegion, or room made in the region by sliding one of its objects to another spot in it, or
-  /// (where neither works) the spot nearest the region outside it, with the reason.
+  /// InRegion, or room made in the region by sliding one of its objects to another spot in it
+  /// (unless `make_room` is false), or (where neither works) the spot nearest the region outside
+  /// it, with the reason.
   Target InRegionOrNearest(const std::string& object, char region, const std::vector<perception::Detection>& scene,
-                           double revision = 0) const;
+                           double revision = 0, bool make_room = true) const;
 
  private:
   struct Candidate {

@@ -20,6 +20,18 @@ constexpr double kPinchTipLow = 0.003;   // the fingertips' lowest height above 
 constexpr double kPinchDepth = 0.06;     // how far down a tall object the fingertips reach
 constexpr double kTargetNudge = 0.02;     // how far off the target the arm may set an object down to find room for its fingers
 constexpr double kReleaseOpening = 0.012;  // how much wider than the object the fingers open to let go at the target
+constexpr double kCompactSuctionGap = 0.04;  // the fingers' gap for a suction grasp among tall neighbours (just clear of the cup)
+constexpr double kSuctionEndMargin = 0.02;   // the cup's centre at least this far in from a long object's end
+
+// one way to take the object: pinch or suction, the gap the fingers open to, the tool's turn
+// about the vertical from the object's closing direction (a pinch has two; the cup any) and, for
+// the cup, how far along the object's long side from its centre it takes hold
+struct GraspCandidate {
+  bool pinch = false;
+  double gap_m = 0;
+  double yaw_offset_rad = 0;
+  double along_m = 0;
+};
 
 struct KeyPoses {
   sim::ArmJoints pregrasp, grasp, lift, preplace, place;
@@ -29,8 +41,9 @@ struct KeyPoses {
 // the largest force the arm or the object it moves puts on any other object
 struct Monitor {
   std::string target;
+  std::string stage = "picking it up";  // what the arm is doing
   double max_force_n = 0;
-  std::string max_object;
+  std::string max_object, max_stage;
   void Watch(const sim::World& world, const std::vector<std::string>& objects) {
     for (const auto& c : world.Contacts(0.5)) {
       // a force on another object from the arm or from the object being moved
@@ -38,7 +51,7 @@ struct Monitor {
       const bool b_other = c.b != target && std::find(objects.begin(), objects.end(), c.b) != objects.end();
       const bool a_mover = c.a == "arm" || c.a == target, b_mover = c.b == "arm" || c.b == target;
       if ((a_other && b_mover) || (b_other && a_mover)) {
-        if (c.normal_force_n > max_force_n) max_force_n = c.normal_force_n, max_object = a_other ? c.a : c.b;
+        if (c.normal_force_n > max_force_n) max_force_n = c.normal_force_n, max_object = a_other ? c.a : c.b, max_stage = stage;
       }
     }
   }
@@ -54,7 +67,7 @@ struct Job {
   std::vector<std::pair<std::string, geometry::Footprint>> others;  // the other objects' footprints
   double tallest = 0;  // the tallest other object's height
   double narrow = 0, h = 0, closing = 0, rise = 0, turn = 0;  // the grasp's geometry
-  std::vector<bool> candidates;  // pinch?
+  std::vector<GraspCandidate> candidates;  // in the order they are tried
   std::vector<SeenObject> scene;  // the other objects as obstacles
   std::vector<SeenObject> with_target;  // and the object itself
 };
@@ -64,13 +77,15 @@ struct Grasp {
   KeyPoses keys;
   bool pinch = false;
   double grasp_z = 0, open_gap = 0, release_gap = 0;
-  Eigen::Vector2d place_xy;
+  Eigen::Vector2d grasp_xy;  // where the tool takes hold
+  Eigen::Vector2d place_xy;  // where the footprint's centre goes
 };
 
 // the grasp search's result: the grasp, or why there is none
 struct GraspSearch {
   std::optional<Grasp> grasp;
   bool picked = false;  // some candidate could take the object where it stands
+  size_t index = 0;     // the candidate chosen
   std::string why_not = "no joint solution for a top-down grasp at the object or at the target";
   ExecutionStatus why_status = ExecutionStatus::kNoIk;
 };
@@ -99,14 +114,26 @@ geometry::Footprint TargetFootprint(const geometry::Footprint& from, const Place
   return to;
 }
 
-// the held object's box in the tool frame, fixed by the grasp
-HeldObject HeldAt(const Job& job, double z, double closing_yaw) {
+// the footprint's long side as a unit vector in the desk plane
+Eigen::Vector2d LongSide(const geometry::Footprint& f) {
+  const double yaw = f.half_extents_m.x() >= f.half_extents_m.y() ? f.yaw_rad : f.yaw_rad + M_PI / 2;
+  return {std::cos(yaw), std::sin(yaw)};
+}
+
+// where the tool takes hold of a footprint for a grasp `along_m` from its centre along its long
+// side, after the object has turned by `turn_rad`
+Eigen::Vector2d HoldPoint(const geometry::Footprint& from, const Eigen::Vector2d& center_xy_m, double along_m, double turn_rad) {
+  return center_xy_m + along_m * (Eigen::Rotation2Dd(turn_rad) * LongSide(from));
+}
+
+// the held object's box in the tool frame, fixed by the grasp (the tool at `grasp_xy` and `z`)
+HeldObject HeldAt(const Job& job, const Eigen::Vector2d& grasp_xy, double z, double closing_yaw) {
   const geometry::Footprint& from = job.from;
   const double h = job.h;
   HeldObject held;
   held.name = job.request.object;
   held.half_extents_m = {from.half_extents_m.x(), from.half_extents_m.y(), h / 2};
-  const Eigen::Isometry3d tool_at_grasp = TopDownTool({from.center_xy_m.x(), from.center_xy_m.y(), z}, closing_yaw);
+  const Eigen::Isometry3d tool_at_grasp = TopDownTool({grasp_xy.x(), grasp_xy.y(), z}, closing_yaw);
   Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
   box.linear() = Eigen::AngleAxisd(from.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   box.translation() = Eigen::Vector3d(from.center_xy_m.x(), from.center_xy_m.y(), job.desk.top_z_m + h / 2);
@@ -149,7 +176,7 @@ class ArmExecutor : public Executor {
       job.others.emplace_back(o.name, o.footprint);
       job.tallest = std::max(job.tallest, o.height_m);
     }
-    SizeUpGrasp(&job);
+    SizeUpGrasp(world.arm(), &job);
     job.scene = request.obstacles;
     job.scene.erase(std::remove_if(job.scene.begin(), job.scene.end(), [&](const SeenObject& o) { return o.name == request.object; }),
                     job.scene.end());
@@ -181,22 +208,40 @@ class ArmExecutor : public Executor {
     sim::ArmKinematics kin(world);
     CollisionChecker checker(kin, job.desk);
 
-    const auto t_ik = std::chrono::steady_clock::now();
-    const GraspSearch search = ChooseGrasp(world, kin, checker, job);
-    checker.SetAllowed({});
-    out.plan_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ik).count();
-    if (!search.grasp) {
-      out.status = search.why_status;
-      out.detail = search.why_not;
-      return out;
+    // a grasp that holds nothing is tried once more with the other kind (the cup where the
+    // fingers closed on nothing, the fingers where the cup did not seal)
+    std::optional<ExecutionOutcome> failed;
+    for (size_t first = 0;;) {
+      const auto t_ik = std::chrono::steady_clock::now();
+      const GraspSearch search = ChooseGrasp(world, kin, checker, job, first);
+      checker.SetAllowed({});
+      out.plan_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_ik).count();
+      if (!search.grasp) {
+        if (failed) return *failed;
+        out.status = search.why_status;
+        out.detail = search.why_not;
+        return out;
+      }
+      out.grasp = search.grasp->pinch ? "pinch" : "suction";
+      Run run{world, kin, checker, job, *search.grasp, HeldAt(job, search.grasp->grasp_xy, search.grasp->grasp_z, search.grasp->keys.closing_yaw), out};
+      ExecutionOutcome result = Execute(run, names);
+      if (result.status != ExecutionStatus::kGraspFailed || failed) return result;
+      failed = result;
+      first = job.candidates.size();
+      for (size_t i = search.index + 1; i < job.candidates.size(); ++i) {
+        if (job.candidates[i].pinch != search.grasp->pinch) {
+          first = i;
+          break;
+        }
+      }
     }
-    out.grasp = search.grasp->pinch ? "pinch" : "suction";
-    Run run{world, kin, checker, job, *search.grasp, HeldAt(job, search.grasp->grasp_z, search.grasp->keys.closing_yaw), out};
-    return Execute(run, names);
   }
 
-  // the grasp's geometry, and its candidates: pinch across the narrow side, or suction on the top
-  void SizeUpGrasp(Job* job) const {
+  // the grasp's geometry, and its candidates: pinch across the narrow side (either of the
+  // gripper's two symmetric yaws), or suction on the top with the fingers wide open, then closed
+  // to just clear the cup (four yaws each, for a neighbour in the way); a long object also near
+  // either end, where the wrist keeps away from what stands beside its middle. Pinch goes first.
+  void SizeUpGrasp(const sim::ArmDescription& arm, Job* job) const {
     const geometry::Footprint& from = job->from;
     job->narrow = 2 * from.half_extents_m.minCoeff();
     job->h = std::max(job->seen.height_m, 0.002);
@@ -204,68 +249,87 @@ class ArmExecutor : public Executor {
     job->rise = std::max(config_.approach_height_m, job->tallest + config_.lift_clearance_m + kRelease);
     job->turn = internal::HalfTurnDifference(job->to.yaw_rad, from.yaw_rad);
     const bool may_pinch = job->narrow <= config_.max_pinch_width_m && job->h >= config_.min_pinch_height_m;
-    if (config_.grasp == "pinch" || (config_.grasp == "auto" && may_pinch)) job->candidates.push_back(true);
-    if (config_.grasp == "suction" || config_.grasp == "auto") job->candidates.push_back(false);
-  }
-
-  // the first candidate (pinch before suction where both may hold it) with a joint solution for
-  // every key pose, a free grasp pose and room for the fingers at the target
-  GraspSearch ChooseGrasp(const sim::World& world, const sim::ArmKinematics& kin, CollisionChecker& checker, const Job& job) const {
-    const sim::ArmDescription& arm = world.arm();
-    const geometry::Desk& desk = job.desk;
-    const double narrow = job.narrow, h = job.h;
-    GraspSearch s;
-    for (const bool p : job.candidates) {
-      const double z = p ? desk.top_z_m + std::max(kPinchTipLow, h - kPinchDepth) : desk.top_z_m + h + arm.suction_reach_m - kSuctionPress;
-      const double gap = p ? std::min(arm.gripper_max_gap_m, narrow + 0.03) : arm.gripper_max_gap_m;  // suction: fingers out of the way
-      checker.SetGripperGap(gap);
-      checker.SetObstacles(job.with_target);
-      checker.SetAllowed({job.request.object, "desk"});
-      for (double flip : {0.0, M_PI}) {  // either of the gripper's two symmetric yaws
-        auto k = SolvePick(kin, world, job.from.center_xy_m, z, job.rise, job.closing + flip);
-        if (!k) continue;
-        if (auto hit = checker.FirstCollision(k->grasp)) {
-          s.why_not = std::string(p ? "a pinch" : "the suction cup") + " would hit something at the grasp (" + *hit + ")";
-          s.why_status = ExecutionStatus::kNoPlan;
-          continue;
-        }
-        s.picked = true;
-        // at the target, holding it and then letting go, the fingers need room among the others:
-        // where they have none, the object may go down up to kTargetNudge off the target (within
-        // what counts as placed) if the footprint is free there
-        const double release = p ? std::min(gap, narrow + kReleaseOpening) : gap;
-        const HeldObject held_here = HeldAt(job, z, k->closing_yaw);
-        for (const Eigen::Vector2d& nudge : Nudges()) {
-          geometry::Footprint at = job.to;
-          at.center_xy_m += nudge;
-          if (nudge.squaredNorm() > 0 && internal::RefuseTarget(desk, at, job.others, config_)) continue;
-          if (!SolvePlace(kin, world, at.center_xy_m, z, job.rise, job.closing + flip + job.turn, &*k)) {
-            if (s.why_status != ExecutionStatus::kTargetOccupied) s.why_not = "no joint solution for a top-down place at the target";
-            continue;
-          }
-          checker.SetObstacles(job.scene);
-          checker.SetAllowed({"desk"});
-          checker.SetHeld(held_here);
-          checker.SetGripperGap(p ? narrow : gap);
-          auto hit = checker.FirstCollision(k->place);
-          if (!hit) hit = checker.FirstCollision(k->preplace);  // the pre-place pose, holding it
-          checker.SetHeld(std::nullopt);
-          checker.SetGripperGap(release);
-          if (!hit) hit = checker.FirstCollision(k->place);
-          checker.SetObstacles(job.with_target);
-          checker.SetAllowed({job.request.object, "desk"});
-          checker.SetGripperGap(gap);
-          if (hit) {
-            s.why_not = "no room for the gripper at the target (" + *hit + ")";
-            s.why_status = ExecutionStatus::kTargetOccupied;
-            continue;
-          }
-          s.grasp = Grasp{*k, p, z, gap, release, at.center_xy_m};
-          return s;
+    if (config_.grasp == "pinch" || (config_.grasp == "auto" && may_pinch)) {
+      for (double flip : {0.0, M_PI}) job->candidates.push_back({true, std::min(arm.gripper_max_gap_m, job->narrow + 0.03), flip});
+    }
+    if (config_.grasp == "suction" || config_.grasp == "auto") {
+      const double reach = from.half_extents_m.maxCoeff() - kSuctionEndMargin;
+      std::vector<double> along = {0.0};
+      if (reach > 2 * kSuctionEndMargin) along.insert(along.end(), {reach, -reach});
+      for (double gap : {arm.gripper_max_gap_m, kCompactSuctionGap}) {
+        for (double a : along) {
+          for (double turn : {0.0, M_PI, M_PI / 2, -M_PI / 2}) job->candidates.push_back({false, gap, turn, a});
         }
       }
     }
+  }
+
+  // the first candidate from `first` on with a joint solution for every key pose, a free grasp
+  // pose and room for the fingers at the target
+  GraspSearch ChooseGrasp(const sim::World& world, const sim::ArmKinematics& kin, CollisionChecker& checker, const Job& job,
+                          size_t first = 0) const {
+    const sim::ArmDescription& arm = world.arm();
+    const double top = job.desk.top_z_m;
+    GraspSearch s;
+    for (size_t i = first; i < job.candidates.size(); ++i) {
+      const GraspCandidate& c = job.candidates[i];
+      const double z = c.pinch ? top + std::max(kPinchTipLow, job.h - kPinchDepth) : top + job.h + arm.suction_reach_m - kSuctionPress;
+      checker.SetGripperGap(c.gap_m);
+      checker.SetObstacles(job.with_target);
+      checker.SetAllowed({job.request.object, "desk"});
+      const Eigen::Vector2d grasp_xy = HoldPoint(job.from, job.from.center_xy_m, c.along_m, 0);
+      auto k = SolvePick(kin, world, grasp_xy, z, job.rise, job.closing + c.yaw_offset_rad);
+      if (!k) continue;
+      if (auto hit = checker.FirstCollision(k->grasp)) {
+        s.why_not = std::string(c.pinch ? "a pinch" : "the suction cup") + " would hit something at the grasp (" + *hit + ")";
+        s.why_status = ExecutionStatus::kNoPlan;
+        continue;
+      }
+      s.picked = true;
+      if (auto place_xy = RoomAtTarget(world, kin, checker, job, c, z, &*k, &s)) {
+        const double release = c.pinch ? std::min(c.gap_m, job.narrow + kReleaseOpening) : c.gap_m;
+        s.grasp = Grasp{*k, c.pinch, z, c.gap_m, release, grasp_xy, *place_xy};
+        s.index = i;
+        return s;
+      }
+    }
     return s;
+  }
+
+  // at the target, holding the object and then letting go, the fingers need room among the
+  // others: where they have none, the object may go down up to kTargetNudge off the target (within
+  // what counts as placed) if the footprint is free there. The place poses go into `k`; where
+  // there is no room, nullopt with the reason in `s`.
+  std::optional<Eigen::Vector2d> RoomAtTarget(const sim::World& world, const sim::ArmKinematics& kin, CollisionChecker& checker,
+                                              const Job& job, const GraspCandidate& c, double z, KeyPoses* k, GraspSearch* s) const {
+    const double release = c.pinch ? std::min(c.gap_m, job.narrow + kReleaseOpening) : c.gap_m;
+    const HeldObject held_here = HeldAt(job, HoldPoint(job.from, job.from.center_xy_m, c.along_m, 0), z, k->closing_yaw);
+    for (const Eigen::Vector2d& nudge : Nudges()) {
+      geometry::Footprint at = job.to;
+      at.center_xy_m += nudge;
+      if (nudge.squaredNorm() > 0 && internal::RefuseTarget(job.desk, at, job.others, config_)) continue;
+      const Eigen::Vector2d tool_xy = HoldPoint(job.from, at.center_xy_m, c.along_m, job.turn);
+      if (!SolvePlace(kin, world, tool_xy, z, job.rise, job.closing + c.yaw_offset_rad + job.turn, k)) {
+        if (s->why_status != ExecutionStatus::kTargetOccupied) s->why_not = "no joint solution for a top-down place at the target";
+        continue;
+      }
+      checker.SetObstacles(job.scene);
+      checker.SetAllowed({"desk"});
+      checker.SetHeld(held_here);
+      checker.SetGripperGap(c.pinch ? job.narrow : c.gap_m);
+      auto hit = checker.FirstCollision(k->place);
+      if (!hit) hit = checker.FirstCollision(k->preplace);  // the pre-place pose, holding it
+      checker.SetHeld(std::nullopt);
+      checker.SetGripperGap(release);
+      if (!hit) hit = checker.FirstCollision(k->place);
+      checker.SetObstacles(job.with_target);
+      checker.SetAllowed({job.request.object, "desk"});
+      checker.SetGripperGap(c.gap_m);
+      if (!hit) return at.center_xy_m;
+      s->why_not = "no room for the gripper at the target (" + *hit + ")";
+      s->why_status = ExecutionStatus::kTargetOccupied;
+    }
+    return std::nullopt;
   }
 
   // the motions with the grasp chosen: pick, carry, place and home, watching the contact forces
@@ -299,6 +363,7 @@ class ArmExecutor : public Executor {
     // 5. carry: plan to the pre-place pose with the object held
     checker.SetAllowed({});
     checker.SetObstacles(r.job.scene);
+    monitor.stage = "carrying it";
     if (!PlanAndMove(r, keys.preplace, "to the pre-place pose")) {
       PutBack(r);
       return Finish(r, ExecutionStatus::kNoPlan, out.detail);
@@ -310,13 +375,14 @@ class ArmExecutor : public Executor {
       internal::JudgeRest(world, r.job.request.object, to.center_xy_m, to.yaw_rad, config_, &out);
       return Finish(r, ExecutionStatus::kDropped, "lost the object while carrying it");
     }
+    monitor.stage = "setting it down";
     PutDown(r);
     Hold(world, config_.settle_s);
     out.status = ExecutionStatus::kPlaced;
     internal::JudgeRest(world, r.job.request.object, to.center_xy_m, to.yaw_rad, config_, &out);
     if (out.ok() && monitor.max_force_n > config_.contact_force_limit_n) {
       return Finish(r, ExecutionStatus::kCollision, "pushed " + monitor.max_object + " with " +
-                                                         std::to_string(int(std::lround(monitor.max_force_n))) + " N");
+                                                         std::to_string(int(std::lround(monitor.max_force_n))) + " N " + monitor.max_stage);
     }
     return Finish(r, out.status, out.detail);
   }
@@ -397,7 +463,9 @@ class ArmExecutor : public Executor {
     MoveStraight(r.world, r.checker, r.kin, keys.preplace, keys.place, 0.35, false);
     Release(r.world, r.grasp.pinch, r.grasp.release_gap);
     r.checker.SetHeld(std::nullopt);
+    if (monitor_) monitor_->stage = "rising from it";
     MoveStraight(r.world, r.checker, r.kin, keys.place, keys.preplace, 0.5, false);
+    if (monitor_) monitor_->stage = "going home";
     SeenObject placed = r.job.seen;
     placed.footprint = r.job.to;
     placed.footprint.center_xy_m = r.grasp.place_xy;

@@ -199,6 +199,13 @@ TEST(TargetResolver, AFullRegionIsMadeRoomInOrTheNearestSpotIsTaken) {
   const geometry::Footprint slid{move.xy_m, move.half_extents_m, move.yaw_rad}, placed{room.xy_m, room.half_extents_m, room.yaw_rad};
   EXPECT_FALSE(slid.Overlaps(placed, 0.015));
   EXPECT_FALSE(slid.Overlaps(scene[2].footprint, 0.015));
+  // asked again without making room (after a slide that failed): w1 still stands in the way of
+  // every spot, and no move is planned
+  const auto again = r.InRegionOrNearest("obj", 'E', scene, 0, /*make_room=*/false);
+  EXPECT_FALSE(again.found);
+  EXPECT_TRUE(again.make_room.empty());
+  EXPECT_NE(again.reason.find("; no other region has a spot"), std::string::npos) << again.reason;
+  EXPECT_EQ(again.reason.find("no room could be made"), std::string::npos) << again.reason;
   // a region nothing can be placed in (a robot that reaches none of it): the nearest region it
   // reaches (B and H lie nearer, and as far right as E)
   ReachUpTo none(cell->min_xy_m.x() - 0.01);

@@ -286,6 +286,20 @@ TEST_F(ArmExecutorTest, RefusalsLeaveTheObjectWhereItWas) {
   EXPECT_THROW(MakeExecutor("teleport"), InputError);
 }
 
+TEST_F(ArmExecutorTest, TakesAPencilByItsEndWhereATallBottleStandsBesideItsMiddle) {
+  // the wrist above the pencil's middle would hit the bottle; the cup takes it near one end
+  sim::World world = WorldWith({{"pencil_yellow_wood", Eigen::Vector2d(0.1, 0.0), 0.0}, {"bottle_silver_metal", Eigen::Vector2d(0.07, 0.06), 0.0}});
+  auto executor = MakeExecutor("arm");
+  const PlaceRequest request = Request(world, "pencil_yellow_wood", {-0.25, -0.15}, M_PI / 2);
+  EXPECT_FALSE(executor->Check(world, request).has_value());
+  const auto out = executor->Place(world, request);
+  ASSERT_TRUE(out.ok()) << ExecutionStatusName(out.status) << ": " << out.detail;
+  EXPECT_EQ(out.grasp, "suction");
+  EXPECT_LT(out.position_error_m, 0.02);
+  EXPECT_LT(out.max_contact_force_n, 5.0) << out.contact_object;
+  EXPECT_TRUE(world.ObjectStateOf("bottle_silver_metal").upright);
+}
+
 TEST_F(ArmExecutorTest, SameSeedSameOutcome) {
   ExecutorConfig config;
   config.seed = 9;

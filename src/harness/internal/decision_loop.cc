@@ -126,14 +126,27 @@ void DecisionLoop::Execute(const std::string& label, const std::string& object, 
     return;
   }
   perception::Observation now = obs;
+  pipeline::Target target = d.target;
   if (!d.target.make_room.empty()) {
+    bool slid = true;
     for (const auto& move : d.target.make_room) {
-      if (!SlideAside(move, now, row)) break;
+      if (!(slid = SlideAside(move, now, row))) break;
       ++row.made_room;
     }
     now = sensing_.Look();  // the desk after the slides
+    // the target asked again of the new look: a slide that failed leaves it taken, and one that
+    // went may have left the moved object where the fingers need room; the planned spot stands
+    // where the region has no other and the room was made
+    const pipeline::Target again = s_.pipeline->Retarget(label, d.decided_region, now);
+    if (again.found && (again.region == d.decided_region || !slid)) {
+      target = again;
+      row.target_region = EpisodeState::Letter(target.region);
+      row.target_x_m = target.xy_m.x();
+      row.target_y_m = target.xy_m.y();
+      if (target.region != d.decided_region) row.target_note += "; " + target.reason;
+    }
   }
-  const geometry::Footprint at{d.target.xy_m, d.target.half_extents_m, d.target.yaw_rad};
+  const geometry::Footprint at{target.xy_m, target.half_extents_m, target.yaw_rad};
   auto outcome = PlaceOnce(label, object, at, now, row);
   placed = planning::ObjectMayHaveMoved(outcome.status);
   if (placed) {
@@ -158,7 +171,7 @@ void DecisionLoop::Execute(const std::string& label, const std::string& object, 
   row.status = OutcomeOf(outcome.status);
   if (!outcome.ok()) row.failure = outcome.detail;
   row.grasp = outcome.grasp;
-  s_.pipeline->RecordExecution(believed, label, d.target.region, std::string(DecisionOutcomeName(row.status)), row.latency_ms / 1000,
+  s_.pipeline->RecordExecution(believed, label, target.region, std::string(DecisionOutcomeName(row.status)), row.latency_ms / 1000,
                                s_.world->time_s());
 }
 
@@ -268,6 +281,9 @@ DecisionRow DecisionLoop::BaselineRow(reasoning::Reasoner& baseline, const reaso
   br.execution_distance = -1;
   br.perception_ms = br.memory_ms = 0;
   br.grasp.clear();
+  br.target_note.clear();
+  br.made_room = 0;
+  br.retried = br.confirmed = false;
   br.plan_ms = br.execution_sim_s = br.execution_wall_s = 0;
   br.latency_ms = br.reasoning_ms = bd.latency_ms;
   br.decided_region = region ? std::string(1, region) : std::string();
