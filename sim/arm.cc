@@ -161,7 +161,7 @@ std::vector<ContactReport> World::Contacts(double min_force_n) const {
     auto name = [&](int geom) {
       return state_->labels[size_t(state_->geom_label[size_t(geom)])];
     };
-    out.push_back({name(con.geom1), name(con.geom2), std::abs(force[0])});
+    out.push_back({name(con.geom1), name(con.geom2), std::abs(force[0]), Eigen::Vector3d(con.pos[0], con.pos[1], con.pos[2])});
   }
   return out;
 }

@@ -249,6 +249,7 @@ struct ArmDescription {
 struct ContactReport {
   std::string a, b;
   double normal_force_n = 0;
+  Eigen::Vector3d position_world_m = Eigen::Vector3d::Zero();  // where the contact is
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -21,7 +21,13 @@ constexpr double kPinchDepth = 0.06;     // how far down a tall object the finge
 constexpr double kTargetNudge = 0.02;     // how far off the target the arm may set an object down to find room for its fingers
 constexpr double kReleaseOpening = 0.012;  // how much wider than the object the fingers open to let go at the target
 constexpr double kCompactSuctionGap = 0.04;  // the fingers' gap for a suction grasp among tall neighbours (just clear of the cup)
-constexpr double kSuctionEndMargin = 0.02;   // the cup's centre at least this far in from a long object's end
+constexpr double kObstaclePadding = 0.01;   // the others' perceived boxes grown by this much (perception's footprint error)
+constexpr double kSuctionFingerRoom = 0.01;  // ... and an object at least this much narrower goes between them
+constexpr double kSuctionEndMargin = 0.02;
+constexpr double kSetDownFeel = 2.0;         // a force on another object (N) that stops the descent at the target
+constexpr double kSetDownShift = 0.012;      // how far the object is shifted away from what it met before going down again
+constexpr int kSetDownTries = 3;             // descents at the target, the last one unguarded
+constexpr double kSetDownOffset = 0.025;     // the farthest the shifts take the object from its target   // the cup's centre at least this far in from a long object's end
 
 // one way to take the object: pinch or suction, the gap the fingers open to, the tool's turn
 // about the vertical from the object's closing direction (a pinch has two; the cup any) and, for
@@ -44,13 +50,17 @@ struct Monitor {
   std::string stage = "picking it up";  // what the arm is doing
   double max_force_n = 0;
   std::string max_object, max_stage;
+  double felt_n = 0;                                // the last step's largest such force (what a wrist sensor feels)
+  Eigen::Vector2d felt_at_xy = Eigen::Vector2d::Zero();  // where it acts, in the desk plane
   void Watch(const sim::World& world, const std::vector<std::string>& objects) {
+    felt_n = 0;
     for (const auto& c : world.Contacts(0.5)) {
       // a force on another object from the arm or from the object being moved
       const bool a_other = c.a != target && std::find(objects.begin(), objects.end(), c.a) != objects.end();
       const bool b_other = c.b != target && std::find(objects.begin(), objects.end(), c.b) != objects.end();
       const bool a_mover = c.a == "arm" || c.a == target, b_mover = c.b == "arm" || c.b == target;
       if ((a_other && b_mover) || (b_other && a_mover)) {
+        if (c.normal_force_n > felt_n) felt_n = c.normal_force_n, felt_at_xy = c.position_world_m.head<2>();
         if (c.normal_force_n > max_force_n) max_force_n = c.normal_force_n, max_object = a_other ? c.a : c.b, max_stage = stage;
       }
     }
@@ -160,7 +170,7 @@ class ArmExecutor : public Executor {
     Job job = MakeJob(world, request);
     if (auto refusal = internal::RefuseTarget(job.desk, job.to, job.others, config_)) return Infeasibility{refusal->first, refusal->second};
     sim::ArmKinematics kin(world);
-    CollisionChecker checker(kin, job.desk);
+    CollisionChecker checker(kin, job.desk, kObstaclePadding);
     const GraspSearch search = ChooseGrasp(world, kin, checker, job);
     if (!search.grasp) return Infeasibility{search.why_status, search.why_not, !search.picked};
     return std::nullopt;
@@ -206,7 +216,7 @@ class ArmExecutor : public Executor {
       return out;
     }
     sim::ArmKinematics kin(world);
-    CollisionChecker checker(kin, job.desk);
+    CollisionChecker checker(kin, job.desk, kObstaclePadding);
 
     // a grasp that holds nothing is tried once more with the other kind (the cup where the
     // fingers closed on nothing, the fingers where the cup did not seal)
@@ -239,7 +249,8 @@ class ArmExecutor : public Executor {
 
   // the grasp's geometry, and its candidates: pinch across the narrow side (either of the
   // gripper's two symmetric yaws), or suction on the top with the fingers wide open, then closed
-  // to just clear the cup (four yaws each, for a neighbour in the way); a long object also near
+  // to just clear the cup (closed first for an object that fits between them; four yaws each, for
+  // a neighbour in the way); a long object also near
   // either end, where the wrist keeps away from what stands beside its middle. Pinch goes first.
   void SizeUpGrasp(const sim::ArmDescription& arm, Job* job) const {
     const geometry::Footprint& from = job->from;
@@ -256,7 +267,9 @@ class ArmExecutor : public Executor {
       const double reach = from.half_extents_m.maxCoeff() - kSuctionEndMargin;
       std::vector<double> along = {0.0};
       if (reach > 2 * kSuctionEndMargin) along.insert(along.end(), {reach, -reach});
-      for (double gap : {arm.gripper_max_gap_m, kCompactSuctionGap}) {
+      // an object narrower than the closed fingers' gap goes between them: closed first
+      const bool between = job->narrow + kSuctionFingerRoom <= kCompactSuctionGap;
+      for (double gap : {between ? kCompactSuctionGap : arm.gripper_max_gap_m, between ? arm.gripper_max_gap_m : kCompactSuctionGap}) {
         for (double a : along) {
           for (double turn : {0.0, M_PI, M_PI / 2, -M_PI / 2}) job->candidates.push_back({false, gap, turn, a});
         }
@@ -456,19 +469,39 @@ class ArmExecutor : public Executor {
     PlanAndMove(r, r.world.arm().home_rad, "home");
   }
 
-  // 6. down, let go, back up and home
+  // 6. down, let go, back up and home. The descent is guarded: where the object or the fingers
+  // meet another object on the way (the footprints as perceived were off), the arm backs up,
+  // shifts the object away from what it met and goes down again; the last descent is unguarded.
   void PutDown(Run& r) {
-    const KeyPoses& keys = r.grasp.keys;
+    KeyPoses k = r.grasp.keys;
+    Eigen::Vector2d place_xy = r.grasp.place_xy;
     r.checker.SetAllowed({"desk"});
-    MoveStraight(r.world, r.checker, r.kin, keys.preplace, keys.place, 0.35, false);
+    for (int descent = 1;; ++descent) {
+      const bool last = descent == kSetDownTries;
+      const auto felt = [this] { return monitor_ && monitor_->felt_n > kSetDownFeel; };
+      if (MoveStraightUntil(r.world, r.kin, k.preplace, k.place, 0.35, last ? std::function<bool()>() : felt)) break;
+      // away from where it met the other object, through the tool's axis
+      const Eigen::Vector2d away = r.kin.ToolPose(r.world.ArmJointPositions()).translation().head<2>() - monitor_->felt_at_xy;
+      const Eigen::Vector2d shift = away.norm() > 1e-6 ? Eigen::Vector2d(kSetDownShift * away.normalized()) : Eigen::Vector2d::Zero();
+      MoveStraight(r.world, r.checker, r.kin, r.world.ArmJointPositions(), k.preplace, 0.5, false);
+      KeyPoses shifted = k;
+      if (shift.isZero() || (place_xy + shift - r.job.to.center_xy_m).norm() > kSetDownOffset || !ShiftPlace(r.kin, shift, &shifted)) {
+        MoveStraight(r.world, r.checker, r.kin, k.preplace, k.place, 0.35, false);
+        break;
+      }
+      MoveStraight(r.world, r.checker, r.kin, k.preplace, shifted.preplace, 0.5, false);
+      k = shifted;
+      place_xy += shift;
+    }
+    if (monitor_) monitor_->stage = "letting go";
     Release(r.world, r.grasp.pinch, r.grasp.release_gap);
     r.checker.SetHeld(std::nullopt);
     if (monitor_) monitor_->stage = "rising from it";
-    MoveStraight(r.world, r.checker, r.kin, keys.place, keys.preplace, 0.5, false);
+    MoveStraight(r.world, r.checker, r.kin, k.place, k.preplace, 0.5, false);
     if (monitor_) monitor_->stage = "going home";
     SeenObject placed = r.job.seen;
     placed.footprint = r.job.to;
-    placed.footprint.center_xy_m = r.grasp.place_xy;
+    placed.footprint.center_xy_m = place_xy;
     std::vector<SeenObject> after = r.job.scene;
     after.push_back(placed);
     r.checker.SetObstacles(after);
@@ -542,18 +575,52 @@ class ArmExecutor : public Executor {
   }
 
   // follows a joint path in time, then lets the servos converge
-  void Move(sim::World& world, const std::vector<sim::ArmJoints>& path, double speed,
-            Trajectory::Timing timing = Trajectory::Timing::kStopAtWaypoints) {
+  // follows `path` at `speed` (a fraction of the limits); false where `stop` ended it early
+  bool Move(sim::World& world, const std::vector<sim::ArmJoints>& path, double speed,
+            Trajectory::Timing timing = Trajectory::Timing::kStopAtWaypoints, const std::function<bool()>& stop = nullptr) {
     MotionLimits limits = config_.limits;
     limits.max_velocity *= speed;
     limits.max_acceleration *= speed;
-    internal::FollowPath(world, path, limits, [&] { StepWatched(world); }, timing);
+    return internal::FollowPath(world, path, limits, [&] { StepWatched(world); }, timing, stop);
+  }
+
+  // the key poses of the place shifted by `shift_xy_m` in the desk plane; false without IK for them
+  bool ShiftPlace(const sim::ArmKinematics& kin, const Eigen::Vector2d& shift_xy_m, KeyPoses* k) const {
+    for (sim::ArmJoints* q : {&k->preplace, &k->place}) {
+      Eigen::Isometry3d tool = kin.ToolPose(*q);
+      tool.translation().head<2>() += shift_xy_m;
+      const IkResult moved = SolveIk(kin, tool, *q, *q, config_.ik);
+      if (!moved.ok()) return false;
+      *q = moved.q;
+    }
+    return true;
   }
 
   // a straight tool-space line from a to b (IK every centimetre, seeded along the way); false if
   // (when checking) a segment collides, with what in `blocked`
   bool MoveStraight(sim::World& world, const CollisionChecker& checker, const sim::ArmKinematics& kin, const sim::ArmJoints& a,
                     const sim::ArmJoints& b, double speed, bool check = true, std::string* blocked = nullptr) {
+    const std::vector<sim::ArmJoints> path = StraightPath(kin, a, b);
+    if (check) {
+      for (size_t i = 1; i < path.size(); ++i) {
+        if (!checker.SegmentValid(path[i - 1], path[i], config_.planner.check_step_rad)) {
+          if (blocked) *blocked = checker.FirstCollision(path[i]).value_or("between waypoints");
+          return false;
+        }
+      }
+    }
+    Move(world, path, speed, Trajectory::Timing::kThroughWaypoints);
+    return true;
+  }
+
+  // the straight line from a to b, unchecked; false where `stop` ended it early
+  bool MoveStraightUntil(sim::World& world, const sim::ArmKinematics& kin, const sim::ArmJoints& a, const sim::ArmJoints& b, double speed,
+                         const std::function<bool()>& stop) {
+    return Move(world, StraightPath(kin, a, b), speed, Trajectory::Timing::kThroughWaypoints, stop);
+  }
+
+  // joint waypoints for a straight tool-space line from a to b (IK every centimetre, seeded along the way)
+  std::vector<sim::ArmJoints> StraightPath(const sim::ArmKinematics& kin, const sim::ArmJoints& a, const sim::ArmJoints& b) const {
     const Eigen::Isometry3d ta = kin.ToolPose(a), tb = kin.ToolPose(b);
     const double length = (tb.translation() - ta.translation()).norm();
     const int n = std::max(1, int(std::ceil(length / 0.01)));
@@ -571,16 +638,7 @@ class ArmExecutor : public Executor {
       path.push_back(r.q);
     }
     path.push_back(b);
-    if (check) {
-      for (size_t i = 1; i < path.size(); ++i) {
-        if (!checker.SegmentValid(path[i - 1], path[i], config_.planner.check_step_rad)) {
-          if (blocked) *blocked = checker.FirstCollision(path[i]).value_or("between waypoints");
-          return false;
-        }
-      }
-    }
-    Move(world, path, speed, Trajectory::Timing::kThroughWaypoints);
-    return true;
+    return path;
   }
 
   void Release(sim::World& world, bool pinch, double open_gap) {

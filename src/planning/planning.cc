@@ -191,8 +191,8 @@ bool ExecutorNeedsCalibration(std::string_view name) { return BackendNamed(name)
 
 namespace hitf::planning::internal {
 
-void FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, const MotionLimits& limits,
-                const std::function<void()>& step, Trajectory::Timing timing) {
+bool FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, const MotionLimits& limits,
+                const std::function<void()>& step, Trajectory::Timing timing, const std::function<bool()>& stop) {
   const Trajectory trajectory = Trajectory::FromPath(path, limits, timing);
   const double dt = world.timestep_s();
   sim::ArmJoints q, qd;
@@ -200,6 +200,10 @@ void FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, cons
     trajectory.Sample(t + dt, &q, &qd);
     world.SetArmTargets(q, qd);
     step();
+    if (stop && stop()) {
+      world.SetArmTargets(world.ArmJointPositions());
+      return false;
+    }
   }
   world.SetArmTargets(path.back());
   for (int i = 0; i < int(1.0 / dt); ++i) {
@@ -209,6 +213,7 @@ void FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, cons
     }
     step();
   }
+  return true;
 }
 
 

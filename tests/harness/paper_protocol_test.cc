@@ -202,7 +202,17 @@ TEST(PaperProtocol, ReusingRestingLooksChangesNoDecisionOrRatingUnderTheOracle) 
   const auto every = run(false), reused = run(true);
   EXPECT_EQ(every.reused_looks, 0);
   EXPECT_GT(reused.reused_looks, 20);  // looks were answered without rendering
-  EXPECT_EQ(every.events, reused.events);
+  // the scene's events in order, without their times and without the arm's own moves (a retry
+  // after an outcome apart adds an O_moved and shifts the clock)
+  auto script_events = [](const std::vector<std::string>& events) {
+    std::vector<std::string> out;
+    for (const auto& e : events) {
+      const std::string what = e.substr(e.find(' ') + 1);
+      if (what.rfind("O_moved", 0) != 0) out.push_back(what);
+    }
+    return out;
+  };
+  EXPECT_EQ(script_events(every.events), script_events(reused.events));
   EXPECT_EQ(every.snapshots_committed, reused.snapshots_committed);
   ASSERT_EQ(every.decisions.size(), reused.decisions.size());
   int outcomes_apart = 0;

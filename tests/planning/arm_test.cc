@@ -300,6 +300,22 @@ TEST_F(ArmExecutorTest, TakesAPencilByItsEndWhereATallBottleStandsBesideItsMiddl
   EXPECT_TRUE(world.ObjectStateOf("bottle_silver_metal").upright);
 }
 
+TEST_F(ArmExecutorTest, ASetDownThatMeetsANeighbourPerceivedTooSmallShiftsAwayFromIt) {
+  // the book is seen 2 cm narrower on each side than it is: the target beside it checks out, and
+  // the lipstick's true footprint reaches 6 mm into the book's
+  sim::World world = WorldWith({{"lipstick_red_metal", Eigen::Vector2d(-0.2, 0.1), 0.0}, {"book_red_paper", Eigen::Vector2d(0.15, -0.05), 0.0}});
+  auto executor = MakeExecutor("arm");
+  PlaceRequest request = Request(world, "lipstick_red_metal", {0.0675, -0.05}, M_PI / 2);  // the fingers close along y there
+  for (auto& o : request.obstacles) o.footprint.half_extents_m.x() -= 0.02;
+  EXPECT_FALSE(executor->Check(world, request).has_value());
+  const auto out = executor->Place(world, request);
+  ASSERT_TRUE(out.ok()) << ExecutionStatusName(out.status) << ": " << out.detail;
+  EXPECT_LT(out.max_contact_force_n, 5.0) << out.contact_object;
+  EXPECT_LT(out.position_error_m, 0.03);
+  EXPECT_GT(out.position_error_m, 0.004) << "set down away from the book, not at the target";
+  EXPECT_TRUE(out.final_state.upright);
+}
+
 TEST_F(ArmExecutorTest, SameSeedSameOutcome) {
   ExecutorConfig config;
   config.seed = 9;
