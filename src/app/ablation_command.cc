@@ -91,7 +91,7 @@ int AblationCommand(int argc, char** argv, int first) {
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
   for (auto& s : RunControlOptions()) specs.push_back(std::move(s));
   specs.push_back(MaxInputOption());
-  return RunCommand(specs, argc, argv, first, 0, {"hitf ablation [--protocol paper|tidy|sessions] [--configs S1,S2,S3] [--users DIR|FILE] [--seeds N] [--spec FILE] [OPTIONS]",
+  return RunCommand(specs, argc, argv, first, 0, {"hitf ablation [--protocol paper|tidy|sessions|office] [--configs S1,S2,S3] [--users DIR|FILE] [--seeds N] [--spec FILE] [OPTIONS]",
       "Runs the benchmark under each ablation config: by default the paper's protocol (each user's\n"
       "own arranged desk, new objects one at a time, only O_new decided); or the scripted multi-user\n"
       "episodes (--protocol tidy); or ten sessions per user with corrections (--protocol sessions).\n"

@@ -113,6 +113,16 @@ struct DecisionRow {
 };
 
 /// What an episode run produced.
+/// The face vote judged window by window inside a run: each face frame once the person seated has
+/// sat for a full window (W frames), against who sits.
+struct IdentityWindows {
+  int genuine = 0;        // windows with an enrolled, consenting person seated
+  int false_rejects = 0;  // ... in which the vote did not confirm them
+  int misidentified = 0;  // ... in which it confirmed someone else
+  int impostor = 0;       // windows with a stranger or a refuser seated
+  int false_accepts = 0;  // ... in which it confirmed anyone
+};
+
 struct EpisodeResult {
   std::vector<DecisionRow> decisions;
   double sim_time_s = 0, wall_s = 0;
@@ -123,6 +133,8 @@ struct EpisodeResult {
   int extra_decisions = 0;          // decisions on an object already decided in the same tidy, or taken for new when it is not (not rated)
   int reused_looks = 0;             // looks answered by the last look at the resting desk (RunOptions::reuse_resting_looks)
   int face_frames = 0;              // face-camera frames the identifier looked at
+  IdentityWindows identity_windows;  // the vote against who sits (frames the identifier looked at)
+  int stranger_writes = 0;          // β rows (snapshots, robot actions) written while a stranger or a refuser sat
   std::string renderer;             // the GL backend and renderer the perception used
 };
 

@@ -100,6 +100,8 @@ void LoadEpisodes(Experiment& x) {
     if (o.quick) o.paper.trials_per_user = 1;
   } else if (o.protocol == Protocol::kSessions) {
     if (o.quick) o.sessions.sessions = 2;
+  } else if (o.protocol == Protocol::kOffice) {
+    if (o.quick) o.office.days = 1, o.office.visits = 6;
   } else {
     scripted = LoadEpisodes(x.episodes_path, x.users, x.library, o.json_limits);
     if (o.quick && scripted.size() > 3) scripted.resize(3);
@@ -107,8 +109,11 @@ void LoadEpisodes(Experiment& x) {
   for (int seed = 0; seed < o.seeds; ++seed) {
     if (o.protocol == Protocol::kPaper) x.per_seed.push_back(PaperTrials(x.users, x.library, o.paper, uint64_t(seed)));
     else if (o.protocol == Protocol::kSessions) x.per_seed.push_back(SessionEpisodes(x.users, x.library, o.sessions, uint64_t(seed)));
+    else if (o.protocol == Protocol::kOffice) x.per_seed.push_back(MakeOffice(x.users, x.library, o.office, uint64_t(seed)).days);
     else x.per_seed.push_back(scripted);
   }
+  // the office's people: refusers with their consent withdrawn, the synthetic gallery members
+  if (o.protocol == Protocol::kOffice) x.users = MakeOffice(x.users, x.library, o.office, 0).people;
   for (const auto& l : o.lighting) x.lightings.push_back(l);
   if (x.lightings.empty()) x.lightings.push_back(std::nullopt);
   for (const auto& e : x.per_seed.front()) {
@@ -204,7 +209,11 @@ nlohmann::json RunEntry(const GridRunInfo& info, const EpisodeResult& result) {
   return {{"index", info.index}, {"episode", info.episode}, {"config", info.config}, {"seed", info.seed},
           {"lighting", info.lighting}, {"decisions", result.decisions.size()}, {"sim_time_s", result.sim_time_s},
           {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed}, {"phantom_decisions", result.phantom_decisions},
-          {"extra_decisions", result.extra_decisions}, {"reused_looks", result.reused_looks}, {"face_frames", result.face_frames}};
+          {"extra_decisions", result.extra_decisions}, {"reused_looks", result.reused_looks}, {"face_frames", result.face_frames},
+          {"stranger_writes", result.stranger_writes},
+          {"identity_windows", {{"genuine", result.identity_windows.genuine}, {"false_rejects", result.identity_windows.false_rejects},
+                                {"misidentified", result.identity_windows.misidentified}, {"impostor", result.identity_windows.impostor},
+                                {"false_accepts", result.identity_windows.false_accepts}}}};
 }
 
 // what the runs produced

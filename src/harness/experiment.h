@@ -44,6 +44,7 @@ struct AblationOptions {
   pipeline::CommitPolicy commit_policy = pipeline::CommitPolicy::kTidyUps;
   PaperTrialOptions paper;
   SessionOptions sessions;
+  OfficeOptions office;
   std::vector<reasoning::AblationConfig> configs = {reasoning::AblationConfig::kS1, reasoning::AblationConfig::kS2,
                                                     reasoning::AblationConfig::kS3};
   std::filesystem::path users, episodes;   // empty: the shipped scenes/users and scenes/episodes

@@ -80,8 +80,9 @@ std::vector<P> ProtocolParams() {
   return {
       Choice<Protocol>("protocol", "protocol",
                        "paper (the paper's Table 3: the user's own desk, new objects one at a time), tidy (the scripted multi-user "
-                       "episodes of --episodes) or sessions (ten sessions per user with corrections: a learning curve)",
-                       &O::protocol, ProtocolName, {Protocol::kPaper, Protocol::kTidy, Protocol::kSessions}),
+                       "episodes of --episodes), sessions (ten sessions per user with corrections: a learning curve) or office (working days at a "
+                       "shared desk: enrolled people, strangers and refusers, seats changing hands unannounced)",
+                       &O::protocol, ProtocolName, {Protocol::kPaper, Protocol::kTidy, Protocol::kSessions, Protocol::kOffice}),
       Choice<pipeline::CommitPolicy>("commit_policy", "commit-policy",
                                      "which settled scenes S3's store keeps: tidy_ups (the desk as the user sets it up, after each tidy "
                                      "and as they leave it) or every_change (the paper's rule)",
@@ -111,6 +112,23 @@ std::vector<P> ProtocolParams() {
           [](auto& o) -> auto& { return o.sessions.desk_objects; }),
       Int("sessions.new_objects", "sessions-new-objects", "N", 1, 20, "sessions protocol: objects brought one at a time per session",
           [](auto& o) -> auto& { return o.sessions.new_objects; }),
+      Int("office.days", "office-days", "N", 1, 200, "office protocol: working days (episodes)", [](auto& o) -> auto& { return o.office.days; }),
+      Int("office.enrolled", "office-enrolled", "N", 1, 200,
+          "office protocol: people in the gallery (the profiles' members, topped up with synthetic identities)",
+          [](auto& o) -> auto& { return o.office.enrolled; }),
+      Int("office.strangers", "office-strangers", "N", 0, 50, "office protocol: profile users never enrolled (visitors)",
+          [](auto& o) -> auto& { return o.office.strangers; }),
+      Int("office.refusers", "office-refusers", "N", 0, 50, "office protocol: members who refused biometric consent",
+          [](auto& o) -> auto& { return o.office.refusers; }),
+      Int("office.visits", "office-visits", "N", 1, 500, "office protocol: sittings per day", [](auto& o) -> auto& { return o.office.visits; }),
+      Int("office.new_objects", "office-new-objects", "N", 1, 20, "office protocol: objects brought per sitting, each decided",
+          [](auto& o) -> auto& { return o.office.new_objects; }),
+      Number("office.swap_share", "office-swap-share", "X", 0, 1,
+             "office protocol: the share of sittings that take the seat from the person there, unannounced",
+             [](auto& o) -> auto& { return o.office.swap_share; }),
+      Number("office.lighting_share", "office-lighting-share", "X", 0, 1,
+             "office protocol: the share of sittings before which the light changes (bright <-> dim)",
+             [](auto& o) -> auto& { return o.office.lighting_share; }),
   };
 }
 
@@ -291,7 +309,7 @@ AblationOptions ExperimentSpecFromJson(const Json& json, const std::string& file
 void CheckExperimentSpec(const AblationOptions& o, const std::string& file) {
   auto fail = [&](const std::string& key, const std::string& reason) { throw InputError(file, key, reason); };
   if (o.protocol != Protocol::kTidy && !o.episodes.empty()) {
-    fail("episodes", "--episodes is for --protocol tidy (the paper and sessions protocols build their trials from the users)");
+    fail("episodes", "--episodes is for --protocol tidy (the paper, sessions and office protocols build their episodes from the users)");
   }
   if (!o.perception_models.empty() && o.perception != "embedded") fail("perception_models", "--perception-models is for --perception embedded");
   const std::pair<const char*, const std::filesystem::path*> onnx[] = {{"detector", &o.onnx_files.detector},

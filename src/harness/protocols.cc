@@ -5,6 +5,7 @@
 
 #include "harness/protocols.h"
 #include "common/enum_table.h"
+#include "harness/faces.h"
 #include "harness/rater.h"
 
 namespace hitf::harness {
@@ -32,7 +33,7 @@ void SitDownToOwnDesk(std::vector<EpisodeStep>& steps, const EpisodeStep& arrive
 }  // namespace
 
 constexpr auto kProtocolNames =
-    MakeEnumTable<Protocol>({{Protocol::kPaper, "paper"}, {Protocol::kTidy, "tidy"}, {Protocol::kSessions, "sessions"}});
+    MakeEnumTable<Protocol>({{Protocol::kPaper, "paper"}, {Protocol::kTidy, "tidy"}, {Protocol::kSessions, "sessions"}, {Protocol::kOffice, "office"}});
 
 Protocol ParseProtocol(std::string_view name, const std::string& field) { return kProtocolNames.Parse(name, field, "", "protocol"); }
 
@@ -181,6 +182,143 @@ std::vector<EpisodeScript> PaperTrials(const std::map<std::string, UserProfile>&
     }
   }
   return out;
+}
+
+namespace {
+
+// who is who in the office, from the profiles alone: strangers and refusers drawn once, the rest
+// members up to the gallery's size, synthetic identities filling the gallery
+Office OfficeRoles(const std::map<std::string, UserProfile>& users, const OfficeOptions& o) {
+  if (o.days < 1 || o.enrolled < 1 || o.strangers < 0 || o.refusers < 0 || o.visits < 1 || o.new_objects < 1 || o.desk_objects < 1 ||
+      o.history_sessions < 0 || o.history_objects < 1 || o.swap_share < 0 || o.swap_share > 1 || o.lighting_share < 0 ||
+      o.lighting_share > 1) {
+    throw InputError("office protocol", "options", "days, the gallery, visits and object counts must be positive, strangers and "
+                                                   "refusers not negative, the shares in [0, 1]");
+  }
+  if (users.size() < size_t(o.strangers + o.refusers + 1)) {
+    throw InputError("office protocol", "users", std::to_string(users.size()) + " profiles cannot staff an office of " +
+                                                     std::to_string(o.strangers) + " strangers, " + std::to_string(o.refusers) +
+                                                     " refusers and at least one member");
+  }
+  std::vector<std::string> ids;
+  for (const auto& [id, u] : users) ids.push_back(id);
+  std::mt19937_64 rng(SubSeed(0, "office.roles"));
+  std::shuffle(ids.begin(), ids.end(), rng);
+  Office office;
+  office.people = users;
+  size_t next = 0;
+  for (int k = 0; k < o.strangers; ++k) office.strangers.push_back(ids[next++]);
+  for (int k = 0; k < o.refusers; ++k) {
+    office.refusers.push_back(ids[next]);
+    office.people.at(ids[next++]).consent_biometric = false;
+  }
+  while (next < ids.size() && office.members.size() < size_t(o.enrolled)) office.members.push_back(ids[next++]);
+  const int synthetic = o.enrolled - int(office.members.size());
+  for (const FaceSubject& subject : SyntheticIdentities("dev", std::max(0, synthetic))) {
+    UserProfile p = users.at(office.members.front());  // never sits: its rules are never asked
+    p.user_id = p.display_name = "office_" + subject.user_id;
+    p.face = subject.face;
+    p.consent_biometric = p.consent_history = true;
+    p.source = "office protocol (synthetic identity " + subject.user_id + ")";
+    p.split.clear();
+    office.gallery_only.push_back(p.user_id);
+    office.people[p.user_id] = std::move(p);
+  }
+  for (auto* list : {&office.members, &office.refusers, &office.strangers}) std::sort(list->begin(), list->end());
+  return office;
+}
+
+// one working day: earlier sessions of the consenting members, then the sittings
+EpisodeScript OfficeDay(const Office& office, const sim::ObjectLibrary& library, const OfficeOptions& o, uint64_t seed, int day) {
+  EpisodeScript e;
+  e.name = "office_d" + std::to_string(day);
+  e.seed = SubSeed(seed, e.name);
+  e.source = "office protocol (generated)";
+  for (const auto* list : {&office.members, &office.refusers, &office.gallery_only}) e.enrolled.insert(e.enrolled.end(), list->begin(), list->end());
+  std::sort(e.enrolled.begin(), e.enrolled.end());
+  std::mt19937_64 rng(SubSeed(seed, "office." + e.name));
+  std::vector<std::string> pool;
+  for (const auto& obj : library.objects()) pool.push_back(obj.name);
+  std::shuffle(pool.begin(), pool.end(), rng);
+  if (pool.size() < size_t(o.desk_objects + 2 * o.history_objects + 1)) throw InputError("office protocol", "options", "the library is too small");
+  const std::vector<std::string> desk(pool.begin(), pool.begin() + o.desk_objects);
+  pool.erase(pool.begin(), pool.begin() + o.desk_objects);
+  auto step = [](StepKind kind, const std::string& user) {
+    EpisodeStep st;
+    st.kind = kind;
+    st.user = user;
+    return st;
+  };
+  // earlier sessions, each member with habits of their own (one pool of theirs, twice a session's worth)
+  for (const auto& id : office.members) {
+    std::vector<std::string> theirs = pool;
+    std::shuffle(theirs.begin(), theirs.end(), rng);
+    theirs.resize(size_t(2 * o.history_objects));
+    for (int h = 0; h < o.history_sessions; ++h) {
+      e.steps.push_back(step(StepKind::kArrive, id));
+      auto arrange = step(StepKind::kArrange, id);
+      std::shuffle(theirs.begin(), theirs.end(), rng);
+      arrange.objects.assign(theirs.begin(), theirs.begin() + o.history_objects);
+      e.steps.push_back(std::move(arrange));
+      e.steps.push_back(step(StepKind::kLeave, id));
+      e.steps.push_back(step(StepKind::kClear, id));
+      for (size_t k = e.steps.size() - 4; k < e.steps.size(); ++k) e.steps[k].earlier_session = true;
+    }
+  }
+  // the day's sittings
+  std::vector<std::string> sitters;
+  for (const auto* list : {&office.members, &office.refusers, &office.strangers}) sitters.insert(sitters.end(), list->begin(), list->end());
+  std::string seated;
+  bool dim = false;
+  size_t next_object = 0;
+  for (int v = 0; v < o.visits; ++v) {
+    std::string person;
+    do {
+      person = sitters[std::uniform_int_distribution<size_t>(0, sitters.size() - 1)(rng)];
+    } while (person == seated && sitters.size() > 1);
+    if (v == 0) {
+      SitDownToOwnDesk(e.steps, step(StepKind::kArrive, person), desk);
+    } else {
+      if (std::bernoulli_distribution(o.lighting_share)(rng)) {
+        auto light = step(StepKind::kLighting, seated);
+        dim = !dim;
+        light.preset = dim ? "dim" : "bright";
+        e.steps.push_back(std::move(light));
+      }
+      if (std::bernoulli_distribution(o.swap_share)(rng)) {
+        e.steps.push_back(step(StepKind::kSwap, person));  // no grace: the objects come while the vote may still be deciding
+      } else {
+        e.steps.push_back(step(StepKind::kLeave, seated));
+        auto away = step(StepKind::kWait, person);
+        away.seconds = 2;
+        e.steps.push_back(away);
+        e.steps.push_back(step(StepKind::kArrive, person));
+        away.seconds = 5;  // a new task: O_new counts from 5 s after it starts
+        e.steps.push_back(away);
+      }
+    }
+    seated = person;
+    for (int k = 0; k < o.new_objects; ++k) {
+      auto add = step(StepKind::kAdd, person);
+      add.object = pool[next_object++ % pool.size()];
+      auto remove = add;
+      remove.kind = StepKind::kRemove;
+      e.steps.push_back(std::move(add));
+      e.steps.push_back(step(StepKind::kTidy, person));
+      e.steps.push_back(std::move(remove));
+    }
+  }
+  e.steps.push_back(step(StepKind::kLeave, seated));
+  return e;
+}
+
+}  // namespace
+
+Office MakeOffice(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library, const OfficeOptions& options,
+                  uint64_t seed) {
+  Office office = OfficeRoles(users, options);
+  for (int day = 0; day < options.days; ++day) office.days.push_back(OfficeDay(office, library, options, seed, day));
+  return office;
 }
 
 }  // namespace hitf::harness

@@ -18,8 +18,9 @@ enum class Protocol {
   kPaper,  // the paper's Table 3: a user's own arranged desk, new objects one at a time, only O_new decided
   kTidy,   // scripted multi-user episodes (scenes/episodes), every object decided at each tidy
   kSessions,  // each user's ten sessions with one pool of objects and corrections after each decision: a learning curve
+  kOffice,    // working days at a shared desk: enrolled people, strangers and refusers, seats changing hands unannounced
 };
-/// "paper" | "tidy" | "sessions"; InputError naming `field` otherwise.
+/// "paper" | "tidy" | "sessions" | "office"; InputError naming `field` otherwise.
 Protocol ParseProtocol(std::string_view name, const std::string& field = "--protocol");
 std::string_view ProtocolName(Protocol protocol);
 
@@ -54,5 +55,40 @@ struct SessionOptions {
 /// (`correct`), which S3's β keeps. Steps carry their session number. Deterministic in the inputs.
 std::vector<EpisodeScript> SessionEpisodes(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library,
                                            const SessionOptions& options, uint64_t seed);
+
+/// How the office protocol builds its working days (see MakeOffice).
+struct OfficeOptions {
+  int days = 4;                 // episodes, one working day each
+  int enrolled = 12;            // people in the gallery: the profiles' office members, topped up with synthetic identities
+  int strangers = 2;            // profile users who were never enrolled (visitors)
+  int refusers = 2;             // office members who refused biometric consent (enrolled without a template)
+  int visits = 16;              // sittings per day
+  int new_objects = 2;          // objects brought per sitting, each decided, executed, then taken away
+  int desk_objects = 6;         // the shared desk, arranged by the day's first person
+  int history_sessions = 2;     // earlier sessions per consenting member before the day: S3's β
+  int history_objects = 5;      // objects per earlier session
+  double swap_share = 0.5;      // the share of sittings that take the seat from the person there, unannounced
+  double lighting_share = 0.25; // the share of sittings before which the light changes (bright <-> dim)
+};
+
+/// The office: the people the days run with (the profiles, refusers with their biometric consent
+/// withdrawn, and synthetic gallery members who never sit), who is who, and the days.
+struct Office {
+  std::map<std::string, UserProfile> people;
+  std::vector<std::string> members;       // enrolled with consent, and sitting
+  std::vector<std::string> refusers;      // enrolled, biometric consent refused, sitting
+  std::vector<std::string> strangers;     // never enrolled, sitting
+  std::vector<std::string> gallery_only;  // synthetic identities enrolled with consent who never sit
+  std::vector<EpisodeScript> days;
+};
+
+/// The office protocol ("office_d<k>"): who is who is drawn from the profiles alone (the same for
+/// every seed); the days from `seed`. Each day: the consenting members' earlier sessions (S3's β),
+/// the shared desk arranged by the first person, then sittings by members, refusers and strangers
+/// (a new task after leaving, or an unannounced swap), light changing between them, and each
+/// sitting's new objects decided at once, while the vote may still be deciding. InputError when the
+/// profiles cannot staff the office.
+Office MakeOffice(const std::map<std::string, UserProfile>& users, const sim::ObjectLibrary& library, const OfficeOptions& options,
+                  uint64_t seed);
 
 }  // namespace hitf::harness

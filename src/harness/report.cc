@@ -200,7 +200,15 @@ void CostLines(const Summary& summary, std::ostream& md) {
                   std::to_string(c.phantom_decisions) + " phantom and " + std::to_string(c.extra_decisions) + " extra decisions (not rated);";
     identity += " " + config + " (" + c.identity_backend + "): " + std::to_string(c.wrong_user_decisions) + " of " + std::to_string(c.decisions) +
                 " decisions for the wrong user's history, " + std::to_string(c.unknown_user_decisions) + " for nobody confirmed, " +
-                std::to_string(c.face_frames) + " face frames;";
+                std::to_string(c.face_frames) + " face frames";
+    const IdentityWindows& w = c.identity_windows;
+    if (w.genuine + w.impostor > 0) {
+      identity += "; by window: " + std::to_string(w.false_rejects) + " of " + std::to_string(w.genuine) + " genuine not confirmed (" +
+                  std::to_string(w.misidentified) + " taken for someone else), " + std::to_string(w.false_accepts) + " of " +
+                  std::to_string(w.impostor) + " stranger and refuser windows confirmed as someone; " + std::to_string(c.stranger_writes) +
+                  " β rows written while a stranger or a refuser sat";
+    }
+    identity += ";";
     if (c.fallbacks == 0) continue;
     std::string kinds;
     for (const auto& [kind, n] : c.fallback_reasons) kinds += (kinds.empty() ? "" : ", ") + kind + " " + std::to_string(n);

@@ -46,6 +46,10 @@ struct EpisodeScript {
   uint64_t seed = 0;
   std::vector<std::string> objects;  // on the desk at the start
   std::vector<EpisodeStep> steps;
+  /// The people enrolled before the episode (their consent recorded, templates with biometric
+  /// consent), whether or not they sit; empty: everyone who arrives or swaps in (a script's own
+  /// people). Whoever sits and is not among them is a stranger to the robot.
+  std::vector<std::string> enrolled;
   std::string source;
 
   /// Reads and validates a script against the users and the object library; errors name the

@@ -1,5 +1,6 @@
 // The ablation's tables: from decision rows to the typed Summary, and the Summary as summary.json.
 #include "harness/summary.h"
+#include "harness/internal/study_util.h"
 
 #include <cmath>
 #include <functional>
@@ -178,7 +179,8 @@ void CountIdentityAndFallbacks(const Rows& policy, ConfigSummary& c) {
 
 // per run counts (phantom and extra decisions, face frames) summed per config
 struct RunCounts {
-  std::map<std::string, int> phantoms, extras, face_frames;
+  std::map<std::string, int> phantoms, extras, face_frames, stranger_writes;
+  std::map<std::string, IdentityWindows> windows;
 };
 
 RunCounts CountRuns(const nlohmann::json& runs) {
@@ -188,6 +190,14 @@ RunCounts CountRuns(const nlohmann::json& runs) {
     c.phantoms[config] += r.value("phantom_decisions", 0);
     c.extras[config] += r.value("extra_decisions", 0);
     c.face_frames[config] += r.value("face_frames", 0);
+    c.stranger_writes[config] += r.value("stranger_writes", 0);
+    const nlohmann::json w = r.value("identity_windows", nlohmann::json::object());
+    IdentityWindows& sum = c.windows[config];
+    sum.genuine += w.value("genuine", 0);
+    sum.false_rejects += w.value("false_rejects", 0);
+    sum.misidentified += w.value("misidentified", 0);
+    sum.impostor += w.value("impostor", 0);
+    sum.false_accepts += w.value("false_accepts", 0);
   }
   return c;
 }
@@ -221,6 +231,8 @@ ConfigSummary SummarizeConfig(const SummaryInputs& in, const Variant& variant, c
   c.extra_decisions = counts.extras.count(name) ? counts.extras.at(name) : 0;
   c.identity_backend = variant.identity;
   c.face_frames = counts.face_frames.count(name) ? counts.face_frames.at(name) : 0;
+  c.stranger_writes = counts.stranger_writes.count(name) ? counts.stranger_writes.at(name) : 0;
+  if (counts.windows.count(name)) c.identity_windows = counts.windows.at(name);
   CountIdentityAndFallbacks(policy, c);
   c.latency_all = LatencyOf(policy);
   c.latency_reasoner = LatencyOf(Where(policy, [](const DecisionRow& r) { return r.source == "reasoner"; }));
@@ -398,8 +410,14 @@ nlohmann::json ConfigSummary::ToJson() const {
   j["execution"] = execution.ToJson();
   j["perception"] = {{"backend", perception_backend}, {"not_perceived", not_perceived}, {"phantom_decisions", phantom_decisions},
                      {"extra_decisions", extra_decisions}};
+  const IdentityWindows& w = identity_windows;
+  auto rate = [](int k, int n) { return n > 0 ? nlohmann::json(internal::Round4(double(k) / n)) : nlohmann::json(nullptr); };
   j["identity"] = {{"backend", identity_backend}, {"wrong_user_decisions", wrong_user_decisions},
-                   {"unknown_user_decisions", unknown_user_decisions}, {"decisions", decisions}, {"face_frames", face_frames}};
+                   {"unknown_user_decisions", unknown_user_decisions}, {"decisions", decisions}, {"face_frames", face_frames},
+                   {"stranger_writes", stranger_writes},
+                   {"windows", {{"genuine", w.genuine}, {"false_rejects", w.false_rejects}, {"misidentified", w.misidentified},
+                                {"impostor", w.impostor}, {"false_accepts", w.false_accepts}, {"frr", rate(w.false_rejects, w.genuine)},
+                                {"misidentification_rate", rate(w.misidentified, w.genuine)}, {"far", rate(w.false_accepts, w.impostor)}}}};
   j["latency_all"] = latency_all.ToJson();
   j["latency_reasoner"] = latency_reasoner.ToJson();
   j["latency_new"] = latency_new.ToJson();

@@ -103,6 +103,8 @@ struct ConfigSummary {
   int not_perceived = 0, phantom_decisions = 0, extra_decisions = 0;  // objects never seen; decisions not rated
   std::string identity_backend;
   int wrong_user_decisions = 0, unknown_user_decisions = 0, decisions = 0, face_frames = 0;
+  int stranger_writes = 0;           // β rows written while a stranger or a refuser sat
+  IdentityWindows identity_windows;  // the vote against who sits, summed over the runs
   LatencySummary latency_all, latency_reasoner, latency_new;
   int fallbacks = 0;                                 // the policy failed and the embedded reasoner decided
   std::map<std::string, int> fallback_reasons;       // "exec: timeout" -> count

@@ -187,6 +187,7 @@ class ArmExecutor : public Executor {
       const Eigen::Vector2d tool_xy = HoldPoint(job.from, at.center_xy_m, c.along_m, job.turn);
       if (!SolvePlace(kin, world, tool_xy, z, job.rise, job.closing + c.yaw_offset_rad + job.turn, k)) {
         if (s->why_status != ExecutionStatus::kTargetOccupied) s->why_not = "no joint solution for a top-down place at the target";
+        if (nudge.isZero()) return std::nullopt;  // out of reach there: a nudge of 1 or 2 cm will not bring it in
         continue;
       }
       checker.SetObstacles(job.scene);

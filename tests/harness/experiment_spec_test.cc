@@ -65,7 +65,7 @@ TEST(ExperimentSpec, ASpecReadsBackToTheSameOptions) {
 
 TEST(ExperimentSpec, BadSpecsAreRefusedNamingTheKey) {
   EXPECT_EQ(ErrorOf({{"seeds", 0}}), "spec.json: seeds: must lie in [1, 1000]");
-  EXPECT_EQ(ErrorOf({{"protocol", "table3"}}), "spec.json: protocol: 'table3' is not one of paper, tidy, sessions");
+  EXPECT_EQ(ErrorOf({{"protocol", "table3"}}), "spec.json: protocol: 'table3' is not one of paper, tidy, sessions, office");
   EXPECT_EQ(ErrorOf({{"configs", {"S1", "S4"}}}), "spec.json: configs: unknown ablation config 'S4' (valid: S1, S2, S3)");
   EXPECT_EQ(ErrorOf({{"configs", {"S1", "S1"}}}), "spec.json: configs: names 'S1' twice");
   EXPECT_EQ(ErrorOf({{"lighting", {"dim", "dim"}}}), "spec.json: lighting: names 'dim' twice");
@@ -73,7 +73,7 @@ TEST(ExperimentSpec, BadSpecsAreRefusedNamingTheKey) {
   EXPECT_NE(ErrorOf({{"paper", {{"trails_per_user", 2}}}}).find("spec.json: paper.trails_per_user: unknown key (valid: "), std::string::npos);
   EXPECT_NE(ErrorOf({{"reasoner", {{"backend", "nope"}}}}).find("spec.json: reasoner.backend: unknown reasoner backend 'nope'"), std::string::npos);
   EXPECT_EQ(ErrorOf({{"configs", nlohmann::json::array()}}), "spec.json: configs: names no config");
-  EXPECT_EQ(ErrorOf({{"episodes", "x"}}), "spec.json: episodes: --episodes is for --protocol tidy (the paper and sessions protocols build their trials from the users)");
+  EXPECT_EQ(ErrorOf({{"episodes", "x"}}), "spec.json: episodes: --episodes is for --protocol tidy (the paper, sessions and office protocols build their episodes from the users)");
   EXPECT_EQ(ErrorOf({{"identity_match", {{"metric", "cosine"}}}}), "spec.json: identity_match: --identity-metric and --identity-threshold go together");
   EXPECT_EQ(ErrorOf({{"identity_vote", {{"window", 5}, {"threshold", 7}}}}), "spec.json: identity_vote.threshold: --vote-threshold must be at most --vote-window");
   EXPECT_EQ(ErrorOf({{"yolo", "x.onnx"}}).substr(0, 20), "spec.json: yolo: unk");  // a key is the spec's, not the option's

@@ -17,7 +17,7 @@ namespace {
 
 /// The quick paper run on two users with the oracle perception, identity and the kinematic
 /// executor: what the policy decides is all that differs between runs.
-std::string QuickRun(const std::filesystem::path& users, const std::filesystem::path& out, const std::string& extra) {
+std::string QuickPolicyRun(const std::filesystem::path& users, const std::filesystem::path& out, const std::string& extra) {
   return std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --no-identity-reference --perception oracle --identity oracle "
          "--executor kinematic --jobs 1 --users " + users.string() + " --out " + out.string() + " " + extra;
 }
@@ -42,8 +42,8 @@ TEST(ExecPolicyAblation, TheExamplePoliciesGiveTheSameRatingsInPythonAndCpp) {
   const auto users = TwoUsers(dir / "users");
   const std::string python = "python3 " + (DataRoot() / "tools" / "policies" / "nearest_neighbour.py").string();
   std::string output;
-  ASSERT_EQ(RunCommand(QuickRun(users, dir / "py", "--backend exec --policy-cmd '" + python + "'"), output), 0) << output;
-  ASSERT_EQ(RunCommand(QuickRun(users, dir / "cpp", std::string("--policy-cmd ") + HITF_NN_POLICY), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickPolicyRun(users, dir / "py", "--backend exec --policy-cmd '" + python + "'"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickPolicyRun(users, dir / "cpp", std::string("--policy-cmd ") + HITF_NN_POLICY), output), 0) << output;
   const auto py = PolicyRatings(dir / "py"), cpp = PolicyRatings(dir / "cpp");
   EXPECT_EQ(py.size(), 12u);
   EXPECT_EQ(py, cpp);
@@ -58,7 +58,7 @@ TEST(ExecPolicyAblation, TheExamplePoliciesGiveTheSameRatingsInPythonAndCpp) {
     EXPECT_EQ(ReadJsonFile(dir / run / "run.json")["config"]["reasoner"]["policy"]["command"].get<std::string>().empty(), false);
   }
   // the policy is not the embedded reasoner: its own decisions, its own ratings
-  ASSERT_EQ(RunCommand(QuickRun(users, dir / "embedded", ""), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickPolicyRun(users, dir / "embedded", ""), output), 0) << output;
   EXPECT_NE(PolicyRatings(dir / "embedded"), py);
 }
 
@@ -74,7 +74,7 @@ TEST(ExecPolicyAblation, APolicyThatCrashesHangsAndPrintsGarbageNeverStopsTheRun
       "  case $n in 2) echo 'about to crash' >&2; exit 1;; 3) sleep 60;; 4) echo 'lorem ipsum';; *) echo '{\"location\": \"A\"}';; esac\n"
       "done\n");
   std::string output;
-  ASSERT_EQ(RunCommand(QuickRun(users, dir / "out", "--policy-cmd 'sh " + script.string() + "' --policy-timeout 0.5"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickPolicyRun(users, dir / "out", "--policy-cmd 'sh " + script.string() + "' --policy-timeout 0.5"), output), 0) << output;
   const auto ratings = PolicyRatings(dir / "out");
   EXPECT_EQ(ratings.size(), 12u);  // every decision was made
   const auto summary = ReadJsonFile(dir / "out" / "summary.json");
@@ -94,7 +94,7 @@ TEST(ExecPolicyAblation, ACommandThatDoesNotHandshakeStopsTheRunBeforeItStarts) 
   const auto dir = testing_files::TestTempDir("policy");
   const auto users = TwoUsers(dir / "users");
   std::string output;
-  EXPECT_EQ(RunCommand(QuickRun(users, dir / "out", "--policy-cmd 'echo nonsense'"), output), 2) << output;
+  EXPECT_EQ(RunCommand(QuickPolicyRun(users, dir / "out", "--policy-cmd 'echo nonsense'"), output), 2) << output;
   EXPECT_NE(output.find("the policy 'echo nonsense' did not start: answered the handshake with 'nonsense', not JSON"), std::string::npos) << output;
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
   output.clear();

@@ -14,7 +14,7 @@
 namespace hitf::harness {
 namespace {
 
-std::string QuickRun(const std::filesystem::path& users, const std::filesystem::path& out, const std::string& extra) {
+std::string QuickShardRun(const std::filesystem::path& users, const std::filesystem::path& out, const std::string& extra) {
   return std::string(HITF_BINARY) + " ablation --quick --configs S1,S3 --perception oracle --identity oracle --executor kinematic --users " +
          users.string() + " --out " + out.string() + " " + extra;
 }
@@ -47,7 +47,7 @@ class Sharding : public ::testing::Test {
     std::filesystem::remove_all(*dir_);
     users_ = new std::filesystem::path(TwoUsers(*dir_ / "users"));
     std::string output;
-    ASSERT_EQ(RunCommand(QuickRun(*users_, *dir_ / "whole", "--jobs 1"), output), 0) << output;
+    ASSERT_EQ(RunCommand(QuickShardRun(*users_, *dir_ / "whole", "--jobs 1"), output), 0) << output;
   }
   static void TearDownTestSuite() {
     std::filesystem::remove_all(*dir_);
@@ -90,7 +90,7 @@ TEST_F(Sharding, ShardsMergedEqualTheUnshardedRun) {
   const auto& dir = *dir_;
   std::string output;
   for (int k = 1; k <= 3; ++k) {
-    ASSERT_EQ(RunCommand(QuickRun(*users_, dir / ("shard" + std::to_string(k)), "--jobs 1 --shard " + std::to_string(k) + "/3"), output), 0)
+    ASSERT_EQ(RunCommand(QuickShardRun(*users_, dir / ("shard" + std::to_string(k)), "--jobs 1 --shard " + std::to_string(k) + "/3"), output), 0)
         << output;
   }
   // a shard alone says it is a part
@@ -122,7 +122,7 @@ TEST_F(Sharding, ShardsMergedEqualTheUnshardedRun) {
 TEST_F(Sharding, JobsGiveTheSameResultsAsOneProcess) {
   const auto& dir = *dir_;
   std::string output;
-  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "jobs", "--jobs 2"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickShardRun(*users_, dir / "jobs", "--jobs 2"), output), 0) << output;
   EXPECT_EQ(WithoutClocks(ReadJsonFile(dir / "jobs" / "summary.json")), WithoutClocks(ReadJsonFile(dir / "whole" / "summary.json")));
   EXPECT_EQ(Decisions(dir / "jobs"), Decisions(dir / "whole"));
   EXPECT_TRUE(std::filesystem::exists(dir / "jobs" / "plots" / "satisfaction.png")) << output;  // drawn once, after the merge
@@ -130,7 +130,7 @@ TEST_F(Sharding, JobsGiveTheSameResultsAsOneProcess) {
   for (const auto& f : std::filesystem::directory_iterator(dir)) EXPECT_EQ(f.path().filename().string().find(".jobs-"), std::string::npos) << f.path();
   // a worker's error is the command's error
   output.clear();
-  EXPECT_EQ(RunCommand(QuickRun(dir / "no_users", dir / "bad", "--jobs 2"), output), 2) << output;
+  EXPECT_EQ(RunCommand(QuickShardRun(dir / "no_users", dir / "bad", "--jobs 2"), output), 2) << output;
   EXPECT_NE(output.find("no_users"), std::string::npos) << output;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }
@@ -140,7 +140,7 @@ TEST_F(Sharding, JobsGiveTheSameResultsAsOneProcess) {
 TEST_F(Sharding, VideoPerRunChangesNothing) {
   const auto& dir = *dir_;
   std::string output;
-  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "video", "--jobs 2 --video"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickShardRun(*users_, dir / "video", "--jobs 2 --video"), output), 0) << output;
   EXPECT_EQ(Decisions(dir / "video"), Decisions(dir / "whole"));
   const auto run = ReadJsonFile(dir / "video" / "run.json");
   ASSERT_FALSE(run.at("runs").empty());
@@ -161,9 +161,9 @@ TEST_F(Sharding, VideoPerRunChangesNothing) {
 TEST_F(Sharding, MergeRefusesFoldersThatAreNotShardsOfOneGrid) {
   const auto& dir = *dir_;
   std::string output;
-  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "s1", "--jobs 1 --shard 1/2"), output), 0) << output;
-  ASSERT_EQ(RunCommand(QuickRun(*users_, dir / "other", "--jobs 1 --shard 2/2 --commit-policy every_change"), output), 0) << output;
-  ASSERT_EQ(RunCommand(QuickRun(dir / "users" / "dev", dir / "grid", "--jobs 1 --shard 2/2"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickShardRun(*users_, dir / "s1", "--jobs 1 --shard 1/2"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickShardRun(*users_, dir / "other", "--jobs 1 --shard 2/2 --commit-policy every_change"), output), 0) << output;
+  ASSERT_EQ(RunCommand(QuickShardRun(dir / "users" / "dev", dir / "grid", "--jobs 1 --shard 2/2"), output), 0) << output;
   auto merge = [&](const std::string& folders, const std::string& expected) {
     std::string out;
     EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " merge " + folders + " --out " + (dir / "m").string(), out), 2) << folders << "\n" << out;

@@ -171,6 +171,7 @@ void DecisionLoop::Execute(const std::string& label, const std::string& object, 
   row.status = OutcomeOf(outcome.status);
   if (!outcome.ok()) row.failure = outcome.detail;
   row.grasp = outcome.grasp;
+  if (believed && s_.HasStore() && sensing_.StrangerSeated()) ++s_.result.stranger_writes;  // the robot_action record below
   s_.pipeline->RecordExecution(believed, label, target.region, std::string(DecisionOutcomeName(row.status)), row.latency_ms / 1000,
                                s_.world->time_s());
 }

@@ -33,18 +33,24 @@ void Sensing::StartIdentity() {
   const bool oracle = identity::IdentityNeedsGroundTruth(backend);
   if (oracle) {  // ground truth reaches the oracle alone
     setup.truth = [this]() -> std::optional<std::string> {
-      if (!s_.seated || !s_.users.at(*s_.seated).consent_biometric) return std::nullopt;  // unknown without consent
+      if (!s_.seated || !genuine_.count(*s_.seated)) return std::nullopt;  // unknown: a stranger, or without consent
       return s_.seated;
     };
+  }
+  // the people enrolled: the script's list, or everyone it seats
+  std::set<std::string> people(s_.script.enrolled.begin(), s_.script.enrolled.end());
+  if (people.empty()) {
+    for (const auto& st : s_.script.steps) {
+      if (st.kind == StepKind::kArrive || st.kind == StepKind::kSwap) people.insert(st.user);
+    }
+  }
+  for (const auto& id : people) {
+    if (s_.users.at(id).consent_biometric) genuine_.insert(id);
   }
   identity_ = identity::MakeIdentifier(backend, setup);
   identity_sees_faces_ = !oracle;
   face_rng_.seed(SubSeed(s_.base_seed, "harness.faces"));
   if (!s_.store) return;
-  std::set<std::string> people;
-  for (const auto& st : s_.script.steps) {
-    if (st.kind == StepKind::kArrive || st.kind == StepKind::kSwap) people.insert(st.user);
-  }
   // people enroll once, in good light: the scene's bright preset where it has one
   const sim::LightingPreset lighting = s_.world->lighting();
   if (s_.world->manifest().lighting_presets.count("bright")) s_.world->SetLighting("bright");
@@ -83,6 +89,25 @@ void Sensing::WatchFace() {
   s_.world->SetFaceConditions(sim::SampleFaceConditions(face_rng_));
   identity_->Observe(FaceFrameOf(*s_.world, *s_.renderer));
   ++s_.result.face_frames;
+  CountWindow();
+}
+
+// the vote against who sits, once they have sat a full window
+void Sensing::CountWindow() {
+  if (s_.seated != watched_seat_) {
+    watched_seat_ = s_.seated;
+    frames_on_seat_ = 0;
+  }
+  if (!s_.seated || ++frames_on_seat_ < s_.options.identity_setup.vote.window) return;
+  const auto& active = identity_->active_user();
+  IdentityWindows& w = s_.result.identity_windows;
+  if (genuine_.count(*s_.seated)) {
+    ++w.genuine;
+    if (active != s_.seated) ++w.false_rejects, w.misidentified += active.has_value();
+  } else {
+    ++w.impostor;
+    w.false_accepts += active.has_value();
+  }
 }
 
 // steps physics, with a face frame every 1 / face_rate_hz of simulated time and the beat's callback
@@ -161,7 +186,9 @@ perception::Observation Sensing::Look() {
   for (const auto& d : obs.detections) {
     if (auto name = TruthOf(d)) truth_of_label_[d.label] = ever_truth_of_label_[d.label] = *name;
   }
+  const int committed = s_.pipeline->snapshots_committed();
   LogEvents(s_.pipeline->Observe(obs, Believed()));
+  if (StrangerSeated()) s_.result.stranger_writes += s_.pipeline->snapshots_committed() - committed;
   return obs;
 }
 

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <random>
 #include <string>
 
@@ -47,6 +48,8 @@ class Sensing {
   const std::map<std::string, std::string>& truth_of_label() const { return truth_of_label_; }
   /// ... in any look of this run (β keeps labels from earlier looks).
   const std::map<std::string, std::string>& ever_truth_of_label() const { return ever_truth_of_label_; }
+  /// Whether the person seated is a stranger or a refuser: not enrolled with biometric consent.
+  bool StrangerSeated() const { return s_.seated && !genuine_.count(*s_.seated); }
 
  private:
   perception::PerceptionSetup PerceptionSetupOf();
@@ -55,6 +58,7 @@ class Sensing {
   std::optional<std::string> TruthOf(const perception::Detection& d) const;
   void LogEvents(const std::vector<pipeline::SceneEvent>& events);
   void WatchFace();
+  void CountWindow();
   void StepWatchingFaces(int steps);
   void Enroll(const std::string& id, identity::Gallery& gallery);
 
@@ -68,6 +72,9 @@ class Sensing {
   cv::Mat last_clean_depth_;   // ... its depth without them (the oracle's ground truth)
   std::map<std::string, std::string> truth_of_label_, ever_truth_of_label_;
   std::unique_ptr<identity::Identifier> identity_;
+  std::set<std::string> genuine_;             // enrolled with biometric consent: whom a perfect recognizer knows
+  std::optional<std::string> watched_seat_;   // who sat at the last face frame, and for how many frames
+  int frames_on_seat_ = 0;
   bool identity_sees_faces_ = false;  // false: the oracle (no face frames rendered)
   std::mt19937_64 face_rng_;          // the face conditions of each face frame
   int face_countdown_ = 0;            // physics steps to the next face frame
