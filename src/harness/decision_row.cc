@@ -105,4 +105,23 @@ const std::vector<std::string>& DecisionRow::WallClockFields() {
   return fields;
 }
 
+nlohmann::json IdentityWindows::ToJson() const {
+  return {{"genuine", genuine}, {"false_rejects", false_rejects}, {"misidentified", misidentified}, {"impostor", impostor},
+          {"false_accepts", false_accepts}};
+}
+
+IdentityWindows IdentityWindows::FromJson(const nlohmann::json& json) {
+  return {json.value("genuine", 0), json.value("false_rejects", 0), json.value("misidentified", 0), json.value("impostor", 0),
+          json.value("false_accepts", 0)};
+}
+
+IdentityWindows& IdentityWindows::operator+=(const IdentityWindows& other) {
+  genuine += other.genuine;
+  false_rejects += other.false_rejects;
+  misidentified += other.misidentified;
+  impostor += other.impostor;
+  false_accepts += other.false_accepts;
+  return *this;
+}
+
 }  // namespace hitf::harness

@@ -121,6 +121,12 @@ struct IdentityWindows {
   int misidentified = 0;  // ... in which it confirmed someone else
   int impostor = 0;       // windows with a stranger or a refuser seated
   int false_accepts = 0;  // ... in which it confirmed anyone
+  /// The counts by name, as run.json keeps them per run.
+  nlohmann::json ToJson() const;
+  /// The counts of ToJson's object (missing keys count 0).
+  static IdentityWindows FromJson(const nlohmann::json& json);
+  /// Adds another run's counts.
+  IdentityWindows& operator+=(const IdentityWindows& other);
 };
 
 struct EpisodeResult {

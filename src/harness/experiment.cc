@@ -211,9 +211,7 @@ nlohmann::json RunEntry(const GridRunInfo& info, const EpisodeResult& result) {
           {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed}, {"phantom_decisions", result.phantom_decisions},
           {"extra_decisions", result.extra_decisions}, {"reused_looks", result.reused_looks}, {"face_frames", result.face_frames},
           {"stranger_writes", result.stranger_writes},
-          {"identity_windows", {{"genuine", result.identity_windows.genuine}, {"false_rejects", result.identity_windows.false_rejects},
-                                {"misidentified", result.identity_windows.misidentified}, {"impostor", result.identity_windows.impostor},
-                                {"false_accepts", result.identity_windows.false_accepts}}}};
+          {"identity_windows", result.identity_windows.ToJson()}};
 }
 
 // what the runs produced

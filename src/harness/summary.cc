@@ -191,13 +191,7 @@ RunCounts CountRuns(const nlohmann::json& runs) {
     c.extras[config] += r.value("extra_decisions", 0);
     c.face_frames[config] += r.value("face_frames", 0);
     c.stranger_writes[config] += r.value("stranger_writes", 0);
-    const nlohmann::json w = r.value("identity_windows", nlohmann::json::object());
-    IdentityWindows& sum = c.windows[config];
-    sum.genuine += w.value("genuine", 0);
-    sum.false_rejects += w.value("false_rejects", 0);
-    sum.misidentified += w.value("misidentified", 0);
-    sum.impostor += w.value("impostor", 0);
-    sum.false_accepts += w.value("false_accepts", 0);
+    c.windows[config] += IdentityWindows::FromJson(r.value("identity_windows", nlohmann::json::object()));
   }
   return c;
 }
@@ -411,13 +405,14 @@ nlohmann::json ConfigSummary::ToJson() const {
   j["perception"] = {{"backend", perception_backend}, {"not_perceived", not_perceived}, {"phantom_decisions", phantom_decisions},
                      {"extra_decisions", extra_decisions}};
   const IdentityWindows& w = identity_windows;
+  nlohmann::json windows = w.ToJson();
   auto rate = [](int k, int n) { return n > 0 ? nlohmann::json(internal::Round4(double(k) / n)) : nlohmann::json(nullptr); };
   j["identity"] = {{"backend", identity_backend}, {"wrong_user_decisions", wrong_user_decisions},
                    {"unknown_user_decisions", unknown_user_decisions}, {"decisions", decisions}, {"face_frames", face_frames},
                    {"stranger_writes", stranger_writes},
-                   {"windows", {{"genuine", w.genuine}, {"false_rejects", w.false_rejects}, {"misidentified", w.misidentified},
-                                {"impostor", w.impostor}, {"false_accepts", w.false_accepts}, {"frr", rate(w.false_rejects, w.genuine)},
-                                {"misidentification_rate", rate(w.misidentified, w.genuine)}, {"far", rate(w.false_accepts, w.impostor)}}}};
+                   {"windows", windows}};
+  j["identity"]["windows"].update({{"frr", rate(w.false_rejects, w.genuine)}, {"misidentification_rate", rate(w.misidentified, w.genuine)},
+                                   {"far", rate(w.false_accepts, w.impostor)}});
   j["latency_all"] = latency_all.ToJson();
   j["latency_reasoner"] = latency_reasoner.ToJson();
   j["latency_new"] = latency_new.ToJson();

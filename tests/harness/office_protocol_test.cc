@@ -96,13 +96,20 @@ RunOptions OfficeRunOptions(const std::string& identity) {
   return o;
 }
 
-TEST(OfficeProtocol, AStrangerIsNobodyToTheOracleAndNothingIsWrittenForThem) {
-  const auto [office, day] = ShortDayWithAStrangerFirst();
+// the short day run under S3 with `identity`, its store removed afterwards
+EpisodeResult RunShortDay(const StrangerFirst& office_day, const std::string& identity) {
   const auto library = sim::ObjectLibrary::LoadDefault();
   auto reasoner = reasoning::MakeReasoner({});
-  const RunOptions o = OfficeRunOptions("oracle");
-  const auto r = RunEpisode(day, office.people, o, *reasoner, library);
+  const RunOptions o = OfficeRunOptions(identity);
+  auto result = RunEpisode(office_day.day, office_day.office.people, o, *reasoner, library);
   std::filesystem::remove_all(o.store_dir);
+  return result;
+}
+
+TEST(OfficeProtocol, AStrangerIsNobodyToTheOracleAndNothingIsWrittenForThem) {
+  const StrangerFirst office_day = ShortDayWithAStrangerFirst();
+  const Office& office = office_day.office;
+  const auto r = RunShortDay(office_day, "oracle");
   EXPECT_EQ(r.stranger_writes, 0);
   int stranger_rows = 0;
   for (const auto& row : r.decisions) {
@@ -117,12 +124,7 @@ TEST(OfficeProtocol, AStrangerIsNobodyToTheOracleAndNothingIsWrittenForThem) {
 }
 
 TEST(OfficeProtocol, TheVoteIsCountedWindowByWindowAgainstWhoSits) {
-  const auto [office, day] = ShortDayWithAStrangerFirst();
-  const auto library = sim::ObjectLibrary::LoadDefault();
-  auto reasoner = reasoning::MakeReasoner({});
-  const RunOptions o = OfficeRunOptions("embedded");
-  const auto r = RunEpisode(day, office.people, o, *reasoner, library);
-  std::filesystem::remove_all(o.store_dir);
+  const auto r = RunShortDay(ShortDayWithAStrangerFirst(), "embedded");
   const IdentityWindows& w = r.identity_windows;
   EXPECT_GT(w.impostor, 0) << "the stranger sat for more than a window";
   EXPECT_GT(w.genuine, 0) << "a member took the seat from them";
