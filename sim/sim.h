@@ -298,6 +298,9 @@ class World {
 
   const SceneManifest& manifest() const;
   const ObjectLibrary& library() const;
+  /// A number no other world built by this process has: a key for caches of what a world's model
+  /// alone decides (an address may be reused once a world is gone).
+  uint64_t serial() const;
   /// The generated MJCF the model was compiled from (for inspection and bug reports).
   const std::string& mjcf() const;
   uint64_t seed() const;

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -212,7 +213,10 @@ void CheckMujocoVersion() {
   }
 }
 
-World::World(std::unique_ptr<State> state) : state_(std::move(state)) {}
+World::World(std::unique_ptr<State> state) : state_(std::move(state)) {
+  static std::atomic<uint64_t> next_serial{1};
+  state_->serial = next_serial++;
+}
 World::World(World&&) noexcept = default;
 World& World::operator=(World&&) noexcept = default;
 World::~World() = default;
@@ -271,6 +275,7 @@ const ObjectLibrary& World::library() const { return state_->library; }
 const std::string& World::mjcf() const { return state_->mjcf; }
 uint64_t World::seed() const { return state_->seed; }
 double World::time_s() const { return state_->data->time; }
+uint64_t World::serial() const { return state_->serial; }
 double World::timestep_s() const { return state_->model->opt.timestep; }
 const std::vector<std::string>& World::SegmentationLabels() const { return state_->labels; }
 std::vector<std::string> World::ObjectNames() const { return state_->object_names; }

@@ -18,7 +18,7 @@
       <geom contype="2" conaffinity="1" condim="4" friction="1 0.005 0.0001" material="arm_grey" group="1"/>
       <position ctrllimited="true" forcelimited="true"/>
       <default class="arm_finger">
-        <joint type="slide" damping="2" armature="0.01" frictionloss="0"/>
+        <joint type="slide" damping="12" armature="0.01" frictionloss="0"/>
         <geom material="arm_dark" friction="1.5 0.01 0.0002" solref="0.01 1" solimp="0.95 0.99 0.001"/>
       </default>
     </default>
@@ -97,7 +97,7 @@
     <position name="arm/j4_wrist_pitch" class="arm" joint="arm/j4_wrist_pitch" kp="500" ctrlrange="-2.96 2.96" forcerange="-28 28"/>
     <position name="arm/j5_wrist_roll" class="arm" joint="arm/j5_wrist_roll" kp="300" ctrlrange="-3.05 3.05" forcerange="-28 28"/>
     <position name="arm/j6_wrist_pitch2" class="arm" joint="arm/j6_wrist_pitch2" kp="300" ctrlrange="-2.96 2.96" forcerange="-28 28"/>
-    <position name="arm/gripper" class="arm" joint="arm/finger_left" kp="200" ctrlrange="0 0.05" forcerange="-20 20"/>
+    <position name="arm/gripper" class="arm" joint="arm/finger_left" kp="2000" ctrlrange="0 0.05" forcerange="-20 20"/>
     <adhesion name="arm/suction" body="arm/suction" ctrlrange="0 1" gain="12"/>
   </actuator>
 </mujoco>

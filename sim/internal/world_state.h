@@ -36,6 +36,7 @@ struct World::State {
   SceneManifest manifest;
   ObjectLibrary library;
   uint64_t seed = 0;
+  uint64_t serial = 0;  // World::serial()
   std::string mjcf;
   internal::ModelPtr model;
   internal::DataPtr data;

@@ -32,7 +32,7 @@ class ArmExecutor : public Executor {
     if (!request.seen) return Infeasibility{ExecutionStatus::kNotSeen, "the arm needs to know where '" + request.object + "' is"};
     Job job = MakeJob(world, request);
     if (auto refusal = internal::RefuseTarget(job.desk, job.to, job.others, config_)) return Infeasibility{refusal->first, refusal->second};
-    sim::ArmKinematics kin(world);
+    const sim::ArmKinematics& kin = KinematicsOf(world);
     CollisionChecker checker(kin, job.desk, kObstaclePadding);
     const GraspSearch search = ChooseGrasp(world, kin, checker, job);
     if (!search.grasp) return Infeasibility{search.why_status, search.why_not, !search.picked};
@@ -40,6 +40,15 @@ class ArmExecutor : public Executor {
   }
 
  private:
+  // the arm's kinematics for `world`, made once per world (making them allocates a whole mjData)
+  const sim::ArmKinematics& KinematicsOf(const sim::World& world) {
+    if (!kin_ || kin_serial_ != world.serial()) {
+      kin_.emplace(world);
+      kin_serial_ = world.serial();
+    }
+    return *kin_;
+  }
+
   // the object, its target and the others around it, with the grasp's geometry sized up
   Job MakeJob(const sim::World& world, const PlaceRequest& request) const {
     const SeenObject& seen = *request.seen;
@@ -78,7 +87,7 @@ class ArmExecutor : public Executor {
       out.detail = refusal->second;
       return out;
     }
-    sim::ArmKinematics kin(world);
+    const sim::ArmKinematics& kin = KinematicsOf(world);
     CollisionChecker checker(kin, job.desk, kObstaclePadding);
 
     // a grasp that holds nothing is tried once more with the other kind (the cup where the
@@ -154,13 +163,25 @@ class ArmExecutor : public Executor {
       checker.SetObstacles(job.with_target);
       checker.SetAllowed({job.request.object, "desk"});
       const Eigen::Vector2d grasp_xy = HoldPoint(job.from, job.from.center_xy_m, c.along_m, 0);
-      auto k = SolvePick(kin, world, grasp_xy, z, job.rise, job.closing + c.yaw_offset_rad);
-      if (!k) continue;
-      if (auto hit = checker.FirstCollision(k->grasp)) {
-        s.why_not = std::string(c.pinch ? "a pinch" : "the suction cup") + " would hit something at the grasp (" + *hit + ")";
+      std::string key = PickCache::KeyOf(job, c, grasp_xy, z, world.ArmJointPositions(), arm.base_world.translation());
+      const PickSolution* pick = picks_.Find(key);
+      if (!pick) {
+        PickSolution solved{SolvePick(kin, world, grasp_xy, z, job.rise, job.closing + c.yaw_offset_rad), std::nullopt};
+        if (solved.keys) solved.hit = checker.FirstCollision(solved.keys->grasp);
+        if (solved.keys && !solved.hit) {  // the pre-grasp pose touches nothing, the desk included
+          checker.SetAllowed({});
+          solved.hit = checker.FirstCollision(solved.keys->pregrasp);
+          checker.SetAllowed({job.request.object, "desk"});
+        }
+        pick = &picks_.Store(std::move(key), std::move(solved));
+      }
+      if (!pick->keys) continue;
+      if (pick->hit) {
+        s.why_not = std::string(c.pinch ? "a pinch" : "the suction cup") + " would hit something at the grasp or above it (" + *pick->hit + ")";
         s.why_status = ExecutionStatus::kNoPlan;
         continue;
       }
+      std::optional<KeyPoses> k = pick->keys;
       s.picked = true;
       if (auto place_xy = RoomAtTarget(world, kin, checker, job, c, z, &*k, &s)) {
         const double release = c.pinch ? std::min(c.gap_m, job.narrow + kReleaseOpening) : c.gap_m;
@@ -269,7 +290,7 @@ class ArmExecutor : public Executor {
   bool PickUp(Run& r, std::optional<std::string>* blocked) {
     sim::World& world = r.world;
     CollisionChecker& checker = r.checker;
-    const KeyPoses& keys = r.grasp.keys;
+    KeyPoses keys = r.grasp.keys;  // the pick's poses, where a fingertip met the object shifted toward it
     const bool pinch = r.grasp.pinch;
     ExecutionOutcome& out = r.out;
     bool holding = false;
@@ -277,7 +298,7 @@ class ArmExecutor : public Executor {
       // 2. straight down to the grasp, touching the target (and near the desk) allowed
       checker.SetAllowed({r.job.request.object, "desk"});
       std::string why;
-      if (!MoveStraight(world, checker, r.kin, keys.pregrasp, keys.grasp, 0.35, true, &why)) {
+      if (!DescendToGrasp(r, &keys, &why)) {
         *blocked = why;
         return false;
       }
@@ -304,6 +325,30 @@ class ArmExecutor : public Executor {
     }
     --out.attempts;
     return holding;
+  }
+
+  // 2. straight down from the pre-grasp to the grasp pose (false, with why, where the line is
+  // blocked); a fingertip that meets the object on the way down (its perceived footprint lay off
+  // the object: a wrist force sensor feels it) rises, and the fingers come down again kPinchShift
+  // toward where it met it, kPinchTries descents at most, the last one unguarded
+  bool DescendToGrasp(Run& r, KeyPoses* k, std::string* why) {
+    if (!StraightClear(r.checker, r.kin, config_, k->pregrasp, k->grasp, why)) return false;
+    const std::function<bool()> felt = [this] { return monitor_ && monitor_->felt_target_n > kPinchFeel; };
+    for (int descent = 1;; ++descent) {
+      const bool guarded = r.grasp.pinch && descent < kPinchTries;
+      if (MoveStraightUntil(r.world, r.kin, k->pregrasp, k->grasp, 0.35, guarded ? felt : nullptr)) return true;
+      const Eigen::Vector2d toward = monitor_->felt_target_at_xy - r.kin.ToolPose(r.world.ArmJointPositions()).translation().head<2>();
+      MoveStraight(r.world, r.checker, r.kin, r.world.ArmJointPositions(), k->pregrasp, 0.5, false);
+      KeyPoses shifted = *k;
+      std::string blocked;
+      if (toward.norm() < 1e-6 || !ShiftPoses(r.kin, kPinchShift * toward.normalized(), {&shifted.pregrasp, &shifted.grasp, &shifted.lift}) ||
+          !StraightClear(r.checker, r.kin, config_, shifted.pregrasp, shifted.grasp, &blocked)) {
+        MoveStraightUntil(r.world, r.kin, k->pregrasp, k->grasp, 0.35, nullptr);
+        return true;
+      }
+      MoveStraight(r.world, r.checker, r.kin, k->pregrasp, shifted.pregrasp, 0.5, false);
+      *k = shifted;
+    }
   }
 
   // a guarded descent: where the cup has not met the object at the grasp pose (the perceived top
@@ -349,7 +394,7 @@ class ArmExecutor : public Executor {
       const Eigen::Vector2d shift = away.norm() > 1e-6 ? Eigen::Vector2d(kSetDownShift * away.normalized()) : Eigen::Vector2d::Zero();
       MoveStraight(r.world, r.checker, r.kin, r.world.ArmJointPositions(), k.preplace, 0.5, false);
       KeyPoses shifted = k;
-      if (shift.isZero() || (place_xy + shift - r.job.to.center_xy_m).norm() > kSetDownOffset || !ShiftPlace(r.kin, shift, &shifted)) {
+      if (shift.isZero() || (place_xy + shift - r.job.to.center_xy_m).norm() > kSetDownOffset || !ShiftPoses(r.kin, shift, {&shifted.preplace, &shifted.place})) {
         MoveStraight(r.world, r.checker, r.kin, k.preplace, k.place, 0.35, false);
         break;
       }
@@ -391,7 +436,9 @@ class ArmExecutor : public Executor {
     ++out.plans;
     out.plan_time_s += plan.plan_time_s;
     if (!plan.ok()) {
-      out.detail = std::string("no collision-free path ") + what + " (" + std::string(PlanStatusName(plan.status)) + ")";
+      out.detail = std::string("no collision-free path ") + what + " (" + std::string(PlanStatusName(plan.status));
+      if (const auto hit = r.checker.FirstCollision(goal); plan.status == PlanStatus::kInvalidGoal && hit) out.detail += ": " + *hit;
+      out.detail += ")";
       return false;
     }
     Move(r.world, plan.path, 1.0);
@@ -448,9 +495,9 @@ class ArmExecutor : public Executor {
     return internal::FollowPath(world, path, limits, [&] { StepWatched(world); }, timing, stop);
   }
 
-  // the key poses of the place shifted by `shift_xy_m` in the desk plane; false without IK for them
-  bool ShiftPlace(const sim::ArmKinematics& kin, const Eigen::Vector2d& shift_xy_m, KeyPoses* k) const {
-    for (sim::ArmJoints* q : {&k->preplace, &k->place}) {
+  // the poses `qs` shifted by `shift_xy_m` in the desk plane; false without IK for one of them
+  bool ShiftPoses(const sim::ArmKinematics& kin, const Eigen::Vector2d& shift_xy_m, std::initializer_list<sim::ArmJoints*> qs) const {
+    for (sim::ArmJoints* q : qs) {
       Eigen::Isometry3d tool = kin.ToolPose(*q);
       tool.translation().head<2>() += shift_xy_m;
       const IkResult moved = SolveIk(kin, tool, *q, *q, config_.ik);
@@ -464,45 +511,19 @@ class ArmExecutor : public Executor {
   // (when checking) a segment collides, with what in `blocked`
   bool MoveStraight(sim::World& world, const CollisionChecker& checker, const sim::ArmKinematics& kin, const sim::ArmJoints& a,
                     const sim::ArmJoints& b, double speed, bool check = true, std::string* blocked = nullptr) {
-    const std::vector<sim::ArmJoints> path = StraightPath(kin, a, b);
-    if (check) {
-      for (size_t i = 1; i < path.size(); ++i) {
-        if (!checker.SegmentValid(path[i - 1], path[i], config_.planner.check_step_rad)) {
-          if (blocked) *blocked = checker.FirstCollision(path[i]).value_or("between waypoints");
-          return false;
-        }
-      }
+    std::string why;
+    if (check && !StraightClear(checker, kin, config_, a, b, &why)) {
+      if (blocked) *blocked = why;
+      return false;
     }
-    Move(world, path, speed, Trajectory::Timing::kThroughWaypoints);
+    Move(world, StraightPath(kin, a, b, config_.ik), speed, Trajectory::Timing::kThroughWaypoints);
     return true;
   }
 
   // the straight line from a to b, unchecked; false where `stop` ended it early
   bool MoveStraightUntil(sim::World& world, const sim::ArmKinematics& kin, const sim::ArmJoints& a, const sim::ArmJoints& b, double speed,
                          const std::function<bool()>& stop) {
-    return Move(world, StraightPath(kin, a, b), speed, Trajectory::Timing::kThroughWaypoints, stop);
-  }
-
-  // joint waypoints for a straight tool-space line from a to b (IK every centimetre, seeded along the way)
-  std::vector<sim::ArmJoints> StraightPath(const sim::ArmKinematics& kin, const sim::ArmJoints& a, const sim::ArmJoints& b) const {
-    const Eigen::Isometry3d ta = kin.ToolPose(a), tb = kin.ToolPose(b);
-    const double length = (tb.translation() - ta.translation()).norm();
-    const int n = std::max(1, int(std::ceil(length / 0.01)));
-    std::vector<sim::ArmJoints> path = {a};
-    IkOptions step = config_.ik;
-    step.restarts = 0;
-    const Eigen::Quaterniond qa(ta.linear()), qb(tb.linear());
-    for (int i = 1; i < n; ++i) {
-      const double s = double(i) / n;
-      Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-      t.linear() = qa.slerp(s, qb).toRotationMatrix();
-      t.translation() = ta.translation() + s * (tb.translation() - ta.translation());
-      const IkResult r = SolveIk(kin, t, path.back(), path.back(), step);
-      if (!r.ok()) break;  // the end pose is known good: go straight to it
-      path.push_back(r.q);
-    }
-    path.push_back(b);
-    return path;
+    return Move(world, StraightPath(kin, a, b, config_.ik), speed, Trajectory::Timing::kThroughWaypoints, stop);
   }
 
   void Release(sim::World& world, bool pinch, double open_gap) {
@@ -526,6 +547,9 @@ class ArmExecutor : public Executor {
   }
 
   ExecutorConfig config_;
+  std::optional<sim::ArmKinematics> kin_;  // for the world numbered kin_serial_
+  uint64_t kin_serial_ = 0;
+  mutable PickCache picks_;  // the pick side of the grasps solved so far
   Monitor* monitor_ = nullptr;
   std::vector<std::string> names_;
 };

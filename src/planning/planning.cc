@@ -147,6 +147,39 @@ void JudgeRest(const sim::World& world, const std::string& object, const Eigen::
   }
 }
 
+std::vector<sim::ArmJoints> StraightPath(const sim::ArmKinematics& kin, const sim::ArmJoints& a, const sim::ArmJoints& b, const IkOptions& ik) {
+  const Eigen::Isometry3d ta = kin.ToolPose(a), tb = kin.ToolPose(b);
+  const double length = (tb.translation() - ta.translation()).norm();
+  const int n = std::max(1, int(std::ceil(length / 0.01)));
+  std::vector<sim::ArmJoints> path = {a};
+  IkOptions step = ik;
+  step.restarts = 0;
+  const Eigen::Quaterniond qa(ta.linear()), qb(tb.linear());
+  for (int i = 1; i < n; ++i) {
+    const double s = double(i) / n;
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = qa.slerp(s, qb).toRotationMatrix();
+    t.translation() = ta.translation() + s * (tb.translation() - ta.translation());
+    const IkResult r = SolveIk(kin, t, path.back(), path.back(), step);
+    if (!r.ok()) break;  // the end pose is known good: go straight to it
+    path.push_back(r.q);
+  }
+  path.push_back(b);
+  return path;
+}
+
+bool StraightClear(const CollisionChecker& checker, const sim::ArmKinematics& kin, const ExecutorConfig& config, const sim::ArmJoints& a,
+                   const sim::ArmJoints& b, std::string* blocked) {
+  const std::vector<sim::ArmJoints> path = StraightPath(kin, a, b, config.ik);
+  for (size_t i = 1; i < path.size(); ++i) {
+    if (!checker.SegmentValid(path[i - 1], path[i], config.planner.check_step_rad)) {
+      *blocked = checker.FirstCollision(path[i]).value_or("between waypoints");
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace internal
 
 sim::ArmJoints ReadyPosture(const sim::World& world, const Eigen::Vector2d& xy_m) {

@@ -316,6 +316,38 @@ TEST_F(ArmExecutorTest, ASetDownThatMeetsANeighbourPerceivedTooSmallShiftsAwayFr
   EXPECT_TRUE(out.final_state.upright);
 }
 
+TEST_F(ArmExecutorTest, AFingertipThatMeetsAMugSeenOffItsBodyMovesTheGraspTowardIt) {
+  // the mug is seen 2.5 cm off along the fingers' closing direction (y): a fingertip comes down on
+  // its rim; the fingers rise, shift toward it and take the mug upright
+  sim::World world = WorldWith({{"mug_yellow_ceramic", Eigen::Vector2d(-0.15, 0.0), 0.0}});
+  auto executor = MakeExecutor("arm");
+  PlaceRequest request = Request(world, "mug_yellow_ceramic", {0.2, 0.1}, 0.0);
+  request.seen->footprint.center_xy_m.y() += 0.025;
+  const auto out = executor->Place(world, request);
+  ASSERT_TRUE(out.ok()) << ExecutionStatusName(out.status) << ": " << out.detail;
+  EXPECT_EQ(out.grasp, "pinch");
+  EXPECT_TRUE(out.final_state.upright);
+  EXPECT_LT(out.position_error_m, 0.02) << "set down where the shifted grasp took it";
+}
+
+TEST_F(ArmExecutorTest, TheDryRunsCachesChangeNoOutcome) {
+  // checks of other spots first (their pick solutions cached) leave the placement as it would be
+  std::vector<Eigen::Vector3d> rests;
+  for (bool checked : {false, true}) {
+    sim::World world = Desk();
+    auto executor = MakeExecutor("arm");
+    if (checked) {
+      for (const Eigen::Vector2d spot : {Eigen::Vector2d(-0.3, 0.2), Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(0.25, 0.2)}) {
+        executor->Check(world, Request(world, "cup_white_ceramic", spot, 1.0));
+      }
+    }
+    const auto out = executor->Place(world, Request(world, "cup_white_ceramic", {0.25, 0.2}, 1.0));
+    ASSERT_TRUE(out.ok()) << out.detail;
+    rests.push_back(out.final_state.position_world_m);
+  }
+  EXPECT_EQ(rests[0], rests[1]);
+}
+
 TEST_F(ArmExecutorTest, SameSeedSameOutcome) {
   ExecutorConfig config;
   config.seed = 9;

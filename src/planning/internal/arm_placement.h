@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -31,6 +33,9 @@ constexpr double kSetDownFeel = 2.0;         // a force on another object (N) th
 constexpr double kSetDownShift = 0.012;      // how far the object is shifted away from what it met before going down again
 constexpr int kSetDownTries = 3;             // descents at the target, the last one unguarded
 constexpr double kSetDownOffset = 0.025;     // the farthest the shifts take the object from its target
+constexpr double kPinchFeel = 2.0;           // a force between the open fingers and the object (N) that stops their descent
+constexpr double kPinchShift = 0.012;        // how far the grasp moves toward where a fingertip met the object before going down again
+constexpr int kPinchTries = 3;               // the fingers' descents to the grasp, the last one unguarded
 
 // one way to take the object: pinch or suction, the gap the fingers open to, the tool's turn
 // about the vertical from the object's closing direction (a pinch has two; the cup any) and, for
@@ -55,9 +60,14 @@ struct Monitor {
   std::string max_object, max_stage;
   double felt_n = 0;                                // the last step's largest such force (what a wrist sensor feels)
   Eigen::Vector2d felt_at_xy = Eigen::Vector2d::Zero();  // where it acts, in the desk plane
+  double felt_target_n = 0;                               // the last step's largest force between the arm and the target
+  Eigen::Vector2d felt_target_at_xy = Eigen::Vector2d::Zero();
   void Watch(const sim::World& world, const std::vector<std::string>& objects) {
-    felt_n = 0;
+    felt_n = felt_target_n = 0;
     for (const auto& c : world.Contacts(0.5)) {
+      if (((c.a == "arm" && c.b == target) || (c.b == "arm" && c.a == target)) && c.normal_force_n > felt_target_n) {
+        felt_target_n = c.normal_force_n, felt_target_at_xy = c.position_world_m.head<2>();
+      }
       // a force on another object from the arm or from the object being moved
       const bool a_other = c.a != target && std::find(objects.begin(), objects.end(), c.a) != objects.end();
       const bool b_other = c.b != target && std::find(objects.begin(), objects.end(), c.b) != objects.end();
@@ -112,6 +122,50 @@ struct Run {
   const Grasp& grasp;
   const HeldObject held;
   ExecutionOutcome& out;
+};
+
+// the pick side of one grasp candidate, which does not depend on the target: its key poses up to
+// the lift (none without a joint solution) and what the tool hits at the grasp
+struct PickSolution {
+  std::optional<KeyPoses> keys;
+  std::optional<std::string> hit;
+};
+
+// pick solutions by every input their IK and collision check read, bit for bit (the object, the
+// grasp, the arm's posture and base, the desk, the scene): the dry run asks about many spots of
+// one scene, and a hit returns exactly what solving again would
+class PickCache {
+ public:
+  static std::string KeyOf(const Job& job, const GraspCandidate& c, const Eigen::Vector2d& grasp_xy, double z, const sim::ArmJoints& arm_at,
+                           const Eigen::Vector3d& base) {
+    std::string key = job.request.object;
+    auto put = [&key](double v) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "|%a", v);
+      key += buf;
+    };
+    for (double v : {grasp_xy.x(), grasp_xy.y(), z, job.rise, job.closing + c.yaw_offset_rad, c.gap_m, job.desk.top_z_m, job.desk.center_xy_m.x(), job.desk.center_xy_m.y(), job.desk.size_xy_m.x(), job.desk.size_xy_m.y()}) put(v);
+    for (int i = 0; i < arm_at.size(); ++i) put(arm_at[i]);
+    for (int i = 0; i < 3; ++i) put(base[i]);
+    for (const SeenObject& o : job.with_target) {
+      key += "|" + o.name;
+      const geometry::Footprint& f = o.footprint;
+      for (double v : {f.center_xy_m.x(), f.center_xy_m.y(), f.yaw_rad, f.half_extents_m.x(), f.half_extents_m.y(), o.height_m}) put(v);
+    }
+    return key;
+  }
+  const PickSolution* Find(const std::string& key) const {
+    const auto it = map_.find(key);
+    return it == map_.end() ? nullptr : &it->second;
+  }
+  const PickSolution& Store(std::string key, PickSolution solution) {
+    if (map_.size() >= kMaxEntries) map_.clear();
+    return map_.insert_or_assign(std::move(key), std::move(solution)).first->second;
+  }
+
+ private:
+  static constexpr size_t kMaxEntries = 4096;
+  std::unordered_map<std::string, PickSolution> map_;
 };
 
 // the footprint at the target: the requested yaw, long side along the requested long side

@@ -1,7 +1,9 @@
-// Shared by the arm executor and calibration: following a joint path through dynamics.
+// Shared by the arm executor and calibration: following a joint path through dynamics, and
+// straight tool-space lines.
 #pragma once
 
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "planning/planning.h"
@@ -15,5 +17,14 @@ namespace hitf::planning::internal {
 bool FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, const MotionLimits& limits,
                 const std::function<void()>& step, Trajectory::Timing timing = Trajectory::Timing::kStopAtWaypoints,
                 const std::function<bool()>& stop = nullptr);
+
+/// Joint waypoints for a straight tool-space line from a to b: IK every centimetre, seeded along
+/// the way (where a step has no solution, straight on to b, a pose known good).
+std::vector<sim::ArmJoints> StraightPath(const sim::ArmKinematics& kin, const sim::ArmJoints& a, const sim::ArmJoints& b, const IkOptions& ik);
+
+/// Whether the straight tool-space line from a to b is free of collisions (each segment checked
+/// every `config.planner.check_step_rad`); where not, what it hits in `blocked`.
+bool StraightClear(const CollisionChecker& checker, const sim::ArmKinematics& kin, const ExecutorConfig& config, const sim::ArmJoints& a,
+                   const sim::ArmJoints& b, std::string* blocked);
 
 }  // namespace hitf::planning::internal
