@@ -228,7 +228,14 @@ std::vector<P> MatchParams() {
   best_of.set = [](O& o, const Json& v) {
     if (!v.is_null()) o.identity_setup.best_of = int(v.get<int64_t>());
   };
-  return {metric, threshold, best_of};
+  P margin{"identity_margin", "identity-margin", ParamType::kNumber, "M",
+           "open-set rule: a frame names its nearest user only when that user scores at least M better than the second-nearest (default: the backend's; 0 is the paper's rule)", 0, 2};
+  margin.nullable = true;
+  margin.get = [](const O& o) { return o.identity_setup.margin ? Json(*o.identity_setup.margin) : Json(); };
+  margin.set = [](O& o, const Json& v) {
+    if (!v.is_null()) o.identity_setup.margin = v.get<double>();
+  };
+  return {metric, threshold, best_of, margin};
 }
 
 std::vector<P> IdentityParams() {

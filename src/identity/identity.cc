@@ -103,7 +103,9 @@ void TemporalVote::Reset() {
 Identifier::Identifier(MatchOptions backend_match, const IdentitySetup& setup)
     : match_(setup.match.value_or(backend_match)), vote_(setup.vote) {
   if (setup.best_of) match_.best_of = *setup.best_of;
+  if (setup.margin) match_.margin = *setup.margin;
   if (match_.best_of < 1) throw InputError("--identity-best-of", "", "must be at least 1");
+  if (!(match_.margin >= 0)) throw InputError("--identity-margin", "", "must be 0 or more");
 }
 
 FrameIdentity Identifier::Match(const FaceEmbedding& embedding) const {
@@ -113,6 +115,7 @@ FrameIdentity Identifier::Match(const FaceEmbedding& embedding) const {
   out.embedding = embedding.vector;
   const bool cosine = match_.metric == Metric::kCosine;
   double best = cosine ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
+  double second = best;  // the second-nearest user's score
   std::vector<double> scores;
   for (const auto& [user, templates] : gallery_) {
     if (templates.empty()) continue;
@@ -124,11 +127,17 @@ FrameIdentity Identifier::Match(const FaceEmbedding& embedding) const {
     else std::partial_sort(scores.begin(), scores.begin() + std::ptrdiff_t(k), scores.end());
     double d = 0;
     for (size_t i = 0; i < k; ++i) d += scores[i] / double(k);
-    if (cosine ? d > best : d < best) best = d, out.nearest_user = user;
+    if (cosine ? d > best : d < best) {
+      second = best, best = d, out.nearest_user = user;
+    } else if (cosine ? d > second : d < second) {
+      second = d;
+    }
   }
   if (out.nearest_user.empty()) return out;
   out.distance = best;
-  if (IsMatch(match_, best)) out.user = out.nearest_user;
+  // open-set: the nearest must also stand out from the second-nearest (no second: nothing to beat)
+  const bool clear = std::isinf(second) || std::abs(best - second) >= match_.margin;
+  if (IsMatch(match_, best) && clear) out.user = out.nearest_user;
   out.confidence = MatchConfidence(match_, best);
   return out;
 }

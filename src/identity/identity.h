@@ -60,12 +60,13 @@ struct MatchOptions {
   Metric metric = Metric::kCosine;
   double threshold = 0.5;
   int best_of = 1;  // a user's score: the mean of their `best_of` most similar templates (1: the nearest one)
+  double margin = 0;  // a match also needs the nearest user this much closer than the second-nearest (0: the paper's rule)
 };
 
 /// What one frame says about who is there.
 struct FrameIdentity {
   bool face_found = false;
-  std::optional<std::string> user;  // the nearest enrolled user when within the threshold; else unknown
+  std::optional<std::string> user;  // the nearest enrolled user when within the threshold (and the margin); else unknown
   std::string nearest_user;         // the nearest enrolled user, matched or not ("" when the gallery is empty)
   double distance = 0;              // the metric's value to the nearest user (cosine: similarity)
   double confidence = 0;            // 0..1: how far past the threshold (0 at it or short of it, 1 a perfect match)
@@ -123,6 +124,7 @@ struct IdentitySetup {
   VoteOptions vote;
   std::optional<MatchOptions> match;       // empty: the backend's own metric and threshold
   std::optional<int> best_of;              // empty: the backend's own (MatchOptions::best_of)
+  std::optional<double> margin;            // empty: the backend's own (MatchOptions::margin)
   std::function<std::optional<std::string>()> truth;  // oracle: who is seated (and enrolled), per frame
 };
 

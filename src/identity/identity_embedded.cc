@@ -121,6 +121,8 @@ std::unique_ptr<Identifier> MakeEmbeddedIdentifier(const IdentitySetup& setup) {
   // the threshold was chosen on dev identities; a setup's match overrides it
   MatchOptions match{Metric::kCosine, m.Number("threshold"), int(m.Integer("best_of", 1))};
   if (match.best_of < 1 || match.best_of > 1000) m.Fail("best_of", "must be between 1 and 1000");
+  match.margin = m.Number("margin", 0.0);
+  if (!(match.margin >= 0 && match.margin < 2)) m.Fail("margin", "a cosine margin must lie in [0, 2)");
   if (match.threshold <= -1 || match.threshold >= 1) m.Fail("threshold", "a cosine threshold must lie in (-1, 1)");
   return std::make_unique<EmbeddedIdentifier>(setup, dir, manifest, match);
 }

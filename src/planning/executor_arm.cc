@@ -173,6 +173,10 @@ class ArmExecutor : public Executor {
           solved.hit = checker.FirstCollision(solved.keys->pregrasp);
           checker.SetAllowed({job.request.object, "desk"});
         }
+        std::string blocked;  // nor does the arm on the way down (an elbow over a neighbour)
+        if (solved.keys && !solved.hit && !StraightClear(checker, kin, config_, solved.keys->pregrasp, solved.keys->grasp, &blocked)) {
+          solved.hit = blocked;
+        }
         pick = &picks_.Store(std::move(key), std::move(solved));
       }
       if (!pick->keys) continue;
@@ -251,7 +255,11 @@ class ArmExecutor : public Executor {
     if (!PlanAndMove(r, keys.pregrasp, "to the pre-grasp pose")) return Finish(r, ExecutionStatus::kNoPlan, out.detail);
     std::optional<std::string> blocked;
     const bool holding = PickUp(r, &blocked);
-    if (blocked) return Finish(r, ExecutionStatus::kNoPlan, "the descent to the grasp is blocked (" + *blocked + ")");
+    if (blocked) {  // back home from the pre-grasp pose: the next placement plans from there
+      checker.SetAllowed({});
+      PlanAndMove(r, world.arm().home_rad, "home");
+      return Finish(r, ExecutionStatus::kNoPlan, "the descent to the grasp is blocked (" + *blocked + ")");
+    }
     if (!holding) {
       checker.SetAllowed({});
       PlanAndMove(r, world.arm().home_rad, "home");
@@ -437,7 +445,9 @@ class ArmExecutor : public Executor {
     out.plan_time_s += plan.plan_time_s;
     if (!plan.ok()) {
       out.detail = std::string("no collision-free path ") + what + " (" + std::string(PlanStatusName(plan.status));
-      if (const auto hit = r.checker.FirstCollision(goal); plan.status == PlanStatus::kInvalidGoal && hit) out.detail += ": " + *hit;
+      const sim::ArmJoints& end = plan.status == PlanStatus::kInvalidStart ? r.world.ArmJointPositions() : goal;
+      const bool invalid_end = plan.status == PlanStatus::kInvalidStart || plan.status == PlanStatus::kInvalidGoal;
+      if (const auto hit = r.checker.FirstCollision(end); invalid_end && hit) out.detail += ": " + *hit;
       out.detail += ")";
       return false;
     }

@@ -1,4 +1,6 @@
 // The temporal vote and the matcher, backend-independent.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "identity/identity.h"
@@ -89,6 +91,37 @@ TEST(Matcher, MetricsAndConfidence) {
   EXPECT_THROW(CompareEmbeddings(Metric::kCosine, a, {1, 2, 3}), std::invalid_argument);
   EXPECT_EQ(ParseMetric("euclidean"), Metric::kEuclidean);
   EXPECT_THROW(ParseMetric("manhattan"), InputError);
+}
+
+// an identifier whose "embedder" answers the vector it is handed (the matcher alone under test)
+class GivenEmbedding : public Identifier {
+ public:
+  explicit GivenEmbedding(const IdentitySetup& setup) : Identifier(MatchOptions{Metric::kCosine, 0.5}, setup) {}
+  std::string_view name() const override { return "given"; }
+  std::string model_id() const override { return "given"; }
+  size_t embedding_size() const override { return 2; }
+  std::optional<FaceEmbedding> Embed(const FaceFrame&) override { return FaceEmbedding{{}, next}; }
+  std::vector<float> next;
+};
+
+TEST(Identifier, AMarginOverTheSecondNearestLeavesAnAmbiguousFaceUnnamed) {
+  // ann at 0 degrees, bea at 20: a face at 8 degrees is close to both (cosine 0.990 and 0.978)
+  auto at = [](double deg) { return std::vector<float>{float(std::cos(deg * M_PI / 180)), float(std::sin(deg * M_PI / 180))}; };
+  for (double margin : {0.0, 0.05}) {
+    IdentitySetup setup;
+    setup.margin = margin;
+    GivenEmbedding id(setup);
+    id.SetGallery({{"ann", {at(0)}}, {"bea", {at(20)}}});
+    id.next = at(8);
+    const FrameIdentity between = id.Identify({});
+    EXPECT_EQ(between.nearest_user, "ann");
+    EXPECT_EQ(between.user.has_value(), margin == 0.0) << "margin " << margin;
+    id.next = at(-5);  // ann at 0.996, bea at 0.906: clear of the margin
+    EXPECT_EQ(id.Identify({}).user.value_or(""), "ann") << "margin " << margin;
+  }
+  IdentitySetup negative;
+  negative.margin = -0.1;
+  EXPECT_THROW(GivenEmbedding{negative}, InputError);
 }
 
 TEST(Identifier, OracleAnswersItsTruthAtOnce) {

@@ -341,7 +341,7 @@ nlohmann::json EvaluateIdentity(const IdentityEvalOptions& options, const Progre
   for (const auto& s : options.subjects) ++splits[s.split.empty() ? "none" : s.split];
   const nlohmann::json eval = {{"kind", "hitf identity eval"}, {"identity", identifier->name()}, {"model", identifier->model_id()},
                                {"metric", identity::MetricName(identifier->match().metric)}, {"threshold", identifier->match().threshold},
-                               {"best_of", identifier->match().best_of},
+                               {"best_of", identifier->match().best_of}, {"margin", identifier->match().margin},
                                {"vote", {{"window", options.setup.vote.window}, {"threshold", options.setup.vote.threshold},
                                          {"min_mean_confidence", options.setup.vote.min_mean_confidence}}},
                                {"subjects", options.subjects.size()}, {"splits", splits}, {"gallery", members.size()},
@@ -358,7 +358,8 @@ std::string IdentityEvalMarkdown(const nlohmann::json& eval) {
   std::string md = "# Identity study\n\n";
   md += "Backend `" + eval["identity"].get<std::string>() + "` (" + eval["model"].get<std::string>() + "), metric " +
         eval["metric"].get<std::string>() + ", threshold " + JsonText(eval["threshold"]) +
-        " (a person's score: the mean of their " + JsonText(eval["best_of"]) + " most similar templates); vote W = " + JsonText(eval["vote"]["window"]) +
+        " (a person's score: the mean of their " + JsonText(eval["best_of"]) + " most similar templates), margin over the second-nearest " +
+        JsonText(eval.value("margin", nlohmann::json(0))) + "; vote W = " + JsonText(eval["vote"]["window"]) +
         ", T = " + JsonText(eval["vote"]["threshold"]) + ", confidence floor " + JsonText(eval["vote"]["min_mean_confidence"]) + ".\n";
   md += std::to_string(eval["subjects"].get<int>()) + " people (" + JsonText(eval["splits"]) + "): " + JsonText(eval["gallery"]) +
         " enrolled with " + JsonText(eval["enroll_frames"]) + " frames each, " + JsonText(eval["impostors"]) + " impostors; " +
