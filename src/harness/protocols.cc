@@ -228,6 +228,35 @@ Office OfficeRoles(const std::map<std::string, UserProfile>& users, const Office
   return office;
 }
 
+// a step of `kind` by `user`
+EpisodeStep OfficeStep(StepKind kind, const std::string& user) {
+  EpisodeStep st;
+  st.kind = kind;
+  st.user = user;
+  return st;
+}
+
+// the members' earlier sessions, each with habits of their own (one pool of theirs, twice a
+// session's worth, drawn from `pool`)
+void AddEarlierSessions(const Office& office, const OfficeOptions& o, const std::vector<std::string>& pool, std::mt19937_64& rng,
+                        EpisodeScript* e) {
+  for (const auto& id : office.members) {
+    std::vector<std::string> theirs = pool;
+    std::shuffle(theirs.begin(), theirs.end(), rng);
+    theirs.resize(size_t(2 * o.history_objects));
+    for (int h = 0; h < o.history_sessions; ++h) {
+      e->steps.push_back(OfficeStep(StepKind::kArrive, id));
+      auto arrange = OfficeStep(StepKind::kArrange, id);
+      std::shuffle(theirs.begin(), theirs.end(), rng);
+      arrange.objects.assign(theirs.begin(), theirs.begin() + o.history_objects);
+      e->steps.push_back(std::move(arrange));
+      e->steps.push_back(OfficeStep(StepKind::kLeave, id));
+      e->steps.push_back(OfficeStep(StepKind::kClear, id));
+      for (size_t k = e->steps.size() - 4; k < e->steps.size(); ++k) e->steps[k].earlier_session = true;
+    }
+  }
+}
+
 // one working day: earlier sessions of the consenting members, then the sittings
 EpisodeScript OfficeDay(const Office& office, const sim::ObjectLibrary& library, const OfficeOptions& o, uint64_t seed, int day) {
   EpisodeScript e;
@@ -243,28 +272,8 @@ EpisodeScript OfficeDay(const Office& office, const sim::ObjectLibrary& library,
   if (pool.size() < size_t(o.desk_objects + 2 * o.history_objects + 1)) throw InputError("office protocol", "options", "the library is too small");
   const std::vector<std::string> desk(pool.begin(), pool.begin() + o.desk_objects);
   pool.erase(pool.begin(), pool.begin() + o.desk_objects);
-  auto step = [](StepKind kind, const std::string& user) {
-    EpisodeStep st;
-    st.kind = kind;
-    st.user = user;
-    return st;
-  };
-  // earlier sessions, each member with habits of their own (one pool of theirs, twice a session's worth)
-  for (const auto& id : office.members) {
-    std::vector<std::string> theirs = pool;
-    std::shuffle(theirs.begin(), theirs.end(), rng);
-    theirs.resize(size_t(2 * o.history_objects));
-    for (int h = 0; h < o.history_sessions; ++h) {
-      e.steps.push_back(step(StepKind::kArrive, id));
-      auto arrange = step(StepKind::kArrange, id);
-      std::shuffle(theirs.begin(), theirs.end(), rng);
-      arrange.objects.assign(theirs.begin(), theirs.begin() + o.history_objects);
-      e.steps.push_back(std::move(arrange));
-      e.steps.push_back(step(StepKind::kLeave, id));
-      e.steps.push_back(step(StepKind::kClear, id));
-      for (size_t k = e.steps.size() - 4; k < e.steps.size(); ++k) e.steps[k].earlier_session = true;
-    }
-  }
+  const auto step = OfficeStep;
+  AddEarlierSessions(office, o, pool, rng, &e);
   // the day's sittings
   std::vector<std::string> sitters;
   for (const auto* list : {&office.members, &office.refusers, &office.strangers}) sitters.insert(sitters.end(), list->begin(), list->end());
