@@ -163,22 +163,7 @@ class ArmExecutor : public Executor {
       checker.SetObstacles(job.with_target);
       checker.SetAllowed({job.request.object, "desk"});
       const Eigen::Vector2d grasp_xy = HoldPoint(job.from, job.from.center_xy_m, c.along_m, 0);
-      std::string key = PickCache::KeyOf(job, c, grasp_xy, z, world.ArmJointPositions(), arm.base_world.translation());
-      const PickSolution* pick = picks_.Find(key);
-      if (!pick) {
-        PickSolution solved{SolvePick(kin, world, grasp_xy, z, job.rise, job.closing + c.yaw_offset_rad), std::nullopt};
-        if (solved.keys) solved.hit = checker.FirstCollision(solved.keys->grasp);
-        if (solved.keys && !solved.hit) {  // the pre-grasp pose touches nothing, the desk included
-          checker.SetAllowed({});
-          solved.hit = checker.FirstCollision(solved.keys->pregrasp);
-          checker.SetAllowed({job.request.object, "desk"});
-        }
-        std::string blocked;  // nor does the arm on the way down (an elbow over a neighbour)
-        if (solved.keys && !solved.hit && !StraightClear(checker, kin, config_, solved.keys->pregrasp, solved.keys->grasp, &blocked)) {
-          solved.hit = blocked;
-        }
-        pick = &picks_.Store(std::move(key), std::move(solved));
-      }
+      const PickSolution* pick = &PickSideOf(world, kin, checker, job, c, grasp_xy, z);
       if (!pick->keys) continue;
       if (pick->hit) {
         s.why_not = std::string(c.pinch ? "a pinch" : "the suction cup") + " would hit something at the grasp or above it (" + *pick->hit + ")";
@@ -195,6 +180,28 @@ class ArmExecutor : public Executor {
       }
     }
     return s;
+  }
+
+  // the pick side of candidate `c`, from the cache or solved and stored: IK for the pre-grasp,
+  // grasp and lift poses, and what the grasp pose, the pre-grasp pose (the desk included) or the
+  // descent between them would hit (an upper arm in the desk, an elbow over a neighbour). The
+  // checker holds the grasp's gap, the scene with the target and {target, desk} allowed.
+  const PickSolution& PickSideOf(const sim::World& world, const sim::ArmKinematics& kin, CollisionChecker& checker, const Job& job,
+                                 const GraspCandidate& c, const Eigen::Vector2d& grasp_xy, double z) const {
+    std::string key = PickCache::KeyOf(job, c, grasp_xy, z, world.ArmJointPositions(), world.arm().base_world.translation());
+    if (const PickSolution* cached = picks_.Find(key)) return *cached;
+    PickSolution solved{SolvePick(kin, world, grasp_xy, z, job.rise, job.closing + c.yaw_offset_rad), std::nullopt};
+    if (solved.keys) solved.hit = checker.FirstCollision(solved.keys->grasp);
+    if (solved.keys && !solved.hit) {
+      checker.SetAllowed({});
+      solved.hit = checker.FirstCollision(solved.keys->pregrasp);
+      checker.SetAllowed({job.request.object, "desk"});
+    }
+    std::string blocked;
+    if (solved.keys && !solved.hit && !StraightClear(checker, kin, config_, solved.keys->pregrasp, solved.keys->grasp, &blocked)) {
+      solved.hit = blocked;
+    }
+    return picks_.Store(std::move(key), std::move(solved));
   }
 
   // at the target, holding the object and then letting go, the fingers need room among the
