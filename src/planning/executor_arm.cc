@@ -198,7 +198,8 @@ class ArmExecutor : public Executor {
       checker.SetAllowed({job.request.object, "desk"});
     }
     std::string blocked;
-    if (solved.keys && !solved.hit && !StraightClear(checker, kin, config_, solved.keys->pregrasp, solved.keys->grasp, &blocked)) {
+    if (solved.keys && !solved.hit &&
+        !PathClear(checker, StraightPath(kin, solved.keys->pregrasp, solved.keys->grasp, config_.ik), config_.planner.check_step_rad, &blocked)) {
       solved.hit = blocked;
     }
     return picks_.Store(std::move(key), std::move(solved));
@@ -347,22 +348,26 @@ class ArmExecutor : public Executor {
   // the object: a wrist force sensor feels it) rises, and the fingers come down again kPinchShift
   // toward where it met it, kPinchTries descents at most, the last one unguarded
   bool DescendToGrasp(Run& r, KeyPoses* k, std::string* why) {
-    if (!StraightClear(r.checker, r.kin, config_, k->pregrasp, k->grasp, why)) return false;
+    std::vector<sim::ArmJoints> down = StraightPath(r.kin, k->pregrasp, k->grasp, config_.ik);
+    if (!PathClear(r.checker, down, config_.planner.check_step_rad, why)) return false;
     const std::function<bool()> felt = [this] { return monitor_ && monitor_->felt_target_n > kPinchFeel; };
     for (int descent = 1;; ++descent) {
       const bool guarded = r.grasp.pinch && descent < kPinchTries;
-      if (MoveStraightUntil(r.world, r.kin, k->pregrasp, k->grasp, 0.35, guarded ? felt : nullptr)) return true;
+      if (Move(r.world, down, 0.35, Trajectory::Timing::kThroughWaypoints, guarded ? felt : nullptr)) return true;
       const Eigen::Vector2d toward = monitor_->felt_target_at_xy - r.kin.ToolPose(r.world.ArmJointPositions()).translation().head<2>();
       MoveStraight(r.world, r.checker, r.kin, r.world.ArmJointPositions(), k->pregrasp, 0.5, false);
       KeyPoses shifted = *k;
+      std::vector<sim::ArmJoints> shifted_down;
       std::string blocked;
-      if (toward.norm() < 1e-6 || !ShiftPoses(r.kin, kPinchShift * toward.normalized(), {&shifted.pregrasp, &shifted.grasp, &shifted.lift}) ||
-          !StraightClear(r.checker, r.kin, config_, shifted.pregrasp, shifted.grasp, &blocked)) {
-        MoveStraightUntil(r.world, r.kin, k->pregrasp, k->grasp, 0.35, nullptr);
+      const bool shifts = toward.norm() >= 1e-6 && ShiftPoses(r.kin, kPinchShift * toward.normalized(), {&shifted.pregrasp, &shifted.grasp, &shifted.lift});
+      if (shifts) shifted_down = StraightPath(r.kin, shifted.pregrasp, shifted.grasp, config_.ik);
+      if (!shifts || !PathClear(r.checker, shifted_down, config_.planner.check_step_rad, &blocked)) {
+        Move(r.world, down, 0.35, Trajectory::Timing::kThroughWaypoints);
         return true;
       }
       MoveStraight(r.world, r.checker, r.kin, k->pregrasp, shifted.pregrasp, 0.5, false);
       *k = shifted;
+      down = std::move(shifted_down);
     }
   }
 
@@ -528,12 +533,13 @@ class ArmExecutor : public Executor {
   // (when checking) a segment collides, with what in `blocked`
   bool MoveStraight(sim::World& world, const CollisionChecker& checker, const sim::ArmKinematics& kin, const sim::ArmJoints& a,
                     const sim::ArmJoints& b, double speed, bool check = true, std::string* blocked = nullptr) {
+    const std::vector<sim::ArmJoints> path = StraightPath(kin, a, b, config_.ik);
     std::string why;
-    if (check && !StraightClear(checker, kin, config_, a, b, &why)) {
+    if (check && !PathClear(checker, path, config_.planner.check_step_rad, &why)) {
       if (blocked) *blocked = why;
       return false;
     }
-    Move(world, StraightPath(kin, a, b, config_.ik), speed, Trajectory::Timing::kThroughWaypoints);
+    Move(world, path, speed, Trajectory::Timing::kThroughWaypoints);
     return true;
   }
 

@@ -168,11 +168,9 @@ std::vector<sim::ArmJoints> StraightPath(const sim::ArmKinematics& kin, const si
   return path;
 }
 
-bool StraightClear(const CollisionChecker& checker, const sim::ArmKinematics& kin, const ExecutorConfig& config, const sim::ArmJoints& a,
-                   const sim::ArmJoints& b, std::string* blocked) {
-  const std::vector<sim::ArmJoints> path = StraightPath(kin, a, b, config.ik);
+bool PathClear(const CollisionChecker& checker, const std::vector<sim::ArmJoints>& path, double check_step_rad, std::string* blocked) {
   for (size_t i = 1; i < path.size(); ++i) {
-    if (!checker.SegmentValid(path[i - 1], path[i], config.planner.check_step_rad)) {
+    if (!checker.SegmentValid(path[i - 1], path[i], check_step_rad)) {
       *blocked = checker.FirstCollision(path[i]).value_or("between waypoints");
       return false;
     }

@@ -22,9 +22,8 @@ bool FollowPath(sim::World& world, const std::vector<sim::ArmJoints>& path, cons
 /// the way (where a step has no solution, straight on to b, a pose known good).
 std::vector<sim::ArmJoints> StraightPath(const sim::ArmKinematics& kin, const sim::ArmJoints& a, const sim::ArmJoints& b, const IkOptions& ik);
 
-/// Whether the straight tool-space line from a to b is free of collisions (each segment checked
-/// every `config.planner.check_step_rad`); where not, what it hits in `blocked`.
-bool StraightClear(const CollisionChecker& checker, const sim::ArmKinematics& kin, const ExecutorConfig& config, const sim::ArmJoints& a,
-                   const sim::ArmJoints& b, std::string* blocked);
+/// Whether a joint path is free of collisions (each segment checked every `check_step_rad`);
+/// where not, what it hits in `blocked`.
+bool PathClear(const CollisionChecker& checker, const std::vector<sim::ArmJoints>& path, double check_step_rad, std::string* blocked);
 
 }  // namespace hitf::planning::internal
