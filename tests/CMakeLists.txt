@@ -15,7 +15,7 @@ endfunction()
 hitf_test(hitf_common_tests common/common_test.cc common/enum_table_test.cc common/params_test.cc)
 target_link_libraries(hitf_common_tests PRIVATE hitf_common)
 
-hitf_test(hitf_stats_tests stats/stats_test.cc)
+hitf_test(hitf_stats_tests stats/stats_test.cc stats/clustered_test.cc)
 target_link_libraries(hitf_stats_tests PRIVATE hitf_stats)
 
 hitf_test(hitf_sim_tests
@@ -61,7 +61,7 @@ target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory hitf
 
 hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/office_protocol_test.cc harness/text_benchmark_test.cc
   harness/perception_study_test.cc harness/identity_study_test.cc harness/policy_exec_test.cc harness/shard_test.cc
-  harness/experiment_spec_test.cc)
+  harness/experiment_spec_test.cc harness/compare_test.cc)
 target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception hitf_memory opencv_imgcodecs opencv_videoio)
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>" HITF_NN_POLICY="$<TARGET_FILE:nearest_neighbour>")
 add_dependencies(hitf_harness_tests hitf nearest_neighbour)
@@ -78,10 +78,10 @@ if(TARGET hitf_python)
   set_tests_properties(python_module PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
 endif()
 
-# the plotting tool (tools/plot/ablation) on copies of committed results folders
+# the tools (tools/plot/ablation, tools/compare_ablation, ...) on copies of committed results folders
 add_test(NAME plot_tool COMMAND ${HITF_PLOT_PYTHON} -m pytest -q -p no:cacheprovider
          --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest_plot_tool ${HITF_SOURCE_ROOT}/tests/tools)
-set_tests_properties(plot_tool PROPERTIES TIMEOUT 300)
+set_tests_properties(plot_tool PROPERTIES TIMEOUT 300 ENVIRONMENT "HITF_BINARY=$<TARGET_FILE:hitf>")
 
 # the Slurm recipe end to end (tests/slurm): a single-node Slurm in a temporary folder runs a
 # 3-task array of tools/slurm/hitf_ablation.sbatch, merges it and compares it with the unsharded

@@ -1,52 +1,21 @@
 // hitf ablation: S1/S2/S3 over the scripted episodes; the paper's Table 3 and a results folder.
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
-#include <cstring>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "app/internal/ablation_jobs.h"
 #include "app/internal/args.h"
 #include "app/internal/reasoner_args.h"
 #include "app/internal/commands.h"
 #include "app/internal/param_args.h"
+#include "app/internal/plots.h"
 #include "harness/protocols.h"
 #include "harness/experiment.h"
 #include "harness/experiment_spec.h"
 #include "harness/report.h"
 
-extern "C" char** environ;
-
 namespace hitf::app {
 namespace {
-
-// the results folder's figures: tools/plot/ablation (matplotlib) into OUT/plots/. A run is
-// never lost to its plots: a failure is reported on stderr with the tool's own message.
-void DrawPlots(const std::filesystem::path& out) {
-  const char* env = std::getenv("HITF_PLOT_PYTHON");
-  const std::string python = env && *env ? env : HITF_PLOT_PYTHON;
-  const std::string tool = (DataRoot() / "tools" / "plot" / "ablation").string();
-  const std::filesystem::path log = out / "plots" / "plot.log";
-  std::filesystem::create_directories(log.parent_path());
-  pid_t pid = -1;
-  const int rc = SpawnWithFiles({python, tool, out.string(), "--out", (out / "plots").string()}, environ, log, log, &pid);
-  int status = -1;
-  if (rc == 0) waitpid(pid, &status, 0);
-  if (rc == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-    std::cout << "plots: " << (out / "plots").string() << "\n";
-    return;
-  }
-  std::ifstream in(log);
-  std::stringstream said;
-  said << in.rdbuf();
-  std::cerr << "hitf: no plots (" << python << " " << tool << ": "
-            << (rc != 0 ? std::string("cannot start it: ") + std::strerror(rc) : said.str().empty() ? "failed" : said.str()) << ")\n";
-}
 
 // the run-control options of hitf ablation (how and where it runs; the experiment is the spec's)
 std::vector<OptionSpec> RunControlOptions() {
@@ -124,7 +93,7 @@ int AblationCommand(int argc, char** argv, int first) {
         if (!dropped) pass.push_back(a);
       }
       const int rc = RunAblationWorkers(pass, o, jobs, tty);
-      if (rc == 0 && plots) DrawPlots(o.out);
+      if (rc == 0 && plots) DrawPlots("ablation", o.out, std::filesystem::path(o.out) / "plots");
       return rc;
     }
     const auto progress_file = args.Get("progress-file");
@@ -146,7 +115,7 @@ int AblationCommand(int argc, char** argv, int first) {
     }
     if (tty) std::cerr << "\n";
     std::cout << harness::SummaryMarkdown(summary) << "results: " << o.out.string() << "\n";
-    if (plots) DrawPlots(o.out);
+    if (plots) DrawPlots("ablation", o.out, std::filesystem::path(o.out) / "plots");
     return 0;
   });
 }
@@ -176,7 +145,7 @@ int MergeCommand(int argc, char** argv, int first) {
       RethrowKeepingOutput(out);
     }
     std::cout << harness::SummaryMarkdown(summary) << "results: " << out << "\n";
-    if (!args.Flag("no-plots")) DrawPlots(out);
+    if (!args.Flag("no-plots")) DrawPlots("ablation", out, std::filesystem::path(out) / "plots");
     return 0;
   });
 }

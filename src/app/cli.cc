@@ -25,6 +25,7 @@ constexpr Subcommand kSubcommands[] = {
     {"place", "decide where a new object goes (JSON queries in, JSON answers out)", PlaceCommand},
     {"ablation", "run the S1/S2/S3 ablation over the scripted episodes (the main job)", AblationCommand},
     {"merge", "combine the results folders of an ablation's shards (--shard K/N) into one", MergeCommand},
+    {"compare", "compare two results folders of one grid: paired differences, clustered CIs, p-values, runs needed", CompareCommand},
     {"dataset", "render randomized desks with YOLO / COCO labels and the embedded CNN's training crops", DatasetCommand},
     {"perceive", "one look at a desk: what the perception backend detects, beside the ground truth", PerceiveCommand},
     {"perception-eval", "the recognition study: precision, recall, attributes, position error, bright vs dim", PerceptionEvalCommand},

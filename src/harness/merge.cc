@@ -4,6 +4,7 @@
 #include <set>
 
 #include "harness/experiment.h"
+#include "harness/internal/results_folder.h"
 #include "harness/internal/run_record.h"
 #include "harness/report.h"
 #include "sim/sim.h"
@@ -13,29 +14,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// one shard's folder as read
-struct Part {
-  fs::path dir;
-  nlohmann::json run;
-  std::vector<DecisionRow> rows;
-};
+using Part = internal::ResultsFolder;
 
 Part ReadPart(const fs::path& f, const fs::path& out, std::set<std::string>& seen, const JsonLimits& limits) {
-  if (!fs::is_directory(f)) throw InputError(f.string(), "", "not a folder");
   if (internal::IsInside(out, f) || internal::IsInside(f, out)) {
     throw InputError(f.string(), "", "and --out " + out.string() + " lie inside one another; the merged folder replaces --out whole");
   }
   if (!seen.insert(fs::weakly_canonical(f).string()).second) throw InputError(f.string(), "", "is named twice");
-  const fs::path run_file = f / "run.json";
-  if (!fs::exists(run_file)) throw InputError(f.string(), "run.json", "missing: not a results folder of hitf ablation");
-  Part p{f, ReadJsonFile(run_file, limits), {}};
-  if (!p.run.is_object() || !p.run.contains("summary_inputs") || !p.run.contains("runs")) {
-    throw InputError(run_file.string(), "summary_inputs", "missing: made by an older hitf, or not by hitf ablation");
-  }
-  ForEachJsonLine(f / "decisions.jsonl", "decisions file", [&](const nlohmann::json& j, const std::string& where) {
-    p.rows.push_back(DecisionRow::FromJson(j, where));
-  }, limits);
-  return p;
+  return internal::ReadResultsFolder(f, limits);
 }
 
 // one grid: the same tables' inputs, the same options (but the folder) and the same code
@@ -139,6 +125,21 @@ nlohmann::json MergedRun(const std::vector<Part>& parts, nlohmann::json runs, co
 }
 
 }  // namespace
+
+internal::ResultsFolder internal::ReadResultsFolder(const fs::path& f, const JsonLimits& limits) {
+  if (!fs::is_directory(f)) throw InputError(f.string(), "", "not a folder");
+  const fs::path run_file = f / "run.json";
+  if (!fs::exists(run_file)) throw InputError(f.string(), "run.json", "missing: not a results folder of hitf ablation");
+  ResultsFolder p{f, ReadJsonFile(run_file, limits), {}};
+  if (!p.run.is_object() || !p.run.contains("summary_inputs") || !p.run.contains("runs")) {
+    throw InputError(run_file.string(), "summary_inputs", "missing: made by an older hitf, or not by hitf ablation");
+  }
+  if (!fs::exists(f / "decisions.jsonl")) throw InputError(f.string(), "decisions.jsonl", "missing: the folder holds no decision rows");
+  ForEachJsonLine(f / "decisions.jsonl", "decisions file", [&](const nlohmann::json& j, const std::string& where) {
+    p.rows.push_back(DecisionRow::FromJson(j, where));
+  }, limits);
+  return p;
+}
 
 Summary MergeAblation(const std::vector<fs::path>& folders, const fs::path& out_path, const MergeOptions& options) {
   if (folders.empty()) throw InputError("hitf merge", "", "no folders to merge");

@@ -18,9 +18,16 @@ std::string Fixed(double v, int digits) {
   return s.str();
 }
 
+// "[low, high]" of a clustered interval, or "" when there is none
+std::string Interval(const std::optional<double>& low, const std::optional<double>& high) {
+  return low && high ? "[" + Fixed(*low, 1) + ", " + Fixed(*high, 1) + "]" : std::string();
+}
+
+// "89.0 % [83.1, 93.0] ± 3.1 (n=153)": the clustered interval, then the independent half-width
 std::string Sat(const Satisfaction& s) {
   if (s.n == 0) return "-";
-  return Fixed(s.pct, 1) + " ± " + Fixed(s.ci95_pct, 1) + " % (n=" + std::to_string(s.n) + ")";
+  const std::string clustered = Interval(s.ci95_clustered_low_pct, s.ci95_clustered_high_pct);
+  return Fixed(s.pct, 1) + " % " + (clustered.empty() ? "" : clustered + " ") + "± " + Fixed(s.ci95_pct, 1) + " (n=" + std::to_string(s.n) + ")";
 }
 
 std::string SatOf(const std::map<std::string, Satisfaction>& table, const std::string& key) {
@@ -30,11 +37,13 @@ std::string SatOf(const std::map<std::string, Satisfaction>& table, const std::s
 
 std::string Norm(const std::optional<double>& v) { return v ? Fixed(*v, 2) : "-"; }
 
+// "+4.1 [-1.2, 9.8] ± 5.9, p = 0.16 (n=153, 17 users)"
 std::string GapText(const GapSummary* g) {
   if (!g || g->n == 0) return "–";
+  const std::string clustered = Interval(g->ci95_clustered_low_pct, g->ci95_clustered_high_pct);
   const std::string ci = g->ci95_pct ? " ± " + Fixed(*g->ci95_pct, 1) : " (no CI: one point)";
-  return (g->gap_pct >= 0 ? "+" : "") + Fixed(g->gap_pct, 1) + ci +
-         (g->beyond_ci ? " (beyond the CI)" : g->ci95_pct ? " (within the CI)" : "") + " (n=" + std::to_string(g->n) + ")";
+  return (g->gap_pct >= 0 ? "+" : "") + Fixed(g->gap_pct, 1) + (clustered.empty() ? "" : " " + clustered) + ci + ", p = " +
+         Fixed(g->p_value, 3) + " (n=" + std::to_string(g->n) + ", " + std::to_string(g->users) + " users)";
 }
 
 // a markdown table's header: "| a | b |\n|---|---|\n"
@@ -47,7 +56,8 @@ std::string Header(const std::vector<std::string>& columns) {
 void HeadlineTable(const Summary& summary, std::ostream& md) {
   md << "Protocol `" << summary.protocol << "`. Satisfaction rates the region each decision names (Likert 5/4/2/1 by grid distance to the "
         "user's region, as %); new objects only. Normalized = (policy - random) / (oracle - random), with random's analytic "
-        "value. CIs treat decisions as independent (they cluster by trial and user, so the true spread is wider).\n\n";
+        "value. [low, high] is the clustered 95 % CI (users, then their trials, resampled: the one to judge by); ± is the "
+        "independent one (decisions taken as independent draws: too narrow), beside it for comparison.\n\n";
   md << Header({"config", "satisfaction, new objects", "inferable", "not inferable", "normalized", "paper (GPT-4o, real desk)",
                 "executed: rated where it rests", "decision latency median / p95"});
   for (const auto& [name, c] : summary.configs) {
@@ -84,7 +94,8 @@ void SplitTable(const Summary& summary, std::ostream& md) {
 
 void GapTable(const Summary& summary, std::ostream& md) {
   if (summary.gaps.empty()) return;
-  md << "\nGaps between configs on the same new-object decision points (paired; points of satisfaction, 95 % CI):\n\n"
+  md << "\nGaps between configs on the same new-object decision points (paired; points of satisfaction; [clustered 95 % CI] ± "
+        "independent; p: sign-flip permutation over users):\n\n"
      << Header({"gap", "all users", "dev", "test"});
   for (const auto& [name, g] : summary.gaps) {
     const GapRow& row = g;  // (a structured binding cannot be captured in C++20 by clang 14)
@@ -117,7 +128,9 @@ void LearningCurve(const Summary& summary, std::ostream& md) {
 
 std::string DeskGap(const DeskVersusDecision& d) {
   if (d.n == 0) return "-";
-  return (d.gap_pct >= 0 ? "+" : "") + Fixed(d.gap_pct, 1) + (d.gap_ci95_pct ? " ± " + Fixed(*d.gap_ci95_pct, 1) : std::string()) + " pt";
+  const std::string clustered = Interval(d.gap_ci95_clustered_low_pct, d.gap_ci95_clustered_high_pct);
+  return (d.gap_pct >= 0 ? "+" : "") + Fixed(d.gap_pct, 1) + (clustered.empty() ? "" : " " + clustered) +
+         (d.gap_ci95_pct ? " ± " + Fixed(*d.gap_ci95_pct, 1) : std::string()) + " pt";
 }
 
 // the desk as the user finds it beside the decision (new objects), overall and per user split,

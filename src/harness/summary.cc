@@ -7,6 +7,7 @@
 
 #include "common/common.h"
 #include "harness/rater.h"
+#include "stats/clustered.h"
 #include "stats/stats.h"
 
 namespace hitf::harness {
@@ -14,7 +15,23 @@ namespace {
 
 using Rows = std::vector<const DecisionRow*>;
 
+// a decision's trial: one run of its user (episode, seed, lighting); decisions cluster by user,
+// then by trial within the user
+std::string TrialOf(const DecisionRow& r) { return r.episode + "|" + std::to_string(r.seed) + "|" + r.lighting; }
+
+// the clustered 95 % interval of the mean of value(row) over `rows`
+stats::ClusteredInterval ClusteredMean(const Rows& rows, const std::function<double(const DecisionRow&)>& value) {
+  stats::ClusteredSample sample;
+  for (const auto* r : rows) sample.Add(value(*r), r->user, TrialOf(*r));
+  return stats::BootstrapMean(sample, kSummaryBootstrap);
+}
+
 nlohmann::json OptionalNumber(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+// [low, high], or null when there is no interval
+nlohmann::json IntervalJson(const std::optional<double>& low, const std::optional<double>& high) {
+  return low && high ? nlohmann::json::array({*low, *high}) : nlohmann::json(nullptr);
+}
 
 Rows Where(const Rows& rows, const std::function<bool(const DecisionRow&)>& keep) {
   Rows out;
@@ -35,15 +52,20 @@ Satisfaction SatisfactionOf(const Rows& rows, Rated rated = Rated::kDecision) {
   Satisfaction s;
   if (rows.empty()) return s;
   std::vector<double> likerts;
+  stats::ClusteredSample clustered;
   int high = 0;
   for (const auto* r : rows) {
     likerts.push_back(rated == Rated::kExecution ? r->execution_likert : rated == Rated::kDraws ? r->draws_mean_likert : r->likert);
+    clustered.Add(100 * likerts.back() / 5, r->user, TrialOf(*r));
     high += (rated == Rated::kExecution ? r->execution_likert : r->likert) >= 4;
   }
   const stats::MeanEstimate e = stats::EstimateMean(likerts);
   s.n = rows.size();
   s.pct = 100 * e.mean / 5;
   s.ci95_pct = 100 * e.ci95_half / 5;
+  const stats::ClusteredInterval c = stats::BootstrapMean(clustered, kSummaryBootstrap);
+  s.ci95_clustered_low_pct = c.low;
+  s.ci95_clustered_high_pct = c.high;
   s.share_4_5_pct = 100.0 * high / double(rows.size());
   s.mean_likert = e.mean;
   return s;
@@ -124,6 +146,9 @@ DeskVersusDecision DeskVersusDecisionOf(const Rows& rows) {
   d.n = gap.n;
   d.gap_pct = gap.mean;
   d.gap_ci95_pct = gap.ci95_half;
+  const stats::ClusteredInterval c = ClusteredMean(rows, [](const DecisionRow& r) { return 100.0 * (r.execution_likert - r.likert) / 5; });
+  d.gap_ci95_clustered_low_pct = c.low;
+  d.gap_ci95_clustered_high_pct = c.high;
   return d;
 }
 
@@ -244,6 +269,27 @@ ConfigSummary SummarizeConfig(const SummaryInputs& in, const Variant& variant, c
   return c;
 }
 
+}  // namespace
+
+GapSummary GapOf(const std::vector<double>& differences, const stats::ClusteredSample& clustered) {
+  const stats::PairedDifference d = stats::EstimatePairedDifference(differences);
+  GapSummary g;
+  g.n = d.n;
+  g.users = clustered.clusters();
+  g.gap_pct = d.mean;
+  g.ci95_pct = d.ci95_half;
+  g.beyond_ci = d.beyond_ci;
+  const stats::ClusteredInterval c = stats::BootstrapMean(clustered, kSummaryBootstrap);
+  g.ci95_clustered_low_pct = c.low;
+  g.ci95_clustered_high_pct = c.high;
+  g.beyond_clustered_ci = c.ExcludesZero();
+  g.p_value = stats::SignFlipPValue(clustered, kSummaryBootstrap.seed);
+  g.runs_needed = stats::EstimateRunsNeeded(clustered, kSizedGapPct);
+  return g;
+}
+
+namespace {
+
 // the paired gap between two configs on the same new-object decision points (same episode, seed,
 // lighting, session, step and object); a point seen twice on either side cannot be paired and is
 // left out
@@ -252,23 +298,24 @@ GapSummary PairedGap(const Rows& from, const Rows& to) {
     return r->episode + "|" + std::to_string(r->seed) + "|" + r->lighting + "|" + std::to_string(r->session) + "|" +
            std::to_string(r->step) + "|" + r->object;
   };
-  std::map<std::string, std::pair<int, int>> before, after;  // key -> (likert, times seen)
+  std::map<std::string, std::pair<const DecisionRow*, int>> before, after;  // key -> (row, times seen)
   for (const auto* r : from) {
     auto& b = before[key(r)];
-    b = {r->likert, b.second + 1};
+    b = {r, b.second + 1};
   }
   for (const auto* r : to) {
     auto& a = after[key(r)];
-    a = {r->likert, a.second + 1};
+    a = {r, a.second + 1};
   }
   std::vector<double> differences;
+  stats::ClusteredSample clustered;
   for (const auto& [k, a] : after) {
     if (auto it = before.find(k); it != before.end() && it->second.second == 1 && a.second == 1) {
-      differences.push_back(100.0 * (a.first - it->second.first) / 5);
+      differences.push_back(100.0 * (a.first->likert - it->second.first->likert) / 5);
+      clustered.Add(differences.back(), a.first->user, TrialOf(*a.first));
     }
   }
-  const stats::PairedDifference d = stats::EstimatePairedDifference(differences);
-  return {d.n, d.mean, d.ci95_half, d.beyond_ci};
+  return GapOf(differences, clustered);
 }
 
 // the gaps between consecutive configs over all users and per split, and S3 with its identity
@@ -328,9 +375,26 @@ Summary Summarize(const SummaryInputs& in, const std::vector<DecisionRow>& rows,
 // ---------------------------------------------------------------------------------------------
 // summary.json
 
+nlohmann::json RunsNeededJson(const std::optional<stats::RunsNeeded>& r) {
+  if (!r) return nullptr;
+  return {{"detect_pct", r->detect}, {"alpha", r->alpha}, {"power", r->power}, {"users", r->clusters},
+          {"trials_per_user", r->trials_per_cluster}, {"between_user_variance", r->between_cluster_variance},
+          {"within_user_variance", r->within_cluster_variance}, {"trials_per_user_needed", OptionalNumber(r->trials_per_cluster_needed)},
+          {"users_needed", OptionalNumber(r->clusters_needed)}};
+}
+
+nlohmann::json IntervalsJson() {
+  return {{"ci95_pct", "independent: normal approximation, decisions taken as independent draws (too narrow: they cluster)"},
+          {"ci95_clustered_pct", {{"method", "percentile bootstrap resampling users, then trials (episode, seed, lighting) within each drawn user; "
+                                             "paired on the same decision points for a gap"},
+                                  {"seed", kSummaryBootstrap.seed}, {"resamples", kSummaryBootstrap.resamples}}},
+          {"p_value", "two-sided sign-flip permutation over users (each user's paired differences flipped together), exact up to 20 users"}};
+}
+
 nlohmann::json Satisfaction::ToJson() const {
   if (n == 0) return {{"n", 0}};
-  return {{"n", n}, {"satisfaction_pct", pct}, {"ci95_pct", ci95_pct}, {"share_4_5_pct", share_4_5_pct}, {"mean_likert", mean_likert}};
+  return {{"n", n}, {"satisfaction_pct", pct}, {"ci95_pct", ci95_pct}, {"ci95_clustered_pct", IntervalJson(ci95_clustered_low_pct, ci95_clustered_high_pct)},
+          {"share_4_5_pct", share_4_5_pct}, {"mean_likert", mean_likert}};
 }
 
 nlohmann::json Scores::ToJson() const {
@@ -379,7 +443,8 @@ nlohmann::json LatencySummary::ToJson() const {
 }
 
 nlohmann::json DeskVersusDecision::ToJson() const {
-  return {{"decision", decision.ToJson()}, {"desk", desk.ToJson()}, {"n", n}, {"gap_pct", gap_pct}, {"gap_ci95_pct", OptionalNumber(gap_ci95_pct)}};
+  return {{"decision", decision.ToJson()}, {"desk", desk.ToJson()}, {"n", n}, {"gap_pct", gap_pct}, {"gap_ci95_pct", OptionalNumber(gap_ci95_pct)},
+          {"gap_ci95_clustered_pct", IntervalJson(gap_ci95_clustered_low_pct, gap_ci95_clustered_high_pct)}};
 }
 
 nlohmann::json ExecutionSummary::ToJson() const {
@@ -426,7 +491,9 @@ nlohmann::json ConfigSummary::ToJson() const {
 
 nlohmann::json GapSummary::ToJson() const {
   if (n == 0) return {{"n", 0}};
-  return {{"n", n}, {"gap_pct", gap_pct}, {"ci95_pct", OptionalNumber(ci95_pct)}, {"beyond_ci", beyond_ci}};
+  return {{"n", n}, {"users", users}, {"gap_pct", gap_pct}, {"ci95_pct", OptionalNumber(ci95_pct)}, {"beyond_ci", beyond_ci},
+          {"ci95_clustered_pct", IntervalJson(ci95_clustered_low_pct, ci95_clustered_high_pct)},
+          {"beyond_clustered_ci", beyond_clustered_ci}, {"p_value", p_value}, {"runs_needed", RunsNeededJson(runs_needed)}};
 }
 
 nlohmann::json GapRow::ToJson() const {
@@ -437,6 +504,7 @@ nlohmann::json GapRow::ToJson() const {
 
 nlohmann::json Summary::ToJson() const {
   nlohmann::json j = {{"schema_version", kSummarySchemaVersion}, {"protocol", protocol}, {"configs", nlohmann::json::object()}};
+  j["intervals"] = IntervalsJson();
   for (const auto& [name, c] : configs) j["configs"][name] = c.ToJson();
   for (const auto& [name, g] : gaps) j["gaps"][name] = g.ToJson();
   if (!baselines_config.empty()) {

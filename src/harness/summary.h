@@ -14,17 +14,25 @@
 #include "harness/episode.h"
 #include "reasoning/reasoning.h"
 #include "sim/sim.h"
+#include "stats/clustered.h"
 
 namespace hitf::harness {
 
 /// The version of summary.json's shape; raised whenever a field changes meaning or goes away.
 constexpr int kSummarySchemaVersion = 1;
 
-/// A satisfaction figure: the mean Likert as % of 5 with its 95 % interval (normal approximation,
-/// decisions taken as independent), and the share of ratings 4-5. ToJson gives {"n": 0} for none.
+/// How every clustered interval of a summary is drawn (recorded in summary.json's "intervals").
+inline constexpr stats::BootstrapOptions kSummaryBootstrap{};
+
+/// A satisfaction figure: the mean Likert as % of 5 with two 95 % intervals: the clustered one
+/// (a bootstrap that resamples users, then trials within them: the one to judge by; absent with
+/// one user of one trial) and the independent one (normal approximation, decisions taken as
+/// independent draws: too narrow, kept for comparison), and the share of ratings 4-5. ToJson
+/// gives {"n": 0} for none.
 struct Satisfaction {
   size_t n = 0;
   double pct = 0, ci95_pct = 0, share_4_5_pct = 0, mean_likert = 0;
+  std::optional<double> ci95_clustered_low_pct, ci95_clustered_high_pct;
   nlohmann::json ToJson() const;
 };
 
@@ -66,12 +74,14 @@ struct CategoryExecution {
 };
 
 /// The desk as the user finds it beside the decision, on the same rows: both satisfactions and
-/// their paired gap (desk - decision, % points of 5, per row) with its 95 % interval.
+/// their paired gap (desk - decision, % points of 5, per row) with its independent 95 % interval
+/// (half-width) and its clustered one ([low, high]).
 struct DeskVersusDecision {
   Satisfaction decision, desk;
   size_t n = 0;
   double gap_pct = 0;
   std::optional<double> gap_ci95_pct;
+  std::optional<double> gap_ci95_clustered_low_pct, gap_ci95_clustered_high_pct;
   nlohmann::json ToJson() const;
 };
 
@@ -114,15 +124,39 @@ struct ConfigSummary {
 };
 
 /// A paired gap between two configs on the same new-object decision points, in points of
-/// satisfaction: the mean difference, its 95 % interval (absent for one point) and whether the
-/// interval excludes zero.
+/// satisfaction: the mean difference; its independent 95 % interval (half-width, absent for one
+/// point) and whether it excludes zero; its clustered interval ([low, high], users then trials
+/// resampled) and whether that excludes zero; and the two-sided p-value of a sign-flip
+/// permutation over users (each user's differences flipped together).
 struct GapSummary {
-  size_t n = 0;
+  size_t n = 0, users = 0;
   double gap_pct = 0;
   std::optional<double> ci95_pct;
   bool beyond_ci = false;
+  std::optional<double> ci95_clustered_low_pct, ci95_clustered_high_pct;
+  bool beyond_clustered_ci = false;
+  double p_value = 1;
+  /// What a difference of kSizedGapPct points would need (80 % power, two-sided 0.05), from the
+  /// variance of these differences; absent with one user.
+  std::optional<stats::RunsNeeded> runs_needed;
   nlohmann::json ToJson() const;
 };
+
+/// The difference every gap is sized for (GapSummary::runs_needed), in points of satisfaction.
+inline constexpr double kSizedGapPct = 3.0;
+
+/// The gap of paired differences (points of satisfaction, one per decision point) with its
+/// independent and clustered intervals and its sign-flip p-value; `clustered` holds the same
+/// differences under their users and trials. What the summary's gaps and `hitf compare` use.
+GapSummary GapOf(const std::vector<double>& differences, const stats::ClusteredSample& clustered);
+
+/// A RunsNeeded as JSON (null when absent): trials_per_user_needed, users_needed and what they
+/// come from.
+nlohmann::json RunsNeededJson(const std::optional<stats::RunsNeeded>& runs);
+
+/// summary.json's "intervals": what each kind of interval and the p-value are, with the
+/// bootstrap's seed and resamples.
+nlohmann::json IntervalsJson();
 
 /// A gap over all users and, where they have points, per split.
 struct GapRow {

@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "common/common.h"
+#include "harness/compare.h"
 #include "harness/protocols.h"
 #include "harness/experiment.h"
 #include "harness/experiment_spec.h"
@@ -369,4 +370,20 @@ PYBIND11_MODULE(_hitf, m) {
       py::arg("folders"), py::arg("out"),
       "Combines the results folders of shards of one grid (run_ablation(shard='K/N')) into `out`, as hitf merge does; "
       "returns the summary.");
+  m.def(
+      "compare",
+      [](const std::string& a, const std::string& b, double detect_pct, double alpha, double power) {
+        nlohmann::json comparison;
+        {
+          py::gil_scoped_release release;
+          hitf::harness::CompareOptions options;
+          options.detect_pct = detect_pct, options.alpha = alpha, options.power = power;
+          comparison = hitf::harness::CompareResults(a, b, options).ToJson();
+        }
+        return ToPython(comparison);
+      },
+      py::arg("a"), py::arg("b"), py::kw_only(), py::arg("detect_pct") = 3.0, py::arg("alpha") = 0.05, py::arg("power") = 0.8,
+      "Compares results folder b with a (b - a) as hitf compare does and returns compare.json's dict: per config, split and "
+      "measure the paired difference with its clustered and independent 95 % intervals, the sign-flip p-value over users and "
+      "the trials per user a difference of detect_pct points needs. Raises for folders that are not of one grid.");
 }

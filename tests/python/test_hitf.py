@@ -99,6 +99,12 @@ def test_the_callable_and_the_pipe_give_the_same_ratings(tmp_path, users):
     results = hitf.read_results(str(tmp_path / "call"))
     assert results["run"]["backends"]["reasoner"] == "python"
     assert results["summary"]["configs"]["S1"]["new_objects"]["n"] == 6
+    # the two folders are one grid with one set of decision points: their comparison is 0, p = 1
+    same = hitf.compare(str(tmp_path / "call"), str(tmp_path / "pipe"))
+    assert same["points"] == 12 and same["gaps"]
+    assert all(g["difference"]["gap_pct"] == 0 and g["difference"]["p_value"] == 1 for g in same["gaps"])
+    with pytest.raises(ValueError, match="not of one grid|another grid"):
+        hitf.compare(str(tmp_path / "call"), os.path.join(ROOT, "results", "ablation"))
 
 
 def test_a_policy_that_raises_or_answers_garbage_never_stops_the_run(tmp_path, users):

@@ -10,6 +10,7 @@ int DbCommand(int argc, char** argv, int first);
 int PlaceCommand(int argc, char** argv, int first);
 int AblationCommand(int argc, char** argv, int first);
 int MergeCommand(int argc, char** argv, int first);
+int CompareCommand(int argc, char** argv, int first);
 int TextBenchCommand(int argc, char** argv, int first);
 int DatasetCommand(int argc, char** argv, int first);
 int PerceiveCommand(int argc, char** argv, int first);

@@ -5,6 +5,7 @@
     hitf.Reasoner("embedded").decide(query, "S3") # one placement decision (the `hitf place` query and answer)
     summary = hitf.run_ablation("out/mine", policy=my_policy, quick=True)  # a Python callable as the policy
     results = hitf.read_results("out/mine")       # run.json, summary.json and decisions.jsonl
+    diff = hitf.compare("results/ablation", "out/mine")  # B - A with clustered CIs and p-values
 
 A policy is a callable from the query dict to the answer dict: {"location": "B"} or
 {"next_to": "mug"}, optionally with "analysis" and "rationale", or {"error": "..."} to decline.
@@ -13,9 +14,9 @@ See docs/policies.md.
 import json
 import os
 
-from ._hitf import World, Reasoner, run_ablation, merge, scene_names, backend_names, __version__  # noqa: F401
+from ._hitf import World, Reasoner, run_ablation, merge, compare, scene_names, backend_names, __version__  # noqa: F401
 
-__all__ = ["World", "Reasoner", "run_ablation", "merge", "read_results", "place", "scene_names", "backend_names", "__version__"]
+__all__ = ["World", "Reasoner", "run_ablation", "merge", "compare", "read_results", "place", "scene_names", "backend_names", "__version__"]
 
 
 def place(query, config="S3", **reasoner_options):
