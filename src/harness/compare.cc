@@ -2,13 +2,13 @@
 // p-values and the runs a claim needs.
 #include "harness/compare.h"
 
-#include <iomanip>
 #include <map>
 #include <set>
 #include <sstream>
 #include <tuple>
 
 #include "harness/internal/results_folder.h"
+#include "harness/report.h"
 
 namespace hitf::harness {
 namespace {
@@ -112,18 +112,7 @@ ComparedGap GapLine(const std::string& config, const std::string& split, const s
   return line;
 }
 
-std::string Fixed(double v, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
-
-std::string RunsText(const std::optional<stats::RunsNeeded>& r) {
-  if (!r) return "- (one user)";
-  const std::string now = " (now " + Fixed(r->trials_per_cluster, 1) + ")";
-  if (r->trials_per_cluster_needed) return Fixed(*r->trials_per_cluster_needed, 0) + now;
-  return "none suffices: " + Fixed(*r->clusters_needed, 0) + " users (now " + std::to_string(r->clusters) + ")";
-}
+std::string Fixed(double v, int digits) { return FormatFixed(v, digits); }
 
 }  // namespace
 
@@ -182,7 +171,7 @@ std::string Comparison::Markdown() const {
     md << "| " << g.config << " | " << g.split << " | " << g.measure << " | " << Fixed(g.a_pct, 1) << " | " << Fixed(g.b_pct, 1) << " | "
        << (d.gap_pct >= 0 ? "+" : "") << Fixed(d.gap_pct, 1) << clustered << (d.beyond_clustered_ci ? " *" : "") << " | "
        << (d.ci95_pct ? Fixed(*d.ci95_pct, 1) : std::string("-")) << " | " << Fixed(d.p_value, 3) << " | " << d.users << " | "
-       << RunsText(d.runs_needed) << " |\n";
+       << RunsNeededText(d.runs_needed) << " |\n";
   }
   md << "\n*: the clustered interval excludes 0.\n";
   return md.str();

@@ -12,11 +12,7 @@
 namespace hitf::harness {
 namespace {
 
-std::string Fixed(double v, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
+std::string Fixed(double v, int digits) { return FormatFixed(v, digits); }
 
 // "[low, high]" of a clustered interval, or "" when there is none
 std::string Interval(const std::optional<double>& low, const std::optional<double>& high) {
@@ -95,12 +91,14 @@ void SplitTable(const Summary& summary, std::ostream& md) {
 void GapTable(const Summary& summary, std::ostream& md) {
   if (summary.gaps.empty()) return;
   md << "\nGaps between configs on the same new-object decision points (paired; points of satisfaction; [clustered 95 % CI] ± "
-        "independent; p: sign-flip permutation over users):\n\n"
-     << Header({"gap", "all users", "dev", "test"});
+        "independent; p: sign-flip permutation over users). The last column: the trials per user a "
+     << Fixed(kSizedGapPct, 0) << "-point gap over all users would need to be found (80 % power, two-sided 0.05), from these users' variance:\n\n"
+     << Header({"gap", "all users", "dev", "test", "trials per user for " + Fixed(kSizedGapPct, 0) + " points"});
   for (const auto& [name, g] : summary.gaps) {
     const GapRow& row = g;  // (a structured binding cannot be captured in C++20 by clang 14)
     auto split = [&](const char* s) { return row.by_split.count(s) ? &row.by_split.at(s) : nullptr; };
-    md << "| " << name << " | " << GapText(&g.all) << " | " << GapText(split("dev")) << " | " << GapText(split("test")) << " |\n";
+    md << "| " << name << " | " << GapText(&g.all) << " | " << GapText(split("dev")) << " | " << GapText(split("test")) << " | "
+       << RunsNeededText(g.all.runs_needed) << " |\n";
   }
 }
 
@@ -250,6 +248,18 @@ std::string Csv(const std::string& s) {
 }
 
 }  // namespace
+
+std::string FormatFixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+std::string RunsNeededText(const std::optional<stats::RunsNeeded>& r) {
+  if (!r) return "- (one user)";
+  if (r->trials_per_cluster_needed) return Fixed(*r->trials_per_cluster_needed, 0) + " (now " + Fixed(r->trials_per_cluster, 1) + ")";
+  return "none suffices: " + Fixed(r->clusters_needed.value_or(0), 0) + " users (now " + std::to_string(r->clusters) + ")";
+}
 
 std::string SummaryMarkdown(const Summary& summary) {
   std::ostringstream md;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,13 @@ namespace hitf::harness {
 
 /// The summary's tables as markdown (what summary.md holds and the CLI prints).
 std::string SummaryMarkdown(const Summary& summary);
+
+/// `value` with `digits` after the point ("3.14"), as every table prints numbers.
+std::string FormatFixed(double value, int digits);
+
+/// What a gap's runs_needed says in a table cell: "22 (now 3.0)" trials per user, or "none
+/// suffices: 131 users (now 17)" when only more users would do; "- (one user)" when absent.
+std::string RunsNeededText(const std::optional<stats::RunsNeeded>& runs);
 
 /// Writes decisions.jsonl (DecisionRow::ToJson per line) and decisions.csv (the columns a
 /// spreadsheet needs) into `folder`. Throws std::runtime_error when they cannot be written.
