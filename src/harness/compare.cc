@@ -103,7 +103,7 @@ ComparedGap GapLine(const std::string& config, const std::string& split, const s
     const double lb = measure == "desk" ? rb->execution_likert : rb->likert;
     sum_a += 100 * la / 5, sum_b += 100 * lb / 5;
     differences.push_back(100 * (lb - la) / 5);
-    clustered.Add(differences.back(), ra->user, ra->episode + "|" + std::to_string(ra->seed) + "|" + ra->lighting);
+    clustered.Add(differences.back(), ra->user, TrialOf(*ra));
   }
   line.a_pct = sum_a / double(pairs.size());
   line.b_pct = sum_b / double(pairs.size());

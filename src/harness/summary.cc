@@ -15,10 +15,6 @@ namespace {
 
 using Rows = std::vector<const DecisionRow*>;
 
-// a decision's trial: one run of its user (episode, seed, lighting); decisions cluster by user,
-// then by trial within the user
-std::string TrialOf(const DecisionRow& r) { return r.episode + "|" + std::to_string(r.seed) + "|" + r.lighting; }
-
 // the clustered 95 % interval of the mean of value(row) over `rows`
 stats::ClusteredInterval ClusteredMean(const Rows& rows, const std::function<double(const DecisionRow&)>& value) {
   stats::ClusteredSample sample;
@@ -270,6 +266,8 @@ ConfigSummary SummarizeConfig(const SummaryInputs& in, const Variant& variant, c
 }
 
 }  // namespace
+
+std::string TrialOf(const DecisionRow& r) { return r.episode + "|" + std::to_string(r.seed) + "|" + r.lighting; }
 
 GapSummary GapOf(const std::vector<double>& differences, const stats::ClusteredSample& clustered) {
   const stats::PairedDifference d = stats::EstimatePairedDifference(differences);

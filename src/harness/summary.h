@@ -145,6 +145,10 @@ struct GapSummary {
 /// The difference every gap is sized for (GapSummary::runs_needed), in points of satisfaction.
 inline constexpr double kSizedGapPct = 3.0;
 
+/// A decision's trial, the cluster within its user that the clustered intervals resample: one run
+/// of the user ("episode|seed|lighting").
+std::string TrialOf(const DecisionRow& row);
+
 /// The gap of paired differences (points of satisfaction, one per decision point) with its
 /// independent and clustered intervals and its sign-flip p-value; `clustered` holds the same
 /// differences under their users and trials. What the summary's gaps and `hitf compare` use.
