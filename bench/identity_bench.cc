@@ -1,5 +1,6 @@
 // Identification of one face-camera frame (rendering excluded): the embedded backend's detector,
-// embedder and matching against a gallery of 20 people with 10 templates each, and the vote.
+// embedder and matching against a gallery of 20 or 60 people (the argument) with 10 templates each,
+// and the vote.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -22,7 +23,7 @@ void BM_Identity_Embedded_Frame(benchmark::State& state) {
   }
   auto identifier = MakeIdentifier("embedded");
   Gallery gallery;
-  for (const auto& s : harness::SyntheticIdentities("dev", 20)) {
+  for (const auto& s : harness::SyntheticIdentities("dev", int(state.range(0)))) {
     gallery[s.user_id] = harness::EnrollmentEmbeddings(world, *renderer, *identifier, s.face, 10, 1);
   }
   identifier->SetGallery(gallery);
@@ -41,7 +42,7 @@ void BM_Identity_Embedded_Frame(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
   state.counters["confirmed_share"] = double(confirmed) / double(state.iterations());
 }
-BENCHMARK(BM_Identity_Embedded_Frame)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Identity_Embedded_Frame)->Arg(20)->Arg(60)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 void BM_Identity_Vote(benchmark::State& state) {
   TemporalVote vote;

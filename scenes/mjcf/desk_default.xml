@@ -67,11 +67,11 @@
     <!-- the user's head: a mocap body of its own, at the head's centre, so that it turns and nods
          (World::SetFaceConditions); World::SetUserPresent moves it with the body -->
     <body name="user_head" mocap="true" pos="0 0.84 1.2">
-      <geom name="user_head" type="ellipsoid" size="0.085 0.095 0.11" material="skin" contype="0" conaffinity="0"/>
-      <geom name="user_hair" type="ellipsoid" size="0.09 0.1 0.06" pos="0 0.015 0.075" material="hair" contype="0" conaffinity="0"/>
-      <!-- the face: a flattened ellipsoid on the front of the head whose local z axis points at the
-           robot (-y); MuJoCo projects 2-D textures along local z, so the painted face lands on it -->
-      <geom name="user_face" type="ellipsoid" size="0.075 0.095 0.03" pos="0 -0.072 -0.01" euler="90 0 0" material="user_face" contype="0" conaffinity="0"/>
+      <!-- the head is one ellipsoid with the face painted on it: its local z axis points at the robot
+           (-y) and MuJoCo projects 2-D textures along local z, so face, skull and hair turn and nod as
+           one surface; the hair cap sits on the skull's crown -->
+      <geom name="user_face" type="ellipsoid" size="0.08 0.105 0.09" euler="90 0 0" material="user_face" contype="0" conaffinity="0"/>
+      <geom name="user_hair" type="ellipsoid" size="0.085 0.095 0.055" pos="0 0.02 0.07" material="hair" contype="0" conaffinity="0"/>
     </body>
 
     <!-- what may pass in front of the face: the user's hand and a raised cup, parked out of every
@@ -86,7 +86,7 @@
     <!-- RealSense-like RGB-D camera above the robot's side of the desk, looking down at the desk -->
     <camera name="desk_rgbd" pos="0 -0.3 1.85" xyaxes="1 0 0 0 0.966 0.259" fovy="42.5"/>
     <!-- face camera at the robot's side, aimed at the seated user's face -->
-    <camera name="face" pos="0.2 -0.35 1.15" xyaxes="0.983 0.179 0 0.011 -0.062 1" fovy="24"/>
+    <camera name="face" pos="0.2 -0.35 1.15" xyaxes="0.983 0.179 0 0.011 -0.062 1" fovy="16"/>
     <!-- overview for pictures and videos -->
     <camera name="overview" pos="1.4 -1.1 1.8" xyaxes="0.651 0.760 0 -0.334 0.286 0.900" fovy="45"/>
 

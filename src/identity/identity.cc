@@ -172,14 +172,15 @@ void Identifier::SetGallery(Gallery gallery) {
 // ---------------------------------------------------------------------------------------------
 // The face crop
 
-cv::Mat FaceCrop(const cv::Mat& rgb, const std::array<double, 4>& box) {
+cv::Mat FaceCrop(const cv::Mat& rgb, const std::array<double, 4>& box, int size_px, double scale) {
+  if (size_px < 8 || !(scale > 0)) throw std::invalid_argument("identity: a face crop needs a side of 8 px or more and a positive scale");
   const double cx = 0.5 * (box[0] + box[2]), cy = 0.5 * (box[1] + box[3]);
-  const double side = std::max(2.0, kFaceCropScale * std::max(box[2] - box[0], box[3] - box[1]));
+  const double side = std::max(2.0, scale * std::max(box[2] - box[0], box[3] - box[1]));
   // an affine map from the square around the face to the crop, edge pixels repeated past the border
-  const double s = kFaceCropSize / side;
+  const double s = size_px / side;
   cv::Mat map = (cv::Mat_<double>(2, 3) << s, 0, -s * (cx - side / 2), 0, s, -s * (cy - side / 2));
   cv::Mat crop;
-  cv::warpAffine(rgb, crop, map, cv::Size(kFaceCropSize, kFaceCropSize), cv::INTER_AREA, cv::BORDER_REPLICATE);
+  cv::warpAffine(rgb, crop, map, cv::Size(size_px, size_px), cv::INTER_AREA, cv::BORDER_REPLICATE);
   return crop;
 }
 

@@ -188,13 +188,15 @@ bool IdentityNeedsGroundTruth(std::string_view name);
 
 /// The embedded detector's input: the frame resized to this size (width x height), RGB.
 inline constexpr int kDetectorInputWidth = 128, kDetectorInputHeight = 96;
-/// The embedded embedder's input: a square crop of this side around the face, RGB.
-inline constexpr int kFaceCropSize = 64;
-/// The crop's side as a multiple of the face box's larger side.
-inline constexpr double kFaceCropScale = 1.15;
+/// The crop `hitf face-dataset` writes for training an embedder: its side in pixels, and its side as
+/// a multiple of the face box's larger side. A trained model's manifest records the crop it was
+/// trained on (`crop_size`, `crop_scale`), and the embedded backend cuts that one.
+inline constexpr int kFaceCropSize = 96;
+inline constexpr double kFaceCropScale = 1.1;
 
-/// The embedder's crop: a square around `box_px` (kFaceCropScale times its larger side, edge pixels
-/// repeated past the image's border), resized to kFaceCropSize. CV_8UC3 RGB.
-cv::Mat FaceCrop(const cv::Mat& rgb, const std::array<double, 4>& box_px);
+/// The embedder's crop: a square around `box_px` (`scale` times its larger side, edge pixels
+/// repeated past the image's border), resized to `size_px` x `size_px`. CV_8UC3 RGB.
+cv::Mat FaceCrop(const cv::Mat& rgb, const std::array<double, 4>& box_px, int size_px = kFaceCropSize,
+                 double scale = kFaceCropScale);
 
 }  // namespace hitf::identity

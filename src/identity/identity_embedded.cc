@@ -1,8 +1,8 @@
 // The embedded identifier: the project's own face detector and embedder (two small CNNs trained by
 // tools/train_identity on faces the simulator renders, run through OpenCV DNN). The detector looks
 // at the whole frame, shrunk to 128 x 96, and gives whether a face is there and its box; the
-// embedder turns a 64 x 64 crop around that box into a 128-D vector. Matching is by cosine
-// similarity, with the threshold chosen on dev identities (the model folder's manifest.json).
+// embedder turns a square crop around that box (the size its manifest names) into a vector.
+// Matching is by cosine similarity, with the threshold chosen on dev identities (the model folder's manifest.json).
 #include <chrono>
 #include <cmath>
 
@@ -31,6 +31,11 @@ class EmbeddedIdentifier : public Identifier {
       return path;
     };
     standardize_ = m.String("embedder_input") == "standardized";
+    // the crop the embedder was trained on; models from before these fields cut 64 px at 1.15
+    crop_size_px_ = int(m.Integer("crop_size", 64));
+    if (crop_size_px_ < 8 || crop_size_px_ > 512) m.Fail("crop_size", "must be between 8 and 512 pixels");
+    crop_scale_ = m.Number("crop_scale", 1.15);
+    if (!(crop_scale_ >= 0.5 && crop_scale_ <= 3)) m.Fail("crop_scale", "must lie in [0.5, 3] (the crop's side over the face box's)");
     const fs::path detector_path = file("detector"), embedder_path = file("embedder");
     detector_ = dnn::LoadOnnx(detector_path, "identity detector");
     embedder_ = dnn::LoadOnnx(embedder_path, "identity embedder");
@@ -43,9 +48,11 @@ class EmbeddedIdentifier : public Identifier {
       throw InputError(detector_path.string(), "", "OpenCV DNN cannot run it on a 1x3x96x128 input: " + dnn::CvReason(e));
     }
     try {
-      dim_ = RunEmbedder(cv::Mat(kFaceCropSize, kFaceCropSize, CV_8UC3, cv::Scalar(0))).size();
+      dim_ = RunEmbedder(cv::Mat(crop_size_px_, crop_size_px_, CV_8UC3, cv::Scalar(0))).size();
     } catch (const cv::Exception& e) {
-      throw InputError(embedder_path.string(), "", "OpenCV DNN cannot run it on a 1x3x64x64 input: " + dnn::CvReason(e));
+      const std::string side = std::to_string(crop_size_px_);
+      throw InputError(embedder_path.string(), "", "OpenCV DNN cannot run it on a 1x3x" + side + "x" + side +
+                                                       " input (the manifest's crop_size): " + dnn::CvReason(e));
     }
   }
 
@@ -67,7 +74,7 @@ class EmbeddedIdentifier : public Identifier {
     e.face.score = presence;
     e.face.box_px = {std::clamp(cx - bw / 2, 0.0, w), std::clamp(cy - bh / 2, 0.0, h), std::clamp(cx + bw / 2, 0.0, w),
                      std::clamp(cy + bh / 2, 0.0, h)};
-    e.vector = RunEmbedder(FaceCrop(frame.rgb, {cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2}));
+    e.vector = RunEmbedder(FaceCrop(frame.rgb, {cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2}, crop_size_px_, crop_scale_));
     return e;
   }
 
@@ -97,6 +104,8 @@ class EmbeddedIdentifier : public Identifier {
   }
 
   bool standardize_ = true;  // the manifest's embedder_input
+  int crop_size_px_ = 64;    // the manifest's crop_size
+  double crop_scale_ = 1.15;  // the manifest's crop_scale
   cv::dnn::Net detector_, embedder_;
   std::string model_id_;
   size_t dim_ = 0;

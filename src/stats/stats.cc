@@ -58,4 +58,29 @@ PairedDifference EstimatePairedDifference(const std::vector<double>& differences
   return d;
 }
 
+namespace {
+// P(X <= k) for X ~ Binomial(n, p), summed in log space
+double BinomialCdf(long long k, long long n, double p) {
+  if (p <= 0) return 1;
+  if (p >= 1) return k >= n ? 1 : 0;
+  double sum = 0;
+  const double lp = std::log(p), lq = std::log1p(-p);
+  for (long long i = 0; i <= k && i <= n; ++i) {
+    sum += std::exp(std::lgamma(double(n) + 1) - std::lgamma(double(i) + 1) - std::lgamma(double(n - i) + 1) + double(i) * lp + double(n - i) * lq);
+  }
+  return std::min(1.0, sum);
+}
+}  // namespace
+
+double BinomialUpper95(long long k, long long n) {
+  if (n <= 0 || k >= n) return 1;
+  k = std::max(0LL, k);
+  double lo = double(k) / double(n), hi = 1;
+  for (int i = 0; i < 100; ++i) {  // the CDF falls with p: find where it crosses 0.05
+    const double mid = 0.5 * (lo + hi);
+    (BinomialCdf(k, n, mid) > 0.05 ? lo : hi) = mid;
+  }
+  return hi;
+}
+
 }  // namespace hitf::stats

@@ -50,4 +50,10 @@ struct PairedDifference {
 /// The paired difference of per-point differences `differences` (already after - before).
 PairedDifference EstimatePairedDifference(const std::vector<double>& differences);
 
+/// The one-sided 95 % upper confidence bound of a rate seen as `k` events in `n` trials, by the
+/// exact binomial (Clopper-Pearson) rule: the p at which k or fewer events have probability 0.05
+/// (about 3 / n for k = 0, "the rule of three"). In [0, 1]; 1 for n = 0. Treats the trials as
+/// independent.
+double BinomialUpper95(long long k, long long n);
+
 }  // namespace hitf::stats

@@ -95,7 +95,7 @@ TEST(World, ArmHoldsItsHomePoseAndTheUserMoves) {
   ASSERT_GE(j2, 0);
   world.Step(1000);
   EXPECT_NEAR(world.data()->qpos[m->jnt_qposadr[j2]], DefaultManifest().arm_home_deg[1] * M_PI / 180, 0.02);
-  const int head = mj_name2id(m, mjOBJ_GEOM, "user_head");
+  const int head = mj_name2id(m, mjOBJ_GEOM, "user_face");
   const double seated_y = world.data()->geom_xpos[3 * head + 1];
   world.SetUserPresent(false);
   EXPECT_FALSE(world.user_present());

@@ -65,5 +65,16 @@ TEST(Stats, PairedDifferenceSaysWhetherItsIntervalExcludesZero) {
   EXPECT_FALSE(flat.beyond_ci);
 }
 
+TEST(Stats, BinomialUpperBoundsMatchTheExactRule) {
+  // k = 0: 1 - 0.05^(1/n) (about 3 / n)
+  EXPECT_NEAR(BinomialUpper95(0, 5000), 1 - std::pow(0.05, 1.0 / 5000), 1e-9);
+  EXPECT_NEAR(BinomialUpper95(0, 100), 0.0295130, 1e-6);
+  // scipy.stats.beta.ppf(0.95, 3, 98) = 0.061619: the one-sided Clopper-Pearson bound for 2 of 100
+  EXPECT_NEAR(BinomialUpper95(2, 100), 0.061619, 1e-5);
+  EXPECT_EQ(BinomialUpper95(0, 0), 1.0);
+  EXPECT_EQ(BinomialUpper95(7, 7), 1.0);
+  EXPECT_GT(BinomialUpper95(10, 1000), 0.01);
+}
+
 }  // namespace
 }  // namespace hitf::stats

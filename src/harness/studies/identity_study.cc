@@ -119,19 +119,28 @@ struct Probe {
   bool genuine = false;       // the subject is in the gallery
   std::optional<std::string> frame_user, window_user;
   bool window_valid = false;  // the vote has seen a full window of this subject
+  bool window_disjoint = false;  // ... and this window shares no frame with the subject's previous counted one
   double elapsed_ms = 0;
 };
+
+// which probes a rate counts: every frame, every full window (each frame's, overlapping), or the
+// full windows that share no frame (frames W, 2W, 3W, ... of each subject)
+enum class Counted { kFrames, kSlidingWindows, kDisjointWindows };
 
 bool InGallery(size_t i) { return i % 4 != 1 && i % 8 != 7; }
 
 // FAR: impostors' frames (or windows) that name an enrolled user, over impostors' frames (the false
 // positive identification rate); FRR: enrolled people's frames that do not name them, over theirs
 // (misidentified ones included); misidentified: enrolled people's frames that name someone else
-nlohmann::json Rates(const std::vector<Probe>& probes, const std::vector<std::string>& truth, bool windows) {
+// (the 95 % upper bound of FAR by the exact binomial rule, treating the counted probes as
+// independent: nearer the truth for disjoint windows than for sliding ones, which share frames)
+nlohmann::json Rates(const std::vector<Probe>& probes, const std::vector<std::string>& truth, Counted counted) {
   int genuine = 0, impostor = 0, false_accepts = 0, false_rejects = 0, misidentified = 0;
+  const bool windows = counted != Counted::kFrames;
   for (size_t i = 0; i < probes.size(); ++i) {
     const Probe& p = probes[i];
     if (windows && !p.window_valid) continue;
+    if (counted == Counted::kDisjointWindows && !p.window_disjoint) continue;
     const auto& said = windows ? p.window_user : p.frame_user;
     if (p.genuine) {
       ++genuine;
@@ -144,7 +153,8 @@ nlohmann::json Rates(const std::vector<Probe>& probes, const std::vector<std::st
     }
   }
   auto pct = [](int a, int b) { return b ? Round4(100.0 * a / b) : 0.0; };
-  return {{"genuine", genuine}, {"impostor", impostor}, {"far_pct", pct(false_accepts, impostor)}, {"frr_pct", pct(false_rejects, genuine)},
+  return {{"genuine", genuine}, {"impostor", impostor}, {"far_pct", pct(false_accepts, impostor)},
+          {"far_upper95_pct", Round4(100.0 * stats::BinomialUpper95(false_accepts, impostor))}, {"frr_pct", pct(false_rejects, genuine)},
           {"misidentified_pct", pct(misidentified, genuine)}, {"false_accepts", false_accepts}, {"false_rejects", false_rejects},
           {"misidentified", misidentified}};
 }
@@ -211,6 +221,7 @@ ProbeResults ProbeSubjects(IdentityRun& run, const std::string& lighting) {
       p.frame_user = f.user;
       p.window_user = active;
       p.window_valid = k + 1 >= options.setup.vote.window;  // the vote has seen a full window of this subject
+      p.window_disjoint = (k + 1) % options.setup.vote.window == 0;
       p.elapsed_ms = f.elapsed_ms;
       r.times.push_back(f.elapsed_ms);
       r.no_face += !f.face_found;
@@ -299,9 +310,10 @@ nlohmann::json EvaluateLighting(IdentityRun& run, const std::string& lighting, s
   const std::vector<Probe>& probes = pr.probes;
   const std::vector<size_t>& members = run.members;
   nlohmann::json l;
-  l["per_frame"] = Rates(probes, pr.truth, false);
+  l["per_frame"] = Rates(probes, pr.truth, Counted::kFrames);
   l["per_frame"]["no_face_pct"] = Round4(100.0 * pr.no_face / std::max<size_t>(1, probes.size()));
-  l["per_window"] = Rates(probes, pr.truth, true);
+  l["per_window"] = Rates(probes, pr.truth, Counted::kSlidingWindows);
+  l["per_disjoint_window"] = Rates(probes, pr.truth, Counted::kDisjointWindows);
   l["switch_frames_median"] = Median(sr.switch_frames);
   l["switch_frames_p95"] = stats::NearestRankQuantile(sr.switch_frames, 0.95);
   l["switch_trials"] = members.size() >= 2 ? members.size() : 0;
@@ -371,6 +383,18 @@ std::string IdentityEvalMarkdown(const nlohmann::json& eval) {
           JsonText(v["per_frame"]["no_face_pct"]) + " | " + JsonText(v["per_window"]["far_pct"]) + " | " + JsonText(v["per_window"]["frr_pct"]) +
           " | " + JsonText(v["switch_frames_median"]) + " | " + JsonText(v["switch_frames_p95"]) + " | " + JsonText(v["switch_failures"]) + "/" +
           JsonText(v["switch_trials"]) + " | " + JsonText(v["verification_eer_pct"]) + " | " + JsonText(v["identify_ms"]["median"]) + " |\n";
+  }
+  md += "\nImpostor windows and the 95 % upper bound of FAR (exact binomial, one-sided), sliding windows (every frame's, "
+        "overlapping) beside disjoint ones (frames W, 2W, ... of each person: fewer, but nearer independent):\n\n";
+  md += "| lighting | sliding: impostor windows | false accepts | FAR % | FAR upper 95 % | FRR % | disjoint: impostor windows | false accepts | FAR % | FAR upper 95 % | FRR % |\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [l, v] : eval["lighting"].items()) {
+    md += "| " + l;
+    for (const char* kind : {"per_window", "per_disjoint_window"}) {
+      const auto& w = v.value(kind, nlohmann::json::object());
+      for (const char* field : {"impostor", "false_accepts", "far_pct", "far_upper95_pct", "frr_pct"}) md += " | " + JsonText(w.value(field, nlohmann::json()));
+    }
+    md += " |\n";
   }
   md += "\nFAR: an impostor's frames (or vote windows) that name an enrolled person, over the impostors' (the false positive "
         "identification rate). FRR: an enrolled person's frames (or windows) that do not name them, over theirs (misidentified "
