@@ -49,10 +49,14 @@ std::vector<ObjectPart> ReadParts(const JsonReader& cat, const std::map<std::str
     }
     auto size = pr.Numbers("size", SizeCount(part.geom_type));
     for (size_t k = 0; k < size.size(); ++k) {
-      if (!(size[k] > 0)) pr.Fail("size", "sizes must be positive");
+      // a part below a tenth of a millimetre vanishes in MuJoCo's contacts and the renderer
+      if (!(size[k] >= 1e-4 && size[k] <= 1.0)) pr.Fail("size", "sizes (half-extents and radii) must lie in [0.0001, 1] metres");
       part.size[k] = size[k];
     }
     auto pos = pr.Numbers("pos", 3);
+    for (double p : pos) {
+      if (!(std::abs(p) <= 1.0)) pr.Fail("pos", "each coordinate must lie in [-1, 1] metres of the object's origin");
+    }
     std::copy(pos.begin(), pos.end(), part.pos_m.begin());
     if (pr.Has("euler")) {
       auto e = pr.Numbers("euler", 3);

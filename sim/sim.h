@@ -518,9 +518,13 @@ class Renderer {
 };
 
 /// An MP4 (MPEG-4 part 2, through OpenCV's VideoWriter) of one camera of a world: one frame per
-/// Frame call, with optional lines of text over a dark band at the top (an overlay). Throws
-/// std::runtime_error when the file cannot be opened or the renderer has no GL context. The
-/// renderer must outlive the recorder; one thread at a time.
+/// Frame call, with optional lines of text over a dark band at the top (an overlay). The frames go
+/// into a hidden file beside `path`, renamed onto it when the recorder is destroyed, so a link at
+/// `path` is never followed (one is refused) and a reader never sees half a video. Throws
+/// InputError when `path` is a link or a folder or its folder is missing or not writable (checked
+/// before OpenCV is asked, which then says nothing), std::runtime_error when the file cannot be
+/// opened or the renderer has no GL context. The renderer must outlive the recorder; one thread at
+/// a time.
 class VideoRecorder {
  public:
   VideoRecorder(const std::filesystem::path& path, Renderer& renderer, const World& world, std::string camera, double fps);
@@ -536,7 +540,7 @@ class VideoRecorder {
   struct Writer;
   Renderer& renderer_;
   std::string camera_;
-  std::filesystem::path path_;
+  std::filesystem::path path_, partial_;
   std::unique_ptr<Writer> writer_;
   int frames_ = 0;
 };

@@ -1,3 +1,5 @@
+#include <unistd.h>
+
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -14,15 +16,27 @@ struct VideoRecorder::Writer {
 VideoRecorder::VideoRecorder(const std::filesystem::path& path, Renderer& renderer, const World& world, std::string camera, double fps)
     : renderer_(renderer), camera_(std::move(camera)), path_(path), writer_(std::make_unique<Writer>()) {
   if (renderer_.backend() == GlBackend::kNone) throw std::runtime_error("a video needs a GL renderer: " + renderer_.description());
+  std::error_code ec;
+  if (std::filesystem::is_symlink(std::filesystem::symlink_status(path_, ec))) {
+    throw InputError(path_.string(), "", "is a link: a video is not written through one (name the file itself)");
+  }
+  RequireCreatableFile(path_, "a video");
   const auto model = world.Camera(camera_);
-  writer_->writer.open(path_.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
+  partial_ = path_.parent_path() / ("." + path_.stem().string() + ".partial-" + std::to_string(getpid()) + path_.extension().string());
+  writer_->writer.open(partial_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
                        cv::Size(model.intrinsics.width, model.intrinsics.height));
   if (!writer_->writer.isOpened()) {
+    std::filesystem::remove(partial_, ec);
     throw std::runtime_error("cannot write the video " + path_.string() + " (OpenCV's VideoWriter could not open it)");
   }
 }
 
-VideoRecorder::~VideoRecorder() = default;
+VideoRecorder::~VideoRecorder() {
+  writer_->writer.release();
+  std::error_code ec;
+  std::filesystem::rename(partial_, path_, ec);  // replaces a file at path_, never what a link points to
+  if (ec) std::filesystem::remove(partial_, ec);
+}
 
 void VideoRecorder::Frame(const World& world, const std::vector<std::string>& overlay) {
   const sim::Frame f = renderer_.Render(world, camera_, {true, false, false});

@@ -12,7 +12,7 @@ function(hitf_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
-hitf_test(hitf_common_tests common/common_test.cc common/enum_table_test.cc common/params_test.cc)
+hitf_test(hitf_common_tests common/common_test.cc common/output_folder_test.cc common/enum_table_test.cc common/params_test.cc)
 target_link_libraries(hitf_common_tests PRIVATE hitf_common)
 
 hitf_test(hitf_stats_tests stats/stats_test.cc stats/clustered_test.cc)

@@ -56,6 +56,7 @@ harness::AblationOptions ExperimentFromArgs(const Args& args) {
 }  // namespace
 
 int AblationCommand(int argc, char** argv, int first) {
+  DieWithParentIfWorker();
   std::vector<OptionSpec> specs = OptionSpecsOf(harness::ExperimentParams(), CommandLineDefaults());
   for (auto& s : ReasonerOptionSpecs()) specs.push_back(std::move(s));
   for (auto& s : RunControlOptions()) specs.push_back(std::move(s));

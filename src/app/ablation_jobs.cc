@@ -2,6 +2,7 @@
 // grid (its own world, renderer, GL context, WordNet and policy processes), merged at the end with
 // harness::MergeAblation. A worker is `hitf ablation ... --shard k/N --out TMP/worker-k`.
 #include <fcntl.h>
+#include <sys/prctl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -17,6 +18,7 @@
 #include <thread>
 
 #include "app/internal/ablation_jobs.h"
+#include "common/output_folder.h"
 #include "harness/report.h"
 
 extern char** environ;
@@ -86,6 +88,7 @@ std::vector<std::string> WorkerEnvironment(int jobs) {
   for (char** e = environ; *e; ++e) env.emplace_back(*e);
   const long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
   if (!std::getenv("LP_NUM_THREADS")) env.push_back("LP_NUM_THREADS=" + std::to_string(std::max(0L, cores / jobs - 1)));
+  env.push_back(std::string(kWorkerParentVariable) + "=" + std::to_string(getpid()));
   return env;
 }
 
@@ -176,12 +179,39 @@ void PrintWorkerError(const Worker& w, const fs::path& out) {
   if (!log.empty() && log.back() != '\n') std::cerr << "\n";
 }
 
+// removes the scratch folders (".OUT.jobs-PID") that runs killed before their end left beside `out`
+void SweepAbandonedScratch(const fs::path& out) {
+  const std::string prefix = "." + out.filename().string() + ".jobs-";
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(out.parent_path(), ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || entry.is_symlink(ec)) continue;
+    const std::string digits = name.substr(prefix.size());
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::strtol(digits.c_str(), nullptr, 10);
+    if (pid == getpid() || !ProcessHasEnded(pid)) continue;  // alive, or not ours to judge
+    fs::remove_all(entry.path(), ec);
+  }
+}
+
 }  // namespace
+
+void DieWithParentIfWorker() {
+  const char* parent = std::getenv(kWorkerParentVariable);
+  if (!parent || !*parent) return;
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  // the parent may have died before the line above: then this worker is an orphan already
+  if (std::to_string(getppid()) != parent) _exit(128 + SIGTERM);
+  unsetenv(kWorkerParentVariable);  // the worker's own children (policies) are not workers
+}
 
 int RunAblationWorkers(const std::vector<std::string>& args, const harness::AblationOptions& options, int jobs, bool tty) {
   const auto start = Clock::now();
   harness::CheckAblationOutput(options);  // what a worker cannot check: its --out is its own
-  const fs::path out = fs::absolute(options.out);
+  const fs::path out = fs::absolute(options.out).lexically_normal();
+  // --out is this run's from the start (a second run on it fails now, not at the merge)
+  const OutputLock lock(out, options.out.string());
+  SweepAbandonedScratch(out);
   const fs::path scratch = out.parent_path() / ("." + out.filename().string() + ".jobs-" + std::to_string(getpid()));
   fs::remove_all(scratch);
   fs::create_directories(scratch);

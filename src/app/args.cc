@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
+
+#include "common/output_folder.h"
 
 namespace hitf::app {
 
@@ -42,6 +45,27 @@ Args::Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int firs
     values_[name] = value;
   }
   if (!help_ && positional_.size() > max_positional) throw UsageError("unexpected argument '" + positional_[max_positional] + "'");
+  if (!help_ && Find("out")) RefuseInputsInsideOut();
+}
+
+void Args::RefuseInputsInsideOut() const {
+  const std::optional<std::string> out = Get("out");
+  if (!out) return;
+  // every value that names something on disk is taken for an input (list items one by one), and
+  // so are the data folders the environment names
+  std::vector<NamedInput> inputs;
+  for (const auto& [name, value] : values_) {
+    if (name == "out") continue;
+    inputs.push_back({"--" + name, value});
+    if (value.find(',') == std::string::npos) continue;
+    std::istringstream items(value);
+    for (std::string item; std::getline(items, item, ',');) inputs.push_back({"--" + name, item});
+  }
+  for (const auto& p : positional_) inputs.push_back({"argument '" + p + "'", p});
+  for (const char* variable : {"HITF_DATA_DIR", "WNSEARCHDIR"}) {
+    if (const char* value = std::getenv(variable); value && *value) inputs.push_back({variable, value});
+  }
+  RefuseInputsInside(inputs, *out);
 }
 
 const OptionSpec* Args::Find(const std::string& name) const {
@@ -143,8 +167,9 @@ OptionSpec MaxInputOption() {
 }
 
 JsonLimits JsonLimitsFromArgs(const Args& args) {
-  if (!args.Get("max-input-mb")) return {};
   JsonLimits limits;
+  if (args.Accepts("max-input-mb")) limits.raise_hint = "--max-input-mb sets it";  // named only where it is taken
+  if (!args.Get("max-input-mb")) return limits;
   limits.max_file_bytes = limits.max_line_bytes = size_t(args.Integer("max-input-mb", 1, 65536)) << 20;
   return limits;
 }
@@ -155,6 +180,8 @@ void RethrowKeepingOutput(const std::string& out) {
     throw;
   } catch (const UsageError&) {
     throw;
+  } catch (const BusyError& e) {
+    throw BusyError(e.what() + kept);
   } catch (const InputError& e) {
     throw InputError(e.file(), e.field(), e.reason() + kept);
   } catch (const std::exception& e) {

@@ -2,6 +2,7 @@
 #include <iostream>
 #include <string>
 
+#include "common/output_folder.h"
 #include "app/app.h"
 #include "app/internal/args.h"
 #include "app/internal/commands.h"
@@ -71,6 +72,9 @@ int RunCli(int argc, char** argv) {
     } catch (const InputError& e) {
       std::cerr << "hitf " << name << ": " << OneLine(e.what()) << "\n";
       return 2;
+    } catch (const BusyError& e) {
+      std::cerr << "hitf " << name << ": busy: " << OneLine(e.what()) << "\n";
+      return 5;
     } catch (const std::exception& e) {
       std::cerr << "hitf " << name << ": error: " << OneLine(e.what()) << "\n";
       return 1;

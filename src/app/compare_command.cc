@@ -1,6 +1,7 @@
 // hitf compare: two results folders of one grid, policy against policy.
 #include <iostream>
 
+#include "common/output_folder.h"
 #include "app/internal/args.h"
 #include "app/internal/commands.h"
 #include "app/internal/plots.h"
@@ -37,7 +38,7 @@ int CompareCommand(int argc, char** argv, int first) {
     const nlohmann::json json = c.ToJson();
     const std::string md = c.Markdown();
     if (const auto out = args.Get("out")) {
-      StagedFolder staged(*out, "compare.json");
+      StagedFolder staged(*out, "compare");
       sim::WriteTextFile(staged.path() / "compare.json", JsonText(json, 2) + "\n");
       sim::WriteTextFile(staged.path() / "compare.md", md);
       staged.Commit();

@@ -126,13 +126,15 @@ int EnrollCommand(int argc, char** argv, int first) {
     o.identity = id.backend;
     o.setup = id.setup;
     const auto r = harness::Enroll(o);
-    const nlohmann::json out = {{"user", r.user}, {"model", r.model}, {"consent_biometric", r.consent_biometric}, {"frames", r.frames},
+    const nlohmann::json out = {{"user", r.user}, {"model", r.model}, {"consent_biometric", r.consent_biometric},
+                                {"consent_stated", r.consent_stated}, {"frames", r.frames},
                                 {"faces_found", r.faces_found}, {"templates_stored", r.templates_stored}, {"templates_total", r.templates_total}};
     if (args.Flag("json")) std::cout << JsonText(out, 2) << "\n";
     else if (!r.consent_biometric) std::cout << "'" << r.user << "' has not consented to biometric templates: nothing stored\n";
     else std::cout << "enrolled '" << r.user << "': " << r.templates_stored << " templates (" << r.faces_found << " faces in " << r.frames << " frames)\n";
     if (!r.consent_biometric) {
-      std::cerr << "hitf enroll: '" << r.user << "' has not consented to biometric templates (" << o.profile.string() << ": consent.biometric)\n";
+      std::cerr << "hitf enroll: '" << r.user << "' has not consented to biometric templates (" << o.profile.string() << ": consent.biometric "
+                << (r.consent_stated ? "is false" : "is not stated, and consent is opt-in") << ")\n";
       return 3;
     }
     return r.templates_stored > 0 ? 0 : 1;

@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 
+#include "common/output_folder.h"
 #include "app/internal/args.h"
 #include "app/internal/commands.h"
 #include "sim/sim.h"
@@ -35,7 +36,7 @@ int RenderInto(const Args& args, const std::string& out) {
   sim::World world = sim::World::Build(manifest, library, options);  // checks objects and lighting
   world.Camera(camera);  // checks the camera name before a GL context is opened
   // every file lands in a staging folder first: a failure anywhere leaves `out` as it was
-  StagedFolder staged(out, "render.json");
+  StagedFolder staged(out, "render");
   auto renderer = sim::Renderer::Create(world, gl);
   if (renderer->backend() == sim::GlBackend::kNone) {
     throw std::runtime_error("no GL backend could start: " + renderer->description());

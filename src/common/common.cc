@@ -1,14 +1,13 @@
 #include "common/common.h"
 
-#include <stdio.h>  // renameat2
-#include <fcntl.h>  // AT_FDCWD
-#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <fstream>
 #include <sstream>
+#include <unordered_set>
+#include <vector>
 #include <cerrno>
 #include <cstring>
 
@@ -24,11 +23,18 @@ InputError::InputError(std::string file, std::string field, std::string reason)
       reason_(std::move(reason)) {}
 
 nlohmann::json ParseJsonText(std::string_view text, int max_depth) {
-  // the depth is checked as the parser goes (before a deep value exists to be copied or freed)
-  const nlohmann::json::parser_callback_t limit = [max_depth](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
-    if ((event == nlohmann::json::parse_event_t::object_start || event == nlohmann::json::parse_event_t::array_start) &&
-        depth >= max_depth) {
+  // the depth is checked as the parser goes (before a deep value exists to be copied or freed), and
+  // a key given twice in one object is refused (nlohmann would keep the last one silently)
+  std::vector<std::unordered_set<std::string>> keys;
+  const nlohmann::json::parser_callback_t limit = [max_depth, &keys](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using Event = nlohmann::json::parse_event_t;
+    if ((event == Event::object_start || event == Event::array_start) && depth >= max_depth) {
       throw JsonParseFailure("nested deeper than " + std::to_string(max_depth) + " levels", 0);
+    }
+    if (event == Event::object_start) keys.emplace_back();
+    if (event == Event::object_end && !keys.empty()) keys.pop_back();
+    if (event == Event::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second) {
+      throw JsonParseFailure("the key \"" + OneLine(parsed.get<std::string>().substr(0, 60)) + "\" is given twice in one object", 0);
     }
     return true;
   };
@@ -65,11 +71,41 @@ std::string ReadAllBounded(std::istream& in, const std::string& source, const Js
   while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
     text.append(chunk, size_t(in.gcount()));
     if (text.size() > limits.max_file_bytes) {
-      throw InputError(source, "", "larger than the input cap of " + Mebibytes(limits.max_file_bytes) + " (--max-input-mb sets it)");
+      throw InputError(source, "", "larger than the input cap of " + Mebibytes(limits.max_file_bytes) +
+                                       (limits.raise_hint.empty() ? "" : " (" + limits.raise_hint + ")"));
     }
   }
   if (in.bad()) throw InputError(source, "", "read error");
   return text;
+}
+
+void RequireBoundedFile(const std::filesystem::path& path, size_t max_bytes, std::string_view what) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) throw InputError(path.string(), "", "missing " + std::string(what));
+  if (!std::filesystem::is_regular_file(status)) {
+    throw InputError(path.string(), "", "not a regular file (a folder, a device or a pipe), so it is not read as " + std::string(what));
+  }
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw InputError(path.string(), "", "cannot read its size: " + ec.message());
+  if (size > max_bytes) {
+    throw InputError(path.string(), "", "larger than the cap of " + Mebibytes(max_bytes) + " for " + std::string(what));
+  }
+}
+
+std::string ReadFileBounded(const std::filesystem::path& path, size_t max_bytes, std::string_view what) {
+  RequireBoundedFile(path, max_bytes, what);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string(), "", "cannot open " + std::string(what));
+  std::string bytes;
+  char chunk[1 << 16];
+  // the size was checked, but the file may grow while it is read: the cap holds all the same
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    bytes.append(chunk, size_t(in.gcount()));
+    if (bytes.size() > max_bytes) throw InputError(path.string(), "", "grew past the cap of " + Mebibytes(max_bytes) + " while read");
+  }
+  if (in.bad()) throw InputError(path.string(), "", "read error");
+  return bytes;
 }
 
 nlohmann::json ReadJsonFile(const std::filesystem::path& path, const JsonLimits& limits) {
@@ -110,7 +146,8 @@ bool ReadLineBounded(std::istream& in, std::string& line, size_t max_bytes, bool
 }
 
 InputError LineTooLongError(const std::string& where, const JsonLimits& limits) {
-  return InputError(where, "", "line longer than the input cap of " + Mebibytes(limits.max_line_bytes) + " (--max-input-mb sets it)");
+  return InputError(where, "", "line longer than the input cap of " + Mebibytes(limits.max_line_bytes) +
+                                   (limits.raise_hint.empty() ? "" : " (" + limits.raise_hint + ")"));
 }
 
 nlohmann::json ParseJsonLine(std::string_view line, const std::string& where, const JsonLimits& limits) {
@@ -222,116 +259,6 @@ void RequireCreatableFile(const std::filesystem::path& path, std::string_view wh
   const std::filesystem::path folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
   if (!std::filesystem::is_directory(folder, ec)) throw InputError(name, "", "the folder for " + kind + " does not exist");
   if (!FolderOfFileWritable(path)) throw InputError(name, "", "the folder for " + kind + " is not writable");
-}
-
-namespace {
-
-std::string HostName() {
-  char host[256] = {0};
-  gethostname(host, sizeof host - 1);
-  std::string name;
-  for (char c : std::string(host)) name += (std::isalnum(static_cast<unsigned char>(c)) || c == '-') ? c : '_';
-  return name.empty() ? "host" : name;
-}
-
-// the process's umask, read without changing it (umask() would, for every thread at once)
-mode_t CurrentUmask() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("Umask:", 0) == 0) return mode_t(std::strtol(line.c_str() + 6, nullptr, 8));
-  }
-  return 022;
-}
-
-// removes staging folders of `final` left by processes of this host that are gone (killed,
-// or ended by a fatal error before their destructors ran)
-void SweepAbandonedStaging(const std::filesystem::path& final, const std::string& prefix) {
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(final.parent_path(), ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind(prefix, 0) != 0) continue;
-    const std::string rest = name.substr(prefix.size());  // "PID-XXXXXX"
-    const long pid = std::strtol(rest.c_str(), nullptr, 10);
-    if (pid <= 0 || (kill(pid_t(pid), 0) == 0 || errno != ESRCH)) continue;  // alive, or not ours to judge
-    std::filesystem::remove_all(entry.path(), ec);
-  }
-}
-
-}  // namespace
-
-std::filesystem::path StagedFolder::CheckReplaceable(const std::filesystem::path& final_path, const std::string& marker_file) {
-  const std::string shown = final_path.string();
-  if (shown.empty()) throw InputError("--out", "", "needs a folder name");
-  std::filesystem::path final = std::filesystem::absolute(final_path).lexically_normal();
-  if (!final.has_filename()) final = final.parent_path();  // "out/" names "out"
-  std::error_code ec;
-  if (std::filesystem::exists(final, ec)) {
-    if (!std::filesystem::is_directory(final, ec)) throw InputError(shown, "", "exists and is not a folder");
-    if (!std::filesystem::is_empty(final, ec) && !std::filesystem::exists(final / marker_file, ec)) {
-      throw InputError(shown, "", "is a folder with other files in it (no " + marker_file + "), so it is not replaced; choose a new or empty folder");
-    }
-  }
-  return final;
-}
-
-StagedFolder::StagedFolder(std::filesystem::path final_path, std::string marker_file) {
-  const std::string shown = final_path.string();
-  final_ = CheckReplaceable(final_path, marker_file);
-  std::error_code ec;
-  std::filesystem::create_directories(final_.parent_path(), ec);
-  if (ec) throw InputError(shown, "", "cannot create its parent folder: " + ec.message());
-  // a unique name per run (host, process and random suffix): runs on machines that share the
-  // folder, or in containers with equal process ids, never meet
-  const std::string prefix = "." + final_.filename().string() + ".partial-" + HostName() + "-";
-  SweepAbandonedStaging(final_, prefix);
-  std::string pattern = (final_.parent_path() / (prefix + std::to_string(getpid()) + "-XXXXXX")).string();
-  if (!mkdtemp(pattern.data())) {
-    throw InputError(shown, "", "cannot create a folder beside it to write into (" + std::string(std::strerror(errno)) +
-                                    "): the folder that holds it must be writable");
-  }
-  staging_ = pattern;
-  // mkdtemp makes the folder private (0700); the results get the permissions any new folder would
-  std::filesystem::permissions(staging_, static_cast<std::filesystem::perms>(0777 & ~CurrentUmask()), ec);
-}
-
-StagedFolder::~StagedFolder() {
-  if (keep_) return;  // a finished run whose move failed: its results stay where the error said
-  std::error_code ec;
-  std::filesystem::remove_all(staging_, ec);  // after Commit() it holds the previous folder
-}
-
-void StagedFolder::Commit() {
-  if (committed_) return;
-  std::error_code ec;
-  const bool exists = std::filesystem::exists(final_, ec);
-  // one rename either way: exchanged with the previous folder, or moved into a free name
-  int rc = exists ? renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE)
-                  : renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_NOREPLACE);
-  if (rc != 0 && (errno == EINVAL || errno == ENOSYS || errno == EOPNOTSUPP)) {
-    // a file system without renameat2's flags (NFS, CIFS, some FUSE): two plain renames, with
-    // the previous folder moved back if the second fails
-    if (!exists) {
-      rc = std::rename(staging_.c_str(), final_.c_str());
-    } else {
-      std::filesystem::path previous = staging_;
-      previous += ".previous";
-      rc = std::rename(final_.c_str(), previous.c_str());
-      if (rc == 0) {
-        rc = std::rename(staging_.c_str(), final_.c_str());
-        const int saved = errno;
-        if (rc != 0) std::rename(previous.c_str(), final_.c_str());
-        else std::filesystem::rename(previous, staging_, ec);  // removed with the staging folder
-        errno = saved;
-      }
-    }
-  }
-  if (rc != 0) {
-    keep_ = true;
-    throw std::runtime_error("cannot move the finished output into " + final_.string() + " (" + std::strerror(errno) +
-                             "); it is complete in " + staging_.string());
-  }
-  committed_ = true;
 }
 
 JsonReader::JsonReader(const nlohmann::json& value, std::string file, std::string where)

@@ -41,6 +41,7 @@ struct JsonLimits {
   size_t max_file_bytes = size_t(64) << 20;
   size_t max_line_bytes = size_t(16) << 20;
   int max_depth = kMaxJsonDepth;
+  std::string raise_hint;  // how the caller may raise the caps, for the message ("--max-input-mb sets it")
 };
 
 /// Why a JSON text could not be parsed: the reason and the byte offset where it was found.
@@ -63,6 +64,12 @@ int LineOfByte(std::string_view text, size_t byte);
 /// errors) when it is missing, a folder, unreadable, larger than `limits.max_file_bytes` or
 /// malformed (ParseJsonText's rules).
 nlohmann::json ReadJsonFile(const std::filesystem::path& path, const JsonLimits& limits = {});
+/// All of a file that is not JSON (an MJCF, a WordNet file) as bytes: InputError naming the file
+/// when it is missing, not a regular file (a folder, a device such as /dev/zero, a FIFO) or larger
+/// than `max_bytes` (`what` names the input in the message). Links are followed to their target.
+std::string ReadFileBounded(const std::filesystem::path& path, size_t max_bytes, std::string_view what);
+/// Checks what ReadFileBounded checks without reading: a regular file of at most `max_bytes`.
+void RequireBoundedFile(const std::filesystem::path& path, size_t max_bytes, std::string_view what);
 /// All of `in` as text, at most `limits.max_file_bytes` of it; InputError naming `source` past the
 /// cap or on a read error.
 std::string ReadAllBounded(std::istream& in, const std::string& source, const JsonLimits& limits = {});
@@ -114,35 +121,6 @@ bool FolderOfFileWritable(const std::filesystem::path& file);
 /// outputs that are created only when there is something to store.
 void RequireCreatableFile(const std::filesystem::path& path, std::string_view what);
 
-/// An output folder written atomically: files go into a hidden temporary sibling
-/// (".NAME.partial-HOST-PID-XXXXXX", so the folder holding `final_path` must be writable), and
-/// Commit() swaps it into place in one rename (renameat2 RENAME_EXCHANGE; on file systems without
-/// it, two renames). The previous folder, if any, is then removed. Destroyed without Commit(), it
-/// removes the temporary sibling, so a failed run leaves the previous folder exactly as it was;
-/// siblings left by killed processes of this host are removed by the next StagedFolder of the
-/// same name. A `final_path` that exists and is neither empty nor holds `marker_file` (a file
-/// every such folder has, e.g. "run.json") is refused with an InputError: it is not this tool's
-/// output, so it is never replaced.
-class StagedFolder {
- public:
-  StagedFolder(std::filesystem::path final_path, std::string marker_file);
-  /// The constructor's checks of `final_path` alone (nothing is created): InputError when it may
-  /// not be replaced. Returns it absolute and normalized.
-  static std::filesystem::path CheckReplaceable(const std::filesystem::path& final_path, const std::string& marker_file);
-  StagedFolder(const StagedFolder&) = delete;
-  StagedFolder& operator=(const StagedFolder&) = delete;
-  ~StagedFolder();
-  /// Where to write now (the temporary sibling).
-  const std::filesystem::path& path() const { return staging_; }
-  const std::filesystem::path& final_path() const { return final_; }
-  /// Puts the staged folder in place of `final_path`. Throws std::runtime_error if that fails: the
-  /// previous folder is then untouched, and the finished output stays in path(), which the error names.
-  void Commit();
-
- private:
-  std::filesystem::path final_, staging_;
-  bool committed_ = false, keep_ = false;
-};
 
 /// A JSON object being read strictly: every accessor names `file` and the dotted field path in
 /// its InputError, and `RejectUnknownKeys` refuses keys the reader does not know.

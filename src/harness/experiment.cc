@@ -1,5 +1,6 @@
 // The ablation's runner: the grid of config x seed x lighting x episode, this shard's part of it,
 // one episode run per cell with the hooks around it, and the results folder.
+#include "common/output_folder.h"
 #include "harness/experiment.h"
 
 
@@ -22,7 +23,6 @@
 namespace hitf::harness {
 namespace {
 
-using internal::IsInside;
 
 // the configs as run: S3 with the identity under test and, beside it, S3 with the oracle's
 std::vector<Variant> Variants(const AblationOptions& options) {
@@ -296,22 +296,17 @@ void CheckAblationOutput(const AblationOptions& options) {
   if (options.seeds < 1) throw InputError("--seeds", "", "must be at least 1");
   if (options.out.empty()) throw InputError("--out", "", "a results folder is needed");
   // the results folder is replaced whole: nothing the run reads or keeps may live in it
-  const std::pair<const char*, std::filesystem::path> inputs[] = {
-      {"--users", options.users}, {"--episodes", options.episodes}, {"--llm-cache", options.reasoner.llm_cache},
-      {"--replay", options.reasoner.replay_file}, {"--prompt-template", options.reasoner.prompt_template}};
-  for (const auto& [flag, path] : inputs) {
-    if (IsInside(path, options.out)) {
-      throw InputError(flag, "", path.string() + " lies inside --out " + options.out.string() + ", which a run replaces whole; keep it elsewhere");
-    }
-  }
-  StagedFolder::CheckReplaceable(options.out, "run.json");
+  RefuseInputsInside({{"--users", options.users}, {"--episodes", options.episodes}, {"--llm-cache", options.reasoner.llm_cache},
+                      {"--replay", options.reasoner.replay_file}, {"--prompt-template", options.reasoner.prompt_template}},
+                     options.out);
+  StagedFolder::CheckReplaceable(options.out, "ablation");
 }
 
 Summary RunAblation(const AblationOptions& options, const ExperimentHooks& hooks) {
   const Experiment x = Prepare(options);
   // everything is written into a staging sibling and swapped in at the end: a run that fails
   // leaves the previous results folder as it was
-  StagedFolder staged(x.options.out, "run.json");
+  StagedFolder staged(x.options.out, "ablation");
   const std::string started = internal::NowIso();
   const auto wall_start = std::chrono::steady_clock::now();
   const Outcome outcome = RunSelected(x, staged.path(), hooks);

@@ -53,7 +53,7 @@ std::vector<FaceSubject> SyntheticIdentities(std::string_view split, int count) 
 
 std::vector<FaceSubject> FaceSubjectsOf(const std::map<std::string, UserProfile>& users) {
   std::vector<FaceSubject> out;
-  for (const auto& [id, u] : users) out.push_back({id, u.split, u.face, "", u.consent_biometric});
+  for (const auto& [id, u] : users) out.push_back({id, u.split, u.face, "", u.SimulatedConsentBiometric()});
   return out;
 }
 
@@ -105,15 +105,21 @@ EnrollResult Enroll(const EnrollOptions& options) {
   }
   auto identifier = identity::MakeIdentifier(options.identity, options.setup);
   auto store = memory::Store::Open(options.db);
-  store.EnsureUser(options.user, person.display_name);
-  // the person's answer is recorded; withdrawing biometric consent deletes their templates
-  store.SetConsent(options.user, person.consent_history, person.consent_biometric);
+  // consent is opt-in: a new person consents to nothing they have not stated, and an answer the
+  // profile does not state leaves the one recorded before (a withdrawal is never undone unasked);
+  // withdrawing biometric consent deletes their templates
+  const bool is_new = store.EnsureUser(options.user, person.display_name);
+  const memory::User before = store.GetUser(options.user);
+  const bool history = person.consent_history.value_or(is_new ? false : before.consent_history);
+  const bool biometric = person.consent_biometric.value_or(is_new ? false : before.consent_biometric);
+  store.SetConsent(options.user, history, biometric);
   EnrollResult r;
   r.user = options.user;
   r.model = identifier->model_id();
-  r.consent_biometric = person.consent_biometric;
+  r.consent_biometric = biometric;
+  r.consent_stated = person.consent_biometric.has_value();
   r.frames = options.frames;
-  if (person.consent_biometric) {
+  if (biometric) {
     FaceStage stage;
     const auto embeddings = EnrollmentEmbeddings(*stage.world, *stage.renderer, *identifier, person.face, options.frames, options.seed);
     r.faces_found = int(embeddings.size());

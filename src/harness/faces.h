@@ -64,12 +64,14 @@ struct EnrollOptions {
 /// What enrollment did.
 struct EnrollResult {
   std::string user, model;
-  bool consent_biometric = false;
+  bool consent_biometric = false;  // the consent recorded now
+  bool consent_stated = false;     // whether the profile stated it ("consent": {"biometric": ...})
   int frames = 0, faces_found = 0, templates_stored = 0, templates_total = 0;
 };
-/// Adds the user if absent, records the profile's consent and, only with biometric consent, stores
-/// one template per frame whose face was found. Without consent nothing is rendered or stored
-/// (and templates stored earlier are deleted, as withdrawing consent does).
+/// Adds the user if absent, records the consent the profile states (opt-in: a new person without a
+/// stated answer consents to nothing; an unstated answer leaves the recorded one) and, only with
+/// biometric consent, stores one template per frame whose face was found. Without consent nothing
+/// is rendered or stored (and templates stored earlier are deleted, as withdrawing consent does).
 EnrollResult Enroll(const EnrollOptions& options);
 
 }  // namespace hitf::harness

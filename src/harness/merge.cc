@@ -3,6 +3,7 @@
 #include <map>
 #include <set>
 
+#include "common/output_folder.h"
 #include "harness/experiment.h"
 #include "harness/internal/results_folder.h"
 #include "harness/internal/run_record.h"
@@ -17,7 +18,7 @@ namespace fs = std::filesystem;
 using Part = internal::ResultsFolder;
 
 Part ReadPart(const fs::path& f, const fs::path& out, std::set<std::string>& seen, const JsonLimits& limits) {
-  if (internal::IsInside(out, f) || internal::IsInside(f, out)) {
+  if (IsInside(out, f) || IsInside(f, out)) {
     throw InputError(f.string(), "", "and --out " + out.string() + " lie inside one another; the merged folder replaces --out whole");
   }
   if (!seen.insert(fs::weakly_canonical(f).string()).second) throw InputError(f.string(), "", "is named twice");
@@ -81,16 +82,15 @@ std::map<size_t, Held> RunsByIndex(std::vector<Part>& parts, size_t grid_runs) {
 void CopyBeside(const std::vector<Part>& parts, const fs::path& out) {
   for (size_t k = 0; k < parts.size(); ++k) {
     const Part& p = parts[k];
-    for (const char* sub : {"stores", "pictures", "videos"}) {
-      if (fs::is_directory(p.dir / sub)) fs::copy(p.dir / sub, out / sub, fs::copy_options::recursive);
-    }
-    if (!fs::is_directory(p.dir / "policy")) continue;
+    for (const char* sub : {"stores", "pictures", "videos"}) CopyWithoutLinks(p.dir / sub, out / sub);
+    std::error_code ec;
+    if (!fs::is_directory(fs::symlink_status(p.dir / "policy", ec))) continue;
     const std::string shard = p.run.value("shard", "1/1");
     std::string tag = shard == "merged" ? "part-" + std::to_string(k + 1) : "shard-" + shard;
     std::replace(tag.begin(), tag.end(), '/', '-');
     fs::create_directories(out / "policy");
     for (const auto& log : fs::directory_iterator(p.dir / "policy")) {
-      fs::copy_file(log.path(), out / "policy" / (log.path().stem().stem().string() + "." + tag + ".stderr.log"));
+      CopyWithoutLinks(log.path(), out / "policy" / (log.path().stem().stem().string() + "." + tag + ".stderr.log"));
     }
   }
 }
@@ -126,6 +126,46 @@ nlohmann::json MergedRun(const std::vector<Part>& parts, nlohmann::json runs, co
 
 }  // namespace
 
+namespace {
+
+// run.json's fields that merge, compare and the summary read, each of the type they read it as:
+// a tampered file is an input error naming the field, never a library exception
+void CheckRunRecord(const nlohmann::json& run, const std::string& file) {
+  const JsonReader r(run, file);
+  if (!run.is_object()) r.Fail("", "expected an object");
+  for (const char* key : {"git_revision", "shard", "started", "finished", "host"}) r.String(key, "");
+  r.Number("wall_s", 0.0);
+  for (const char* key : {"config", "calibration", "summary_inputs"}) {
+    if (r.Has(key) && !run[key].is_object()) r.Fail(key, "expected an object");
+  }
+  if (!run["runs"].is_array()) r.Fail("runs", "expected an array");
+  for (size_t i = 0; i < run["runs"].size(); ++i) {
+    const JsonReader e = r.Child("runs").Element(i);
+    if (!e.value().is_object()) e.Fail("", "expected an object");
+    auto count = [&](const char* key, bool required) {
+      if (!required && !e.Has(key)) return;
+      const nlohmann::json& v = e.value().contains(key) ? e.value()[key] : nlohmann::json();
+      if (!v.is_number_integer() || v.get<int64_t>() < 0 || v.get<int64_t>() > (int64_t(1) << 40)) {
+        e.Fail(key, "expected a count (an integer from 0 to 2^40)");
+      }
+    };
+    count("index", true);
+    for (const char* key : {"decisions", "phantom_decisions", "extra_decisions", "face_frames", "stranger_writes"}) count(key, false);
+    e.String("config");
+    for (const char* key : {"episode", "lighting"}) e.String(key, "");
+    e.Integer("seed", 0);
+    if (e.Has("identity_windows")) {
+      const JsonReader w = e.Child("identity_windows");
+      if (!w.value().is_object()) w.Fail("", "expected an object");
+      for (const auto& [key, value] : w.value().items()) {
+        if (!value.is_number_integer() || value.get<int64_t>() < 0) w.Fail(key, "expected a count");
+      }
+    }
+  }
+}
+
+}  // namespace
+
 internal::ResultsFolder internal::ReadResultsFolder(const fs::path& f, const JsonLimits& limits) {
   if (!fs::is_directory(f)) throw InputError(f.string(), "", "not a folder");
   const fs::path run_file = f / "run.json";
@@ -134,6 +174,7 @@ internal::ResultsFolder internal::ReadResultsFolder(const fs::path& f, const Jso
   if (!p.run.is_object() || !p.run.contains("summary_inputs") || !p.run.contains("runs")) {
     throw InputError(run_file.string(), "summary_inputs", "missing: made by an older hitf, or not by hitf ablation");
   }
+  CheckRunRecord(p.run, run_file.string());
   if (!fs::exists(f / "decisions.jsonl")) throw InputError(f.string(), "decisions.jsonl", "missing: the folder holds no decision rows");
   ForEachJsonLine(f / "decisions.jsonl", "decisions file", [&](const nlohmann::json& j, const std::string& where) {
     p.rows.push_back(DecisionRow::FromJson(j, where));
@@ -154,7 +195,7 @@ Summary MergeAblation(const std::vector<fs::path>& folders, const fs::path& out_
     runs.push_back(h.entry);
     rows.insert(rows.end(), std::make_move_iterator(h.rows.begin()), std::make_move_iterator(h.rows.end()));
   }
-  StagedFolder staged(out_path, "run.json");
+  StagedFolder staged(out_path, "ablation");
   CopyBeside(parts, staged.path());
   double wall_s = options.wall_s.value_or(-1);
   const nlohmann::json run = MergedRun(parts, runs, out_path, wall_s);

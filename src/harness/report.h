@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/common.h"
+#include "common/output_folder.h"
 #include "harness/episode.h"
 #include "harness/summary.h"
 

@@ -29,7 +29,14 @@ ShardSpec ParseShard(std::string_view text, const std::string& field) {
     if (slash != std::string_view::npos) count = number(text.substr(slash + 1), "N");
     if (const auto id = env("SLURM_ARRAY_TASK_ID")) {
       const int min = env("SLURM_ARRAY_TASK_MIN") ? number(*env("SLURM_ARRAY_TASK_MIN"), "$SLURM_ARRAY_TASK_MIN") : 0;
-      s.index = number(*id, "$SLURM_ARRAY_TASK_ID") - min + 1;
+      // a stepped array (--array=0-8:2) numbers its tasks min, min + step, ...
+      const int step = env("SLURM_ARRAY_TASK_STEP") ? number(*env("SLURM_ARRAY_TASK_STEP"), "$SLURM_ARRAY_TASK_STEP") : 1;
+      const int task = number(*id, "$SLURM_ARRAY_TASK_ID");
+      if (step < 1 || task < min || (task - min) % step != 0) {
+        throw InputError(field, "SLURM_ARRAY_TASK_ID", "task " + std::to_string(task) + " is not min + k * step (" + std::to_string(min) +
+                                                           " + k * " + std::to_string(step) + "); for an array of listed ids give --shard K/N");
+      }
+      s.index = (task - min) / step + 1;
       if (!count) {
         const auto n = env("SLURM_ARRAY_TASK_COUNT");
         if (!n) throw InputError(field, "SLURM_ARRAY_TASK_COUNT", "is not set; give the count as --shard env/N");

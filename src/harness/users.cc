@@ -59,8 +59,8 @@ UserProfile UserProfile::FromJsonFile(const std::filesystem::path& path, const J
   if (r.Has("consent")) {
     const auto c = r.Child("consent");
     c.RejectUnknownKeys({"history", "biometric"});
-    u.consent_history = c.Bool("history", true);
-    u.consent_biometric = c.Bool("biometric", true);
+    if (c.Has("history")) u.consent_history = c.Bool("history");
+    if (c.Has("biometric")) u.consent_biometric = c.Bool("biometric");
   }
   u.arrange_jitter_m = r.Number("arrange_jitter_m", u.arrange_jitter_m);
   if (u.arrange_jitter_m < 0 || u.arrange_jitter_m > 0.1) r.Fail("arrange_jitter_m", "must lie in [0, 0.1] metres");

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <map>
 #include <string>
 #include <vector>
@@ -25,13 +26,20 @@ struct UserProfile {
   sim::FaceAppearance face;
   std::vector<PlacementRule> rules;  // first match wins; the last rule matches anything
   double arrange_jitter_m = 0.02;    // spread of where the user puts things inside a region
-  bool consent_history = true;       // "consent": {"history": ..., "biometric": ...}: what the person agrees to
-  bool consent_biometric = true;     // ... when asked at enrollment (without it no face template is stored)
+  // "consent": {"history": ..., "biometric": ...}: what the person agrees to, when the profile says
+  // it. `hitf enroll` records only what is stated (a template only with "biometric": true, and an
+  // unstated answer never overrides one recorded before); a simulated participant of an experiment
+  // who states nothing is taken as consenting (SimulatedConsent*), as the study recruited them.
+  std::optional<bool> consent_history, consent_biometric;
   std::string source;                // the file it came from
   std::string split;                 // "dev" or "test": the folder it came from (scenes/users/dev/...); "" elsewhere
 
   /// Reads and validates a profile; InputError naming the file and field (unknown keys or
   /// attributes, a region outside A-I, no catch-all last rule).
+  /// In an experiment: consent to keeping a history (stated, else true).
+  bool SimulatedConsentHistory() const { return consent_history.value_or(true); }
+  /// In an experiment: consent to face templates (stated, else true).
+  bool SimulatedConsentBiometric() const { return consent_biometric.value_or(true); }
   static UserProfile FromJsonFile(const std::filesystem::path& path, const JsonLimits& limits = {});
   /// The region this user wants the object in.
   char PreferredRegion(const sim::ObjectInfo& object) const;

@@ -65,7 +65,7 @@ Transaction::~Transaction() {
   if (!done_) {
     try {
       rollback_.Reset().Run();
-    } catch (const SqliteError&) {
+    } catch (const std::exception&) {  // a destructor does not throw (a busy database included)
     }
   }
 }

@@ -1,4 +1,4 @@
-// The only file that includes wn.h.
+// The only file that calls libwordnet (wordnet_files.cc includes wn.h for its buffer sizes only).
 extern "C" {
 #include <wn.h>
 }
@@ -13,6 +13,7 @@ extern "C" {
 
 #include "common/common.h"
 #include "reasoning/internal/lexicon.h"
+#include "reasoning/internal/wordnet_files.h"
 
 namespace hitf::reasoning::internal {
 namespace {
@@ -119,9 +120,12 @@ std::shared_ptr<Lexicon> Lexicon::Open() {
     throw InputError(folder, "data.noun",
                      "WordNet database not found (install the Debian package wordnet-base, or point WNSEARCHDIR at a WordNet 3.0 dict folder)");
   }
-  if (!OpenDB && wninit() != 0) throw InputError(folder, "", "libwordnet could not open the WordNet database");
   auto& shared = OpenLexicons()[folder];
-  if (!shared) shared = std::shared_ptr<Lexicon>(new Lexicon(folder));
+  if (shared) return shared;
+  // libwordnet trusts its files; they are checked whole before it reads any (once per process)
+  CheckWordNetFolder(folder);
+  if (!OpenDB && wninit() != 0) throw InputError(folder, "", "libwordnet could not open the WordNet database");
+  shared = std::shared_ptr<Lexicon>(new Lexicon(folder));
   return shared;
 }
 

@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -57,6 +58,47 @@ std::vector<std::string> ChildEnvironment() {
 
 }  // namespace
 
+StderrDrain::StderrDrain(int read_fd, int log_fd, size_t cap) : read_fd_(read_fd), log_fd_(log_fd) {
+  thread_ = std::thread([this, cap] { Run(cap); });
+}
+
+StderrDrain::~StderrDrain() {
+  stop_ = true;
+  thread_.join();
+  close(read_fd_);
+  close(log_fd_);
+}
+
+void StderrDrain::Run(size_t cap) {
+  struct stat st {};
+  size_t size = fstat(log_fd_, &st) == 0 ? size_t(st.st_size) : 0;
+  bool truncated = size >= cap;
+  char chunk[65536];
+  // polled in slices, so that a child of the policy that keeps the pipe open cannot hold the thread;
+  // once told to stop, what is in the pipe already is still written (64 chunks at most)
+  for (int after_stop = 0; after_stop < 64;) {
+    const bool stopping = stop_;
+    after_stop += stopping;
+    pollfd p{read_fd_, POLLIN, 0};
+    const int ready = poll(&p, 1, stopping ? 0 : 50);
+    if (ready < 0 && errno != EINTR) return;
+    if (ready <= 0) {
+      if (stopping) return;
+      continue;
+    }
+    const ssize_t n = read(read_fd_, chunk, sizeof chunk);
+    if (n == 0 || (n < 0 && errno != EINTR && errno != EAGAIN)) return;  // every writer has closed it
+    if (n < 0 || truncated) continue;
+    const size_t keep = std::min(size_t(n), cap - size);
+    if (keep > 0 && write(log_fd_, chunk, keep) > 0) size += keep;
+    if (keep < size_t(n)) {
+      const std::string note = "\n--- hitf: this log reached its cap of " + std::to_string(cap >> 20) + " MiB; the rest of the policy's stderr is dropped\n";
+      (void)!write(log_fd_, note.data(), note.size());
+      truncated = true;
+    }
+  }
+}
+
 PolicyProcess::PolicyProcess(PolicyCommandOptions options) : options_(std::move(options)) {
   if (options_.command.find_first_not_of(" \t") == std::string::npos) {
     throw InputError("policy.command", "", "the exec backend needs a command (--policy-cmd \"CMD ARGS\")");
@@ -72,7 +114,7 @@ PolicyProcess::~PolicyProcess() { Stop(2.0); }
 std::string PolicyProcess::Spawn() {
   int sv[2];
   if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) return Errno("cannot make its pipe");
-  int log_fd = -1;
+  int log_fd = -1, err_pipe[2] = {-1, -1};
   if (!options_.stderr_log.empty()) {
     log_fd = open(options_.stderr_log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (log_fd < 0) {
@@ -82,12 +124,17 @@ std::string PolicyProcess::Spawn() {
     }
     const std::string banner = "--- hitf: starting the policy: " + options_.command + "\n";
     (void)!write(log_fd, banner.data(), banner.size());
+    if (pipe2(err_pipe, O_CLOEXEC) != 0) {
+      const std::string error = Errno("cannot make its stderr pipe");
+      close(sv[0]), close(sv[1]), close(log_fd);
+      return error;
+    }
   }
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, sv[1], STDIN_FILENO);
   posix_spawn_file_actions_adddup2(&actions, sv[1], STDOUT_FILENO);
-  if (log_fd >= 0) posix_spawn_file_actions_adddup2(&actions, log_fd, STDERR_FILENO);
+  if (log_fd >= 0) posix_spawn_file_actions_adddup2(&actions, err_pipe[1], STDERR_FILENO);
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);
   // its own process group (a hang is stopped with its children), default signal handling, nothing blocked
@@ -109,9 +156,13 @@ std::string PolicyProcess::Spawn() {
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);
   close(sv[1]);
-  if (log_fd >= 0) close(log_fd);
+  if (log_fd >= 0) {
+    close(err_pipe[1]);
+    stderr_drain_ = std::make_unique<StderrDrain>(err_pipe[0], log_fd, options_.max_stderr_log_bytes);
+  }
   if (rc != 0) {
     close(sv[0]);
+    stderr_drain_.reset();
     return std::string("cannot start: ") + std::strerror(rc);
   }
   pid_ = pid;
@@ -180,6 +231,7 @@ void PolicyProcess::Stop(double grace_s) {
   }
   kill(-pid_, SIGKILL);  // whatever it left behind in its group
   pid_ = -1;
+  stderr_drain_.reset();
 }
 
 std::string PolicyProcess::ExitDescription() {
@@ -251,8 +303,14 @@ std::string PolicyProcess::ReadLine(double timeout_s, std::string& error) {
       if (ready == 0) sched_yield();
     }
     if (ready == 0) {
+      // in slices: a policy that exits while a child of it keeps the pipe open sends no end of file
       pollfd p{fd_, POLLIN, 0};
-      ready = poll(&p, 1, int(left * 1000) + 1);
+      ready = poll(&p, 1, std::min(int(left * 1000) + 1, 100));
+      siginfo_t info{};
+      if (ready == 0 && waitid(P_PID, id_t(pid_), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == pid_) {
+        error = "exited: it " + ExitDescription() + " before answering (a process it started still holds its pipe)";
+        return "";
+      }
     }
     if (ready < 0 && errno != EINTR) {
       error = Errno("exited: poll");

@@ -181,6 +181,7 @@ struct PolicyCommandOptions {
   int max_restarts = 3;             // after crashes, hangs and garbage; then the fallback decides alone
   size_t max_answer_bytes = 1 << 20;
   std::filesystem::path stderr_log;  // where the command's stderr goes (appended); "" = hitf's own stderr
+  size_t max_stderr_log_bytes = size_t(16) << 20;  // the log file's cap: past it the stderr is read and dropped
 };
 
 /// How to build a reasoner. `FromJson` rejects unknown keys; `ToJson` is what result files

@@ -1,7 +1,9 @@
 // Hostile input through the `hitf` binary: each reproduction exits 2 with one line naming the file,
 // the field and the reason (or is answered line by line in --jsonl), writes nothing it should not,
 // and leaves earlier data as it was.
+#include <cstdlib>
 #include <fstream>
+#include <functional>
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -127,7 +129,7 @@ TEST(Hardening, RenderWritesWholeFoldersOrNothing) {
   const auto dir = TempDir();
   std::filesystem::create_directories(dir / "mine");
   std::ofstream(dir / "mine" / "notes.txt") << "mine";
-  ExpectOneLineError("render --out " + (dir / "mine").string(), "is a folder with other files in it (no render.json)");
+  ExpectOneLineError("render --out " + (dir / "mine").string(), "is a folder with other files in it and no .hitf-output.json");
   EXPECT_TRUE(std::filesystem::exists(dir / "mine" / "notes.txt"));
   // a camera that does not exist: nothing is written
   const RunResult r = RunHitf("render --camera nosuch --out " + (dir / "frames").string());
@@ -136,6 +138,104 @@ TEST(Hardening, RenderWritesWholeFoldersOrNothing) {
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << "left behind: " << e.path();
   }
+}
+
+// a copy of the WordNet folder in `dir` whose `file` is `damage`(its text); the other files linked
+std::filesystem::path DamagedWordNet(const std::filesystem::path& dir, const std::string& file,
+                                     const std::function<std::string(std::string)>& damage) {
+  const std::filesystem::path source = "/usr/share/wordnet", copy = dir / ("wn_" + file);
+  std::filesystem::create_directories(copy);
+  for (const auto& e : std::filesystem::directory_iterator(source)) {
+    if (e.path().filename() != file) std::filesystem::create_symlink(e.path(), copy / e.path().filename());
+  }
+  std::ifstream in(source / file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(copy / file, std::ios::binary) << damage(text);
+  return copy;
+}
+
+TEST(Hardening, ADamagedWordNetIsAOneLineErrorNamingTheFile) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "q.json") << kPlaceQuery;
+  const std::string place = "place --in " + (dir / "q.json").string();
+  struct Case {
+    std::string file;
+    std::function<std::string(std::string)> damage;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      // a wrong pointer count and an 11-digit offset (libwordnet crashed on it)
+      {"index.noun",
+       [](std::string t) {
+         const size_t at = t.find("\nbanana n ") + 1, end = t.find('\n', at);
+         return t.replace(at, end - at, "banana n 2 1 @ 2 0 99999999999 00000001  ");
+       },
+       "index.noun: line "},
+      // random bytes in the middle (libwordnet exited 255 without a word)
+      {"data.noun",
+       [](std::string t) {
+         uint32_t x = 12345;
+         for (size_t k = t.size() / 2; k < t.size() / 2 + 4096; ++k) t[k] = char((x = x * 1103515245u + 12345u) >> 24);
+         return t;
+       },
+       "data.noun"},
+      // truncated (the answers changed silently)
+      {"data.noun", [](std::string t) { return t.substr(0, t.rfind('\n', t.size() / 2) + 1); }, "data.noun"},
+  };
+  for (const Case& c : cases) {
+    const auto folder = DamagedWordNet(dir / std::to_string(&c - cases.data()), c.file, c.damage);
+    setenv("WNSEARCHDIR", folder.c_str(), 1);
+    ExpectOneLineError(place, c.expect);
+    unsetenv("WNSEARCHDIR");
+  }
+  // the intact database still answers
+  const RunResult ok = RunHitf(place);
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+}
+
+TEST(Hardening, AnMjcfThatIsADeviceIsRefusedBeforeItIsRead) {
+  const auto dir = TempDir();
+  auto manifest = ReadJsonFile(DataRoot() / "scenes" / "desk_default.json");
+  manifest["mjcf"] = "/dev/zero";
+  std::ofstream(dir / "zero.json") << manifest.dump();
+  ExpectOneLineError("render --scene " + (dir / "zero.json").string() + " --out " + (dir / "r").string(), "/dev/zero: not a regular file");
+  EXPECT_FALSE(std::filesystem::exists(dir / "r"));
+}
+
+TEST(Hardening, NoCommandReplacesAFolderHoldingItsInputOrOneItDidNotWrite) {
+  const auto dir = TempDir();
+  const auto rd = dir / "rd";
+  ASSERT_EQ(RunHitf("render --out " + rd.string()).exit_code, 0);
+  std::filesystem::copy_file(DataRoot() / "scenes" / "desk_default.json", rd / "myscene.json");
+  // rd is a render's own folder, yet it holds the scene to render: refused, the scene kept
+  const std::string mjcf = (DataRoot() / "scenes" / "mjcf" / "desk_default.xml").string();
+  auto scene = ReadJsonFile(rd / "myscene.json");
+  scene["mjcf"] = mjcf;
+  std::ofstream(rd / "myscene.json") << scene.dump();
+  ExpectOneLineError("render --scene " + (rd / "myscene.json").string() + " --out " + rd.string(), "lies inside the output folder");
+  EXPECT_TRUE(std::filesystem::exists(rd / "myscene.json"));
+  // a file named run.json does not make a folder hitf's
+  std::filesystem::create_directories(dir / "notes");
+  std::ofstream(dir / "notes" / "run.json") << "{}";
+  ExpectOneLineError("ablation --quick --no-plots --out " + (dir / "notes").string(), "no .hitf-output.json");
+  EXPECT_TRUE(std::filesystem::exists(dir / "notes" / "run.json"));
+  // nor is a render's folder replaced by another command's output
+  ExpectOneLineError("ablation --quick --no-plots --out " + rd.string(), "holds the output of hitf render");
+}
+
+TEST(Hardening, AVideoIsNotWrittenThroughALink) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "victim.txt") << "keep me";
+  std::filesystem::create_symlink(dir / "victim.txt", dir / "link.mp4");
+  ExpectOneLineError("pick-place --objects cup_white_ceramic --seed 3 --object cup_white_ceramic --target 0.2,0.1 --video " +
+                         (dir / "link.mp4").string(),
+                     "is a link");
+  std::ifstream in(dir / "victim.txt");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "keep me");
+  // an unwritable place is one line from hitf, not a screen of the video library's
+  ExpectOneLineError("pick-place --objects cup_white_ceramic --seed 3 --object cup_white_ceramic --target 0.2,0.1 --video " +
+                         (dir / "no_such_folder" / "v.mp4").string(),
+                     "the folder for a video does not exist");
 }
 
 }  // namespace

@@ -86,8 +86,25 @@ TEST(JsonLimits, CapFilesAndLinesBeforeParsing) {
     FAIL() << "a file past the cap was read";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("larger than the input cap"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("--max-input-mb"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("--max-input-mb"), std::string::npos) << "no flag is named where none was given: " << e.what();
   }
+  small.raise_hint = "--max-input-mb sets it";
+  try {
+    ReadJsonFile(dir / "big.json", small);
+    FAIL() << "a file past the cap was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("(--max-input-mb sets it)"), std::string::npos) << e.what();
+  }
+  // a key given twice is refused, not resolved silently to the last one
+  std::ofstream(dir / "twice.json") << R"({"user_id": "alice", "rules": [{"when": {}, "region": "A", "region": "B"}]})";
+  try {
+    ReadJsonFile(dir / "twice.json");
+    FAIL() << "a duplicate key was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("\"region\" is given twice"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "apart.json") << R"([{"region": "A"}, {"region": "B", "nested": {"region": "C"}}])";
+  EXPECT_NO_THROW(ReadJsonFile(dir / "apart.json")) << "the same key in different objects is fine";
   std::ofstream(dir / "lines.jsonl") << "{\"a\": 1}\n{\"b\": \"" << std::string(100, 'x') << "\"}\n{\"c\": 3}\n";
   std::vector<std::string> seen;
   try {
@@ -130,65 +147,6 @@ TEST(SafeFileName, RefusesEverythingThatIsNotAPlainName) {
     EXPECT_EQ(e.file(), "episode store");
     EXPECT_NE(std::string(e.what()).find("cannot name a file"), std::string::npos) << e.what();
   }
-}
-
-TEST(StagedFolder, ReplacesOnCommitAndLeavesThePreviousFolderOnFailure) {
-  const auto root = std::filesystem::temp_directory_path() / ("hitf_staged_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(root);
-  const auto out = root / "results";
-  {
-    StagedFolder first(out, "run.json");
-    std::ofstream(first.path() / "run.json") << "first";
-    EXPECT_FALSE(std::filesystem::exists(out)) << "nothing appears before the commit";
-    first.Commit();
-  }
-  ASSERT_TRUE(std::filesystem::exists(out / "run.json"));
-  const mode_t mask = ::umask(022);
-  ::umask(mask);
-  EXPECT_EQ(static_cast<unsigned>(std::filesystem::status(out).permissions()), 0777u & ~unsigned(mask))
-      << "the results folder gets a new folder's permissions, not a temporary folder's 0700";
-  {
-    StagedFolder failed(out, "run.json");
-    std::ofstream(failed.path() / "run.json") << "second";
-    std::ofstream(failed.path() / "half_written.csv") << "x";
-    // destroyed without Commit(): a failed run
-  }
-  std::ifstream kept(out / "run.json");
-  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(kept), {}), "first");
-  EXPECT_FALSE(std::filesystem::exists(out / "half_written.csv"));
-  {
-    StagedFolder second(out / "", "run.json");  // a trailing separator names the same folder
-    std::ofstream(second.path() / "run.json") << "second";
-    second.Commit();
-  }
-  std::ifstream replaced(out / "run.json");
-  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(replaced), {}), "second");
-  size_t entries = 0;
-  for (const auto& e : std::filesystem::directory_iterator(root)) entries += e.path().filename() != "results";
-  EXPECT_EQ(entries, 0u) << "no staging folder is left beside the results";
-  // a staging folder left by a process of this host that is gone (killed) is swept away; a live
-  // one (this process's own) is not
-  char host[256] = {0};
-  gethostname(host, sizeof host - 1);
-  std::string host_name;
-  for (char c : std::string(host)) host_name += (std::isalnum(static_cast<unsigned char>(c)) || c == '-') ? c : '_';
-  const auto abandoned = root / (".results.partial-" + host_name + "-999999999-abcdef");
-  const auto live = root / (".results.partial-" + host_name + "-" + std::to_string(getpid()) + "-abcdef");
-  std::filesystem::create_directories(abandoned);
-  std::filesystem::create_directories(live);
-  {
-    StagedFolder third(out, "run.json");
-    EXPECT_FALSE(std::filesystem::exists(abandoned));
-    EXPECT_TRUE(std::filesystem::exists(live));
-    EXPECT_NE(third.path(), live) << "every run stages into a fresh folder";
-  }
-  std::filesystem::remove_all(live);
-  // a folder that is not this tool's output is never replaced
-  std::filesystem::create_directories(root / "mine");
-  std::ofstream(root / "mine" / "thesis.tex") << "precious";
-  EXPECT_THROW(StagedFolder(root / "mine", "run.json"), InputError);
-  EXPECT_TRUE(std::filesystem::exists(root / "mine" / "thesis.tex"));
-  std::filesystem::remove_all(root);
 }
 
 TEST(TextOutput, OneLineUtf8CheckAndReplacingDumps) {

@@ -379,7 +379,7 @@ TEST(Ablation, AFailedRunLeavesThePreviousResultsAsTheyWere) {
   // an input inside --out would go with the folder it replaces: refused
   output.clear();
   EXPECT_EQ(RunCommand(ablation + " --episodes " + (out / "run.json").string(), output), 2) << output;
-  EXPECT_NE(output.find("lies inside --out"), std::string::npos) << output;
+  EXPECT_NE(output.find("lies inside the output folder"), std::string::npos) << output;
   EXPECT_EQ(read(out / "run.json"), run_before);
   // a folder that is not a results folder is not replaced
   std::filesystem::create_directories(dir / "mine");

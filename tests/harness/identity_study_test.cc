@@ -91,6 +91,37 @@ TEST(Enroll, StoresTemplatesOnlyWithConsentAndForgetRemovesThem) {
   EXPECT_FALSE(store.FindUser("ines").has_value());
 }
 
+TEST(Enroll, ConsentIsOptInAndAnUnstatedAnswerNeverUndoesAWithdrawal) {
+  const fs::path dir = testing_files::TestTempDir("identity_consent");
+  EnrollOptions o;
+  o.db = dir / "beta.db";
+  o.frames = 2;
+  o.user = "una";
+  const fs::path silent = dir / "una_silent.json";
+  std::ofstream(silent) << R"({"user_id": "una", "face": {"seed": 44}, "rules": [{"when": {}, "region": "E"}]})";
+  o.profile = silent;
+  const EnrollResult unstated = Enroll(o);
+  EXPECT_FALSE(unstated.consent_biometric) << "a profile without a consent key consented";
+  EXPECT_FALSE(unstated.consent_stated);
+  EXPECT_EQ(unstated.templates_stored, 0);
+  {
+    auto store = memory::Store::Open(o.db);
+    ASSERT_TRUE(store.FindUser("una").has_value());
+    EXPECT_FALSE(store.FindUser("una")->consent_biometric);
+    EXPECT_FALSE(store.FindUser("una")->consent_history) << "a new person consents to nothing unstated";
+  }
+  o.profile = WriteProfile(dir, "una", 44, true);
+  ASSERT_GT(Enroll(o).templates_stored, 0);
+  o.profile = WriteProfile(dir, "una", 44, false);  // withdrawn: the templates go
+  EXPECT_EQ(Enroll(o).templates_total, 0);
+  o.profile = silent;  // a profile that says nothing does not set the withdrawal back
+  const EnrollResult after = Enroll(o);
+  EXPECT_FALSE(after.consent_biometric);
+  EXPECT_EQ(after.templates_total, 0);
+  auto store = memory::Store::Open(o.db);
+  EXPECT_FALSE(store.FindUser("una")->consent_biometric);
+}
+
 TEST(Enroll, TheCommandRefusesWithoutConsentAndNamesTheProfile) {
   const fs::path dir = testing_files::TestTempDir("identity_study");
   const fs::path profile = WriteProfile(dir, "jon", 43, false);

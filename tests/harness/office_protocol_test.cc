@@ -24,8 +24,8 @@ TEST(OfficeProtocol, StaffsTheOfficeFromTheProfilesAndBuildsDaysOfSittings) {
   EXPECT_EQ(office.members.size() + office.gallery_only.size(), size_t(o.enrolled));
   EXPECT_EQ(office.members.size(), users.size() - size_t(o.strangers + o.refusers));
   for (const auto& id : office.refusers) {
-    EXPECT_TRUE(users.at(id).consent_biometric) << id << ": consents in its profile";
-    EXPECT_FALSE(office.people.at(id).consent_biometric) << id << ": refuses in the office";
+    EXPECT_TRUE(users.at(id).SimulatedConsentBiometric()) << id << ": consents in its profile";
+    EXPECT_FALSE(office.people.at(id).SimulatedConsentBiometric()) << id << ": refuses in the office";
   }
   for (const auto& id : office.gallery_only) EXPECT_TRUE(office.people.count(id) && !users.count(id)) << id;
   ASSERT_EQ(office.days.size(), size_t(o.days));

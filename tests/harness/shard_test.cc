@@ -1,5 +1,8 @@
 // Scale-out: shards of the grid merged with hitf merge, and --jobs workers, give the unsharded
 // run's decisions, ratings and tables; bad merges are refused; --shard reads Slurm and Kubernetes.
+#include <signal.h>
+#include <unistd.h>
+
 #include <cstdlib>
 #include <fstream>
 
@@ -176,6 +179,64 @@ TEST_F(Sharding, MergeRefusesFoldersThatAreNotShardsOfOneGrid) {
   merge((dir / "s1").string() + " " + (dir / "s1").string(), "is named twice");
   merge((dir / "users").string(), "not a results folder");
   merge("", "needs the shards' folders");
+  // a link in a shard folder is never followed into the merged one
+  std::filesystem::copy(dir / "s1", dir / "s1_linked", std::filesystem::copy_options::recursive);
+  std::ofstream(dir / "secret.txt") << "secret";
+  std::filesystem::create_directories(dir / "elsewhere");
+  std::filesystem::copy_file(dir / "secret.txt", dir / "elsewhere" / "secret.txt");
+  std::filesystem::remove_all(dir / "s1_linked" / "stores");
+  std::filesystem::create_directory_symlink(dir / "elsewhere", dir / "s1_linked" / "stores");
+  merge((dir / "s1_linked").string(), "is a link");
+  // a tampered run.json is an input error naming the field
+  std::filesystem::copy(dir / "s1", dir / "s1_bad", std::filesystem::copy_options::recursive);
+  auto run = ReadJsonFile(dir / "s1_bad" / "run.json");
+  run["runs"][0]["decisions"] = -5;
+  std::ofstream(dir / "s1_bad" / "run.json") << run.dump();
+  merge((dir / "s1_bad").string(), "runs[0].decisions: expected a count");
+  run["runs"][0]["decisions"] = "three";
+  std::ofstream(dir / "s1_bad" / "run.json") << run.dump();
+  merge((dir / "s1_bad").string(), "runs[0].decisions: expected a count");
+}
+
+// the processes whose command line holds `text`
+std::vector<pid_t> ProcessesWith(const std::string& text) {
+  std::vector<pid_t> pids;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "cmdline");
+    std::string cmdline((std::istreambuf_iterator<char>(in)), {});
+    if (cmdline.find(text) != std::string::npos) pids.push_back(pid_t(std::stol(name)));
+  }
+  return pids;
+}
+
+TEST_F(Sharding, WorkersDieWithTheirParentAndASecondRunOnOneFolderFailsAtOnce) {
+  const auto& dir = *dir_;
+  const auto out = dir / "killed";
+  std::string output;
+  // the run in the background; its process id from the shell
+  ASSERT_EQ(RunCommand("(" + QuickShardRun(*users_, out, "--jobs 2") + " >/dev/null 2>&1 & echo $! > " + (dir / "parent.pid").string() + ")", output), 0);
+  pid_t parent = 0;
+  std::ifstream(dir / "parent.pid") >> parent;
+  ASSERT_GT(parent, 0);
+  const std::string scratch = (dir / (".killed.jobs-" + std::to_string(parent))).string();
+  for (int i = 0; i < 200 && ProcessesWith(scratch).size() < 2; ++i) usleep(50000);
+  ASSERT_EQ(ProcessesWith(scratch).size(), 2u) << "the two workers did not start";
+  // a second run on the same folder fails at once, with the busy code
+  output.clear();
+  EXPECT_EQ(RunCommand(QuickShardRun(*users_, out, "--jobs 1"), output), 5) << output;
+  EXPECT_NE(output.find("another hitf run is writing this folder"), std::string::npos) << output;
+  // the parent killed without a chance to clean up: its workers go with it
+  ASSERT_EQ(kill(parent, SIGKILL), 0);
+  for (int i = 0; i < 100 && !ProcessesWith(scratch).empty(); ++i) usleep(50000);
+  EXPECT_TRUE(ProcessesWith(scratch).empty()) << "a worker outlived its parent";
+  EXPECT_TRUE(std::filesystem::exists(scratch));
+  // the next run sweeps what the killed one left, and writes the folder
+  output.clear();
+  ASSERT_EQ(RunCommand(QuickShardRun(*users_, out, "--jobs 2"), output), 0) << output;
+  EXPECT_FALSE(std::filesystem::exists(scratch)) << "the killed run's scratch folder was not swept";
+  EXPECT_TRUE(std::filesystem::exists(out / "run.json"));
 }
 
 TEST(ShardSpec, ParsesKOfNAndTheSchedulersEnvironment) {
@@ -200,6 +261,17 @@ TEST(ShardSpec, ParsesKOfNAndTheSchedulersEnvironment) {
   EXPECT_EQ(ParseShard("env/4").Text(), "1/4");
   EXPECT_THROW(ParseShard("env"), InputError);  // Kubernetes gives no count
   unsetenv("JOB_COMPLETION_INDEX");
+  // a stepped array, --array=0-4:2: tasks 0, 2 and 4 are shards 1, 2 and 3 of 3
+  setenv("SLURM_ARRAY_TASK_MIN", "0", 1);
+  setenv("SLURM_ARRAY_TASK_STEP", "2", 1);
+  setenv("SLURM_ARRAY_TASK_COUNT", "3", 1);
+  for (const auto& [task, shard] : std::vector<std::pair<const char*, const char*>>{{"0", "1/3"}, {"2", "2/3"}, {"4", "3/3"}}) {
+    setenv("SLURM_ARRAY_TASK_ID", task, 1);
+    EXPECT_EQ(ParseShard("env").Text(), shard) << "task " << task;
+  }
+  setenv("SLURM_ARRAY_TASK_ID", "3", 1);
+  EXPECT_THROW(ParseShard("env"), InputError) << "task 3 is not in the array";
+  for (const char* v : {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_STEP", "SLURM_ARRAY_TASK_COUNT"}) unsetenv(v);
 }
 
 }  // namespace

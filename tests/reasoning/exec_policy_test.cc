@@ -115,6 +115,40 @@ TEST(ExecPolicy, AHangIsCutAtTheTimeoutAndItsChildrenStopped) {
   EXPECT_LT(took_s, 5.0);  // a bound far above the 0.3 s timeout: the decision did not wait for the sleep
 }
 
+TEST(ExecPolicy, AnExitIsSeenAtOnceThoughAChildOfThePolicyHoldsItsPipe) {
+  const auto dir = TestTempDir("exec");
+  // the background sleep keeps the policy's stdout open after the policy itself has exited
+  auto r = ShellPolicy(dir, "read q\nsleep 30 &\nexit 3\n", 10);
+  const auto start = std::chrono::steady_clock::now();
+  const auto d = r->Decide(DeskQuery(), AblationConfig::kS3);
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(d.ok());
+  EXPECT_TRUE(d.fallback);
+  EXPECT_NE(d.fallback_reason.find("exited with status 3"), std::string::npos) << d.fallback_reason;
+  EXPECT_LT(took_s, 5.0) << "reported as an exit, not as a timeout after 10 s";
+}
+
+TEST(ExecPolicy, ItsStderrLogStopsAtItsCap) {
+  const auto dir = TestTempDir("exec_stderr");
+  const auto script = WriteTestFile(dir / "policy.sh", std::string(kHandshake) +
+                                                           "head -c 3000000 /dev/zero | tr '\\000' x >&2\n"
+                                                           "while read q; do echo '{\"location\": \"C\", \"rationale\": \"r\"}'; done\n");
+  ReasonerOptions o;
+  o.backend = "exec";
+  o.policy.command = "sh " + script.string();
+  o.policy.stderr_log = dir / "policy.stderr.log";
+  o.policy.max_stderr_log_bytes = 100000;
+  auto r = MakeReasoner(o);
+  const auto d = r->Decide(DeskQuery(), AblationConfig::kS1);
+  ASSERT_TRUE(d.ok()) << d.error;
+  EXPECT_FALSE(d.fallback) << "a policy whose stderr is dropped still answers: " << d.fallback_reason;
+  r.reset();  // stopped: everything it wrote has been read
+  const std::string log = ReadText(dir / "policy.stderr.log");
+  EXPECT_LE(log.size(), 100000u + 200u) << "the log holds its cap and one line saying so";
+  EXPECT_GE(log.size(), 100000u);
+  EXPECT_NE(log.find("reached its cap"), std::string::npos);
+}
+
 TEST(ExecPolicy, GarbageAndUnusableAnswersFallBackWithTheReason) {
   const auto dir = TestTempDir("exec");
   WriteTestFile(dir / "answers.txt",

@@ -115,6 +115,14 @@ TEST_F(BadLibrary, NamesFileFieldAndReason) {
   const std::string below = R"({"categories": {"cup": {"shape": "c", "function": "d", "accent": "white",
       "parts": [{"type": "sphere", "size": [0.1], "pos": [0, 0, 0.05]}]}}, "objects": [{"name": "a", "category": "cup", "color": "red", "material": "glass", "mass_kg": 0.1}]})";
   EXPECT_NE(LoadError(below).find("below the desk surface"), std::string::npos);
+  // a part too small for MuJoCo's contacts and the renderer (its object would vanish), or far away
+  const std::string tiny = R"({"categories": {"cup": {"shape": "c", "function": "d", "accent": "white",
+      "parts": [{"type": "sphere", "size": [1e-300], "pos": [0, 0, 0.05]}]}}, "objects": [{"name": "a", "category": "cup", "color": "red", "material": "glass", "mass_kg": 0.1}]})";
+  EXPECT_NE(LoadError(tiny).find("categories.cup.parts[0].size: sizes (half-extents and radii) must lie in [0.0001, 1] metres"), std::string::npos)
+      << LoadError(tiny);
+  const std::string far = R"({"categories": {"cup": {"shape": "c", "function": "d", "accent": "white",
+      "parts": [{"type": "sphere", "size": [0.01], "pos": [0, 0, 1e9]}]}}, "objects": [{"name": "a", "category": "cup", "color": "red", "material": "glass", "mass_kg": 0.1}]})";
+  EXPECT_NE(LoadError(far).find("pos: each coordinate must lie in [-1, 1] metres"), std::string::npos) << LoadError(far);
 }
 
 }  // namespace

@@ -23,10 +23,18 @@ void WriteProgressFile(const std::filesystem::path& file, const harness::Ablatio
 int SpawnWithFiles(std::vector<std::string> argv, char* const* env, const std::filesystem::path& stdout_file,
                    const std::filesystem::path& stderr_file, pid_t* pid);
 
+/// The environment variable that tells a worker its parent's process id.
+inline constexpr char kWorkerParentVariable[] = "HITF_WORKER_PARENT";
+
+/// In a worker (started by RunAblationWorkers): dies with its parent (SIGTERM when the parent
+/// ends, however it ends; at once if it has ended already). Elsewhere it does nothing.
+void DieWithParentIfWorker();
+
 /// Runs `options` as `jobs` worker processes of this binary (`hitf ablation ARGS --shard k/jobs
 /// --out SCRATCH/worker-k`; ARGS: the command's own arguments without --out, --jobs, --shard and
 /// --progress-file), each a shard of `options.shard`, then merges their folders into `options.out`
-/// and prints the summary. The scratch folder beside `options.out` is removed at the end. Returns
+/// and prints the summary. The scratch folder beside `options.out` is removed at the end, and those
+/// of runs that were killed are removed at the start; `options.out` is locked for the whole run. Returns
 /// the exit code: 0, or a failed worker's (its message printed, the other workers stopped).
 int RunAblationWorkers(const std::vector<std::string>& args, const harness::AblationOptions& options, int jobs, bool tty);
 

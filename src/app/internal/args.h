@@ -36,6 +36,8 @@ class Args {
   Args(const std::vector<OptionSpec>& specs, int argc, char** argv, int first, size_t max_positional = 0);
   bool help() const { return help_; }
   bool Flag(const std::string& name) const;
+  /// Whether the subcommand takes the option at all.
+  bool Accepts(const std::string& name) const { return Find(name) != nullptr; }
   /// Whether the option was given on the command line (its default does not count).
   bool Given(const std::string& name) const { return values_.count(name) > 0; }
   std::optional<std::string> Get(const std::string& name) const;
@@ -56,6 +58,9 @@ class Args {
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:
+  // the rule that a command never replaces a folder holding one of its inputs, for every command
+  // with --out: InputError naming the first option (or argument) whose path lies inside --out
+  void RefuseInputsInsideOut() const;
   const OptionSpec* Find(const std::string& name) const;
   std::vector<OptionSpec> specs_;
   std::map<std::string, std::string> values_;

@@ -1,5 +1,4 @@
-// What the ablation's runner and its merger share: where a path lies, and run.json's facts about
-// the machine and the time.
+// What the ablation's runner and its merger share: run.json's facts about the machine and the time.
 #pragma once
 
 #include <ctime>
@@ -8,20 +7,6 @@
 #include <string>
 
 namespace hitf::harness::internal {
-
-/// Whether `path` is `folder` or lies inside it (after resolving links and ".."); false for an
-/// empty path.
-inline bool IsInside(const std::filesystem::path& path, const std::filesystem::path& folder) {
-  if (path.empty()) return false;
-  std::error_code ec;
-  const auto p = std::filesystem::weakly_canonical(std::filesystem::absolute(path), ec);
-  const auto f = std::filesystem::weakly_canonical(std::filesystem::absolute(folder), ec);
-  auto fi = f.begin(), pi = p.begin();
-  for (; fi != f.end() && !fi->empty(); ++fi, ++pi) {
-    if (pi == p.end() || *pi != *fi) return false;
-  }
-  return true;
-}
 
 /// The current UTC time as ISO 8601 ("2026-12-22T03:08:55Z").
 inline std::string NowIso() {

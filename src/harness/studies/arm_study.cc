@@ -1,6 +1,7 @@
 // The arm study: pick-and-place of library objects at random free targets over the whole desk,
 // clear and cluttered, with the outcomes tabulated per category and grasp.
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -9,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/output_folder.h"
 #include "harness/progress.h"
 #include "harness/studies/arm_study.h"
 #include "harness/internal/study_util.h"
@@ -215,9 +217,8 @@ void RunObject(ArmRun& run, size_t oi, const std::string& object, int clutter) {
   }
 }
 
-// eval.json, summary.md and trials.csv in `out`
+// eval.json, summary.md and trials.csv in `out` (its staging folder)
 void WriteArmResults(const std::filesystem::path& out, const nlohmann::json& eval, const std::vector<Trial>& trials) {
-  std::filesystem::create_directories(out);
   sim::WriteTextFile(out / "eval.json", eval.dump(2) + "\n");
   sim::WriteTextFile(out / "summary.md", ArmEvalMarkdown(eval));
   std::ostringstream csv;
@@ -238,6 +239,9 @@ void WriteArmResults(const std::filesystem::path& out, const nlohmann::json& eva
 }  // namespace
 
 nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& progress) {
+  // the output folder is checked and locked before the trials, and written whole or not at all
+  std::optional<StagedFolder> staged;
+  if (!options.out.empty()) staged.emplace(options.out, "arm-eval");
   const sim::SceneManifest manifest = sim::SceneManifest::Resolve(options.scene);
   const sim::ObjectLibrary library = sim::ObjectLibrary::LoadDefault();
   std::vector<std::string> objects = options.objects;
@@ -272,7 +276,10 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
     }
     eval["by_clutter"][std::to_string(clutter)] = Summarize(subset, config.contact_force_limit_n);
   }
-  if (!options.out.empty()) WriteArmResults(options.out, eval, trials);
+  if (staged) {
+    WriteArmResults(staged->path(), eval, trials);
+    staged->Commit();
+  }
   return eval;
 }
 

@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/output_folder.h"
 #include "harness/studies/identity_study.h"
 #include "harness/internal/study_util.h"
 #include "stats/stats.h"
@@ -37,7 +38,7 @@ nlohmann::json WriteFaceDataset(const FaceDatasetOptions& options, const Progres
   const auto subjects = SyntheticIdentities("train", options.identities);
   FaceStage stage;
   sim::World& world = *stage.world;
-  StagedFolder staged(options.out, "dataset.json");
+  StagedFolder staged(options.out, "face-dataset");
   const auto dir = staged.path();
   for (const char* sub : {"detector", "crops", "samples"}) std::filesystem::create_directories(dir / sub);
   internal::NpyU8Writer frames(dir / "detector/frames.npy", {identity::kDetectorInputHeight, identity::kDetectorInputWidth, 3});
@@ -334,7 +335,7 @@ nlohmann::json EvaluateIdentity(const IdentityEvalOptions& options, const Progre
   FaceStage stage;
   sim::World& world = *stage.world;
   for (const auto& l : options.lighting) world.SetLighting(l);  // fails early on an unknown preset
-  StagedFolder staged(options.out, "eval.json");
+  StagedFolder staged(options.out, "identity-eval");
   const auto dir = staged.path();
 
   IdentityRun run{options, progress, stage, *identifier};

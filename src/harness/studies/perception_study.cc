@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/output_folder.h"
 #include "harness/episode.h"
 #include "harness/progress.h"
 #include "harness/studies/perception_study.h"
@@ -272,7 +273,7 @@ nlohmann::json WriteDataset(const DatasetOptions& options, const ProgressFn& pro
   RandomDesk desks(options.desk, library, options.seed);
   const auto presets = Presets(options.lighting, desks.world());
   const Vocab vocab(library);
-  StagedFolder staged(options.out, "dataset.json");
+  StagedFolder staged(options.out, "dataset");
   const auto dir = staged.path();
   for (const char* sub : {"images", "depth", "labels", "crops"}) std::filesystem::create_directories(dir / sub);
 
@@ -481,7 +482,7 @@ nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const Pr
   const Vocab vocab(library);
   std::vector<std::string> classes = vocab.classes;  // as class words ("glasses case")
   for (auto& c : classes) std::replace(c.begin(), c.end(), '_', ' ');
-  StagedFolder staged(options.out, "eval.json");
+  StagedFolder staged(options.out, "perception-eval");
   nlohmann::json eval = {{"frames_per_lighting", options.frames}, {"seed", options.seed}, {"perception", options.perception},
                          {"scene", options.desk.scene}, {"depth_noise", options.desk.depth_noise},
                          {"objects_per_frame", {options.desk.min_objects, options.desk.max_objects}},

@@ -11,6 +11,8 @@
 #include <string_view>
 #include <vector>
 
+#include "common/output_folder.h"  // BusyError
+
 namespace hitf::memory::internal {
 
 /// A SQLite failure with the database's message and code.
@@ -23,12 +25,23 @@ class SqliteError : public std::runtime_error {
   int code_;
 };
 
+/// Throws the error for a failed SQLite call: BusyError when another process holds the database
+/// past the busy timeout (SQLITE_BUSY, SQLITE_LOCKED: a concurrency conflict, not bad input),
+/// SqliteError otherwise.
+[[noreturn]] inline void ThrowSqliteError(const std::string& what, int code) {
+  const int primary = code & 0xff;
+  if (primary == SQLITE_BUSY || primary == SQLITE_LOCKED) {
+    throw BusyError(what + " (another process is writing the database; try again when it is done)");
+  }
+  throw SqliteError(what, code);
+}
+
 /// A prepared statement; reset (and its bindings cleared) before each use by the store.
 class Statement {
  public:
   Statement(sqlite3* db, std::string_view sql) : db_(db) {
     if (sqlite3_prepare_v3(db, sql.data(), int(sql.size()), SQLITE_PREPARE_PERSISTENT, &stmt_, nullptr) != SQLITE_OK) {
-      throw SqliteError(std::string(sqlite3_errmsg(db)) + " in: " + std::string(sql), sqlite3_errcode(db));
+      ThrowSqliteError(std::string(sqlite3_errmsg(db)) + " in: " + std::string(sql), sqlite3_errcode(db));
     }
   }
   ~Statement() { sqlite3_finalize(stmt_); }
@@ -65,7 +78,7 @@ class Statement {
     const int rc = sqlite3_step(stmt_);
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
-    throw SqliteError(sqlite3_errmsg(db_), sqlite3_extended_errcode(db_));
+    ThrowSqliteError(sqlite3_errmsg(db_), sqlite3_extended_errcode(db_));
   }
   /// Steps to completion (for statements without rows).
   void Run() {
@@ -86,7 +99,7 @@ class Statement {
 
  private:
   void Check(int rc) {
-    if (rc != SQLITE_OK) throw SqliteError(sqlite3_errmsg(db_), rc);
+    if (rc != SQLITE_OK) ThrowSqliteError(sqlite3_errmsg(db_), rc);
   }
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
@@ -106,7 +119,7 @@ class Connection {
     const int rc = sqlite3_open_v2(path.c_str(), &db_, flags | SQLITE_OPEN_NOMUTEX, nullptr);
     if (rc != SQLITE_OK) {
       const std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
-      throw SqliteError(msg, rc);
+      ThrowSqliteError(msg, rc);
     }
     sqlite3_extended_result_codes(db_, 1);
   }
@@ -116,7 +129,7 @@ class Connection {
     if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
       std::string msg = err ? err : sqlite3_errmsg(db_);
       sqlite3_free(err);
-      throw SqliteError(msg, sqlite3_extended_errcode(db_));
+      ThrowSqliteError(msg, sqlite3_extended_errcode(db_));
     }
   }
   sqlite3* get() const { return db_; }

@@ -4,6 +4,10 @@
 
 #include <sys/types.h>
 
+#include <atomic>
+#include <memory>
+#include <thread>
+
 #include <string>
 
 #include "reasoning/internal/backends.h"
@@ -22,6 +26,24 @@ inline constexpr int kPolicyProtocolVersion = 1;
 /// Ask() never throws: a crash, a hang past the timeout, an over-long or unparseable line is a
 /// failed reply, the process is stopped, and the next Ask starts it again (at most
 /// `max_restarts` times in all; then every reply fails at once). One thread at a time.
+/// A policy's stderr, read by a thread of its own into the log file while the file holds less than
+/// `cap` bytes; past that one line says so and the rest is read and dropped, so a chatty or hostile
+/// policy never fills the disk (and never blocks on a full pipe).
+class StderrDrain {
+ public:
+  /// Takes both descriptors (the pipe's read end, the log file opened for appending).
+  StderrDrain(int read_fd, int log_fd, size_t cap);
+  ~StderrDrain();
+  StderrDrain(const StderrDrain&) = delete;
+  StderrDrain& operator=(const StderrDrain&) = delete;
+
+ private:
+  void Run(size_t cap);
+  int read_fd_, log_fd_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 class PolicyProcess {
  public:
   explicit PolicyProcess(PolicyCommandOptions options);
@@ -54,6 +76,7 @@ class PolicyProcess {
   PolicyCommandOptions options_;
   pid_t pid_ = -1;
   int fd_ = -1;
+  std::unique_ptr<StderrDrain> stderr_drain_;
   std::string buffer_;
   std::string policy_name_;
   int restarts_ = 0;
