@@ -98,6 +98,10 @@ bool IsValidUtf8(std::string_view text);
 /// `text` on one line: CR, LF and tabs become spaces (runs of them one space) and other control
 /// bytes become '?', so an error message from a library (SQLite, MuJoCo) prints as one line.
 std::string OneLine(std::string_view text);
+/// `text` safe to print on a terminal: control bytes but newline and tab, DEL and the C1 controls
+/// (U+0080-U+009F, which include the CSI that starts an escape sequence) become '?'. For the text a
+/// policy or a model writes (its analysis and rationale), which may be shown.
+std::string WithoutControls(std::string_view text);
 
 /// The one rule for names that become file names (users, episodes, scenes, lighting presets,
 /// anything read from input): 1-`max_length` ASCII letters, digits, '_', '-' or '.', not

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/dnn.hpp>
@@ -25,5 +26,18 @@ cv::dnn::Net LoadOnnx(const std::filesystem::path& path, const std::string& opti
 /// beside face templates, so that templates of another model are never compared). InputError
 /// naming the file and `option` when it cannot be read.
 std::string FileFingerprint(const std::filesystem::path& path, const std::string& option);
+
+/// The file's SHA-256 (FIPS 180-4) as 64 lowercase hex digits. InputError naming the file and
+/// `option` when it cannot be read.
+std::string FileSha256(const std::filesystem::path& path, const std::string& option);
+
+/// Checks a model file against the digest its manifest records: InputError naming `manifest_field`
+/// ("manifest.json: sha256") when it differs (a damaged file, or one the manifest was not written
+/// for). An empty `expected` (a manifest from before digests were recorded) checks nothing.
+void RequireDigest(const std::filesystem::path& model, const std::string& expected, const std::string& manifest_field);
+
+/// InputError naming the model file when a dry run's outputs hold a NaN or an infinity: weights
+/// that are damaged, which would otherwise pass as a model that never detects anything.
+void RequireFiniteOutputs(const std::vector<cv::Mat>& outputs, const std::filesystem::path& model);
 
 }  // namespace hitf::dnn

@@ -37,18 +37,23 @@ class EmbeddedIdentifier : public Identifier {
     crop_scale_ = m.Number("crop_scale", 1.15);
     if (!(crop_scale_ >= 0.5 && crop_scale_ <= 3)) m.Fail("crop_scale", "must lie in [0.5, 3] (the crop's side over the face box's)");
     const fs::path detector_path = file("detector"), embedder_path = file("embedder");
+    dnn::RequireDigest(detector_path, m.String("detector_sha256", ""), manifest_path.string() + ": detector_sha256");
+    dnn::RequireDigest(embedder_path, m.String("embedder_sha256", ""), manifest_path.string() + ": embedder_sha256");
     detector_ = dnn::LoadOnnx(detector_path, "identity detector");
     embedder_ = dnn::LoadOnnx(embedder_path, "identity embedder");
     model_id_ = "embedded:" + dnn::FileFingerprint(embedder_path, "identity embedder");
     // one dry run each: a model OpenCV cannot run on the inputs this backend gives fails here
     try {
       const cv::Mat out = RunDetector(cv::Mat(kDetectorInputHeight, kDetectorInputWidth, CV_8UC3, cv::Scalar(0)));
+      dnn::RequireFiniteOutputs({out}, detector_path);
       if (out.total() != 5) throw InputError(detector_path.string(), "", "gives " + std::to_string(out.total()) + " outputs; expected 5 (presence, cx, cy, w, h)");
     } catch (const cv::Exception& e) {
       throw InputError(detector_path.string(), "", "OpenCV DNN cannot run it on a 1x3x96x128 input: " + dnn::CvReason(e));
     }
     try {
-      dim_ = RunEmbedder(cv::Mat(crop_size_px_, crop_size_px_, CV_8UC3, cv::Scalar(0))).size();
+      const std::vector<float> probe = RunEmbedder(cv::Mat(crop_size_px_, crop_size_px_, CV_8UC3, cv::Scalar(0)));
+      dnn::RequireFiniteOutputs({cv::Mat(probe, true)}, embedder_path);
+      dim_ = probe.size();
     } catch (const cv::Exception& e) {
       const std::string side = std::to_string(crop_size_px_);
       throw InputError(embedder_path.string(), "", "OpenCV DNN cannot run it on a 1x3x" + side + "x" + side +

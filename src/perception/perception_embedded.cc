@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/common.h"
+#include "dnn/dnn.h"
 #include "perception/internal/backends.h"
 #include "perception/internal/desk_vision.h"
 
@@ -51,6 +52,14 @@ class EmbeddedPerception : public Perception {
     vocab_ = ReadVocab(dir / "vocab.json");
     const auto model_path = dir / model_file;
     if (!std::filesystem::is_regular_file(model_path)) throw InputError(model_path.string(), "", "no such model file (train one with tools/train_perception)");
+    dnn::RequireDigest(model_path, m.String("sha256", ""), manifest_path.string() + ": sha256");
+    if (m.Has("input")) {
+      const std::vector<double> shape = m.Child("input").Numbers("shape", 4);
+      if (shape[1] != kCropChannels || shape[2] != kCropSize || shape[3] != kCropSize) {
+        m.Child("input").Fail("shape", "this backend gives crops of N x " + std::to_string(kCropChannels) + " x " + std::to_string(kCropSize) +
+                                           " x " + std::to_string(kCropSize));
+      }
+    }
     try {
       net_ = cv::dnn::readNetFromONNX(model_path.string());
     } catch (const cv::Exception& e) {
@@ -67,6 +76,7 @@ class EmbeddedPerception : public Perception {
       throw InputError(model_path.string(), "", "OpenCV DNN cannot run it on a 1x6x64x64 input \"crop\" with outputs class, color, shape, material: " +
                                                     OneLine(e.what()));
     }
+    dnn::RequireFiniteOutputs(outs, model_path);
     for (size_t i = 0; i < outs.size(); ++i) {
       const size_t want = vocab_.words[kHeads[i]].size();
       if (outs[i].total() != want) {

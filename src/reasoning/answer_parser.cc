@@ -231,8 +231,9 @@ ParseResult ParseAnswer(std::string_view text, const std::vector<std::string>& d
   }
 
   ParsedAnswer answer;
-  answer.analysis = fields.count("analysis") ? fields["analysis"] : "";
-  answer.rationale = fields.count("rationale") ? fields["rationale"] : "";
+  // a model's text may be shown on a terminal: no escape sequences
+  answer.analysis = WithoutControls(fields.count("analysis") ? fields["analysis"] : "");
+  answer.rationale = WithoutControls(fields.count("rationale") ? fields["rationale"] : "");
   answer.recommended_text = ObjectPhrase(recommendation);
   const std::string wanted = NormalizeName(answer.recommended_text);
   if (wanted.empty()) {

@@ -17,8 +17,10 @@ bool IsAnswerKey(const std::string& key) {
   return std::any_of(std::begin(kKeys), std::end(kKeys), [&](const char* k) { return key == k; });
 }
 
+// a policy's text as it may be shown: no terminal escapes, and at most `max` bytes
 std::string Shortened(const std::string& text, size_t max = 200) {
-  return text.size() <= max ? text : text.substr(0, max) + "...";
+  const std::string safe = WithoutControls(text);
+  return safe.size() <= max ? safe : safe.substr(0, max) + "...";
 }
 
 /// Fills `d` from `answer`, or returns why it cannot be used.
@@ -34,7 +36,7 @@ std::string ReadAnswer(const nlohmann::json& answer, int64_t id, const Placement
   auto text = [&](const char* key, std::string& out) -> std::string {
     if (!answer.contains(key)) return "";
     if (!answer[key].is_string()) return std::string("malformed: ") + key + " must be a string";
-    out = answer[key].get<std::string>();
+    out = WithoutControls(answer[key].get<std::string>());  // shown in reports and on terminals
     return "";
   };
   std::string declined, location, next_to;

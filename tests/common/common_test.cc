@@ -152,6 +152,8 @@ TEST(SafeFileName, RefusesEverythingThatIsNotAPlainName) {
 TEST(TextOutput, OneLineUtf8CheckAndReplacingDumps) {
   EXPECT_EQ(OneLine("database is corrupt:\n*** in database main ***\r\nPage 3:\tbad"), "database is corrupt: *** in database main *** Page 3: bad");
   EXPECT_EQ(OneLine("bell\x07"), "bell?");
+  // what a policy writes, made safe to print: escapes (ESC and the C1 CSI) go, lines and tabs stay
+  EXPECT_EQ(WithoutControls("red\x1b[31m text\x1b[0m\nnext\tline \xc2\x9b" "2J caf\xc3\xa9"), "red?[31m text?[0m\nnext\tline ?2J caf\xc3\xa9");
   EXPECT_EQ(std::string(InputError("f.db", "", "line one\nline two").what()), "f.db: line one line two");
   EXPECT_TRUE(IsValidUtf8("plain"));
   EXPECT_TRUE(IsValidUtf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80"));

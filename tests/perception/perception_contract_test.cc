@@ -4,7 +4,9 @@
 // backend's floor on this desk and the factory's errors.
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
+#include <iterator>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -140,8 +142,28 @@ TEST(PerceptionFactory, BadBackendsAndModelFilesAreInputErrorsNamingThem) {
   const std::string wrong = ErrorOf("embedded", setup);
   EXPECT_NE(wrong.find("perception.onnx"), std::string::npos) << wrong;
   EXPECT_NE(wrong.find("vocab.json lists 2"), std::string::npos) << wrong;
-  std::ofstream(dir / "perception.onnx") << "not a model";
   fs::copy_file(shipped / "vocab.json", dir / "vocab.json", fs::copy_options::overwrite_existing);
+  // weights overwritten with NaN: the manifest's digest refuses the file; without a digest (a
+  // model of one's own), the dry run does
+  std::string bytes;
+  {
+    std::ifstream in(shipped / "perception.onnx", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::fill(bytes.begin() + long(bytes.size() / 2), bytes.begin() + long(bytes.size() / 2 + 4096), char(0xFF));
+  std::ofstream(dir / "perception.onnx", std::ios::binary) << bytes;
+  EXPECT_NE(ErrorOf("embedded", setup).find("manifest.json: sha256"), std::string::npos) << ErrorOf("embedded", setup);
+  auto manifest = ReadJsonFile(shipped / "manifest.json");
+  manifest.erase("sha256");
+  std::ofstream(dir / "manifest.json") << manifest.dump();
+  EXPECT_NE(ErrorOf("embedded", setup).find("NaN or infinite outputs"), std::string::npos) << ErrorOf("embedded", setup);
+  // a manifest whose input shape is not the backend's
+  manifest["input"]["shape"] = {-1, 3, 64, 64};
+  std::ofstream(dir / "manifest.json") << manifest.dump();
+  EXPECT_NE(ErrorOf("embedded", setup).find("input.shape"), std::string::npos) << ErrorOf("embedded", setup);
+  manifest["input"]["shape"] = {-1, 6, 64, 64};
+  std::ofstream(dir / "manifest.json") << manifest.dump();
+  std::ofstream(dir / "perception.onnx") << "not a model";
   EXPECT_NE(ErrorOf("embedded", setup).find("OpenCV DNN cannot read it"), std::string::npos);
   fs::remove_all(dir);
 }

@@ -128,6 +128,16 @@ TEST(ExecPolicy, AnExitIsSeenAtOnceThoughAChildOfThePolicyHoldsItsPipe) {
   EXPECT_LT(took_s, 5.0) << "reported as an exit, not as a timeout after 10 s";
 }
 
+TEST(ExecPolicy, TerminalEscapesInAnAnswerNeverReachTheDecision) {
+  const auto dir = TestTempDir("exec");
+  auto r = ShellPolicy(dir, "while read q; do printf '%s\\n' '{\"location\": \"C\", \"rationale\": \"\\u001b[2Jgone\", \"analysis\": \"a\\nb\"}'; done\n");
+  const auto d = r->Decide(DeskQuery(), AblationConfig::kS1);
+  ASSERT_TRUE(d.ok()) << d.error;
+  EXPECT_FALSE(d.fallback) << d.fallback_reason;
+  EXPECT_EQ(d.rationale, "?[2Jgone") << "the escape that clears a terminal is gone";
+  EXPECT_EQ(d.analysis, "a\nb") << "lines stay";
+}
+
 TEST(ExecPolicy, ItsStderrLogStopsAtItsCap) {
   const auto dir = TestTempDir("exec_stderr");
   const auto script = WriteTestFile(dir / "policy.sh", std::string(kHandshake) +
