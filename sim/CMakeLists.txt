@@ -4,6 +4,7 @@ add_library(hitf_sim
   scene_manifest.cc
   face.cc
   world.cc
+  mjcf_files.cc
   world_objects.cc
   arm.cc
   gl_context.cc

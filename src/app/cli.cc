@@ -1,6 +1,14 @@
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+
 #include <cstdio>
+#include <dirent.h>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "common/output_folder.h"
 #include "app/app.h"
@@ -50,6 +58,35 @@ void PrintHelp() {
   std::cout << "\nenvironment: HITF_GL=auto|egl|osmesa|none (GL backend), HITF_DATA_DIR (shipped data folder),\n             HITF_LLM_API_KEY or OPENAI_API_KEY (openai reasoner), WNSEARCHDIR (WordNet dict folder)\n";
 }
 
+// the processes this one's threads are the parent of (/proc/self/task/*/children)
+std::vector<pid_t> ChildProcesses() {
+  std::vector<pid_t> children;
+  DIR* tasks = opendir("/proc/self/task");
+  if (!tasks) return children;
+  while (const dirent* t = readdir(tasks)) {
+    if (t->d_name[0] == '.') continue;
+    std::ifstream in(std::string("/proc/self/task/") + t->d_name + "/children");
+    for (long pid; in >> pid;) children.push_back(pid_t(pid));
+  }
+  closedir(tasks);
+  return children;
+}
+
+// Orphans of the processes hitf starts (a policy's `setsid` child, whose parent has exited) are
+// reparented to hitf, not to init, while a subcommand runs, and killed when it ends: nothing hitf
+// started outlives it. Every child hitf waits for itself (workers, policies, plotters) is gone by then.
+struct OrphanReaper {
+  OrphanReaper() { prctl(PR_SET_CHILD_SUBREAPER, 1); }
+  ~OrphanReaper() {
+    for (int round = 0; round < 3; ++round) {
+      const std::vector<pid_t> left = ChildProcesses();
+      if (left.empty()) return;
+      for (pid_t pid : left) kill(pid, SIGKILL);
+      for (pid_t pid : left) waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
 }  // namespace
 
 int RunCli(int argc, char** argv) {
@@ -64,6 +101,7 @@ int RunCli(int argc, char** argv) {
   const std::string name = argv[1];
   for (const auto& s : kSubcommands) {
     if (name != s.name) continue;
+    const OrphanReaper reaper;
     try {
       return s.run(argc, argv, 2);
     } catch (const UsageError& e) {

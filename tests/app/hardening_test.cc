@@ -1,6 +1,9 @@
 // Hostile input through the `hitf` binary: each reproduction exits 2 with one line naming the file,
 // the field and the reason (or is answered line by line in --jsonl), writes nothing it should not,
 // and leaves earlier data as it was.
+#include <signal.h>
+#include <unistd.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -221,6 +224,37 @@ TEST(Hardening, NoCommandReplacesAFolderHoldingItsInputOrOneItDidNotWrite) {
   EXPECT_TRUE(std::filesystem::exists(dir / "notes" / "run.json"));
   // nor is a render's folder replaced by another command's output
   ExpectOneLineError("ablation --quick --no-plots --out " + rd.string(), "holds the output of hitf render");
+}
+
+TEST(Hardening, APolicysDetachedChildDoesNotOutliveHitf) {
+  const auto dir = TempDir();
+  std::ofstream(dir / "q.json") << kPlaceQuery;
+  // the policy starts a child in a session of its own (out of reach of its process group), which
+  // writes its process id and sleeps
+  const std::string pid_file = (dir / "child.pid").string();
+  std::ofstream(dir / "policy.sh") << "setsid sh -c 'echo $$ > " << pid_file << ".tmp; mv " << pid_file << ".tmp " << pid_file
+                                   << "; exec sleep 300' &\n"
+                                      "while [ ! -s " << pid_file << " ]; do sleep 0.01; done\n"
+                                      "read hello\n"
+                                      "echo '{\"protocol\":\"hitf-policy\",\"version\":1}'\n"
+                                      "while read q; do echo '{\"location\": \"coffee table\"}'; done\n";
+  const RunResult r = RunHitf("place --backend exec --policy-cmd 'sh " + (dir / "policy.sh").string() + "' --in " + (dir / "q.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  pid_t child = 0;
+  for (int i = 0; i < 50 && child == 0; ++i) {
+    std::ifstream(dir / "child.pid") >> child;
+    if (child == 0) usleep(20000);
+  }
+  ASSERT_GT(child, 0) << "the policy's child never ran";
+  bool gone = false;
+  for (int i = 0; i < 50 && !gone; ++i) {
+    std::ifstream stat("/proc/" + std::to_string(child) + "/stat");
+    std::string line;
+    gone = !std::getline(stat, line) || line.find(") Z ") != std::string::npos;
+    if (!gone) usleep(20000);
+  }
+  EXPECT_TRUE(gone) << "the policy's setsid child (process " << child << ") outlived hitf";
+  if (!gone) kill(child, SIGKILL);
 }
 
 TEST(Hardening, AVideoIsNotWrittenThroughALink) {
