@@ -102,6 +102,26 @@ TEST(Hardening, TheLlmUrlIsHttpOrHttpsWithoutCredentials) {
   EXPECT_FALSE(std::filesystem::exists(dir / "cache.db")) << "the password never reaches the cache";
 }
 
+TEST(Hardening, AStoreHeldByAnotherWriterIsBusyNotBadInput) {
+  const auto dir = TempDir();
+  const auto db = dir / "busy.db";
+  {
+    memory::Store s = memory::Store::Open(db);
+    s.AddUser({"alice", "Alice"});
+  }
+  // another program holds the write lock past hitf's busy timeout (5 s)
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &raw), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(raw, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+  const RunResult r = RunHitf("db --db " + db.string() + " forget alice");
+  sqlite3_exec(raw, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(raw);
+  EXPECT_EQ(r.exit_code, 5) << "a concurrency conflict has its own exit code, not bad input's 2: " << r.output;
+  EXPECT_NE(r.output.find("another process is writing the database"), std::string::npos) << r.output;
+  memory::Store s = memory::Store::Open(db);
+  EXPECT_TRUE(s.FindUser("alice").has_value()) << "nothing was lost";
+}
+
 TEST(Hardening, InvalidUtf8IdsInAForeignStorePrintAsJson) {
   const auto dir = TempDir();
   const auto db = dir / "h.db";
