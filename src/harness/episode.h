@@ -40,6 +40,7 @@ struct RunOptions {
   identity::IdentitySetup identity_setup;   // the identifier's model files, vote and matcher (its truth is the run's)
   double face_rate_hz = 5;                  // face-camera frames per simulated second (every config keeps this cadence)
   int enroll_frames = 10;                   // S3: each person the script seats is enrolled with this many frames (if they consent)
+  bool participants_consent = true;         // a profile that states no consent consents (a recruited participant), or not
   bool depth_noise = true;              // the desk camera's depth has a structured-light camera's errors
   uint64_t seed = 0;                    // the run's seed, combined with the script's
   std::optional<std::string> lighting;  // a fixed lighting for the whole run (the script's own switches are skipped)

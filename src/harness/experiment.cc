@@ -186,6 +186,7 @@ RunOptions RunOptionsFor(const Experiment& x, const GridCell& g, const std::file
   ro.perception_models = o.perception_models;
   ro.onnx_files = o.onnx_files;
   ro.depth_noise = o.depth_noise;
+  ro.participants_consent = o.participants_consent;
   ro.identity = variant.identity;
   ro.identity_setup = o.identity_setup;
   ro.executor = o.executor;

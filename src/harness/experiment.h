@@ -61,6 +61,7 @@ struct AblationOptions {
   std::filesystem::path perception_models;  // the embedded perception's model folder (empty: the shipped one)
   perception::OnnxModelFiles onnx_files;    // the onnx perception's user files
   bool depth_noise = true;                 // structured-light depth errors on the desk camera
+  bool participants_consent = true;        // a profile that states no consent: a participant recruited with it (or, false, without)
   std::filesystem::path out;               // the results folder
   bool quick = false;                      // the first 3 episodes (paper: 1 trial per user), 1 seed
   bool pictures = false;                   // overview PNGs before and after each tidy, in out/pictures/

@@ -187,6 +187,10 @@ std::vector<P> PerceptionParams() {
            "onnx: JSON text embeddings of the attribute prompts ({\"color\": {\"red\": [D numbers], ...}, \"shape\": ..., \"material\": ...})",
            [](auto& o) -> auto& { return o.onnx_files.clip_text; }),
       Flag("depth_noise", "depth-noise", "the desk camera's depth has a structured-light camera's errors", [](auto& o) -> auto& { return o.depth_noise; }),
+      Flag("participants_consent", "participants-consent",
+           "the simulated users were recruited with their consent to history and face templates: a profile that states no "
+           "\"consent\" is taken as consenting (--no-participants-consent: as consenting to nothing, as hitf enroll does)",
+           [](auto& o) -> auto& { return o.participants_consent; }),
   };
 }
 

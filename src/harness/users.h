@@ -28,18 +28,18 @@ struct UserProfile {
   double arrange_jitter_m = 0.02;    // spread of where the user puts things inside a region
   // "consent": {"history": ..., "biometric": ...}: what the person agrees to, when the profile says
   // it. `hitf enroll` records only what is stated (a template only with "biometric": true, and an
-  // unstated answer never overrides one recorded before); a simulated participant of an experiment
-  // who states nothing is taken as consenting (SimulatedConsent*), as the study recruited them.
+  // unstated answer never overrides one recorded before). In an experiment, an unstated answer is
+  // what the experiment's spec says of its participants (participants_consent, recorded in run.json).
   std::optional<bool> consent_history, consent_biometric;
   std::string source;                // the file it came from
   std::string split;                 // "dev" or "test": the folder it came from (scenes/users/dev/...); "" elsewhere
 
   /// Reads and validates a profile; InputError naming the file and field (unknown keys or
   /// attributes, a region outside A-I, no catch-all last rule).
-  /// In an experiment: consent to keeping a history (stated, else true).
-  bool SimulatedConsentHistory() const { return consent_history.value_or(true); }
-  /// In an experiment: consent to face templates (stated, else true).
-  bool SimulatedConsentBiometric() const { return consent_biometric.value_or(true); }
+  /// In an experiment: consent to keeping a history (stated, else `recruited`: the spec's participants_consent).
+  bool SimulatedConsentHistory(bool recruited = true) const { return consent_history.value_or(recruited); }
+  /// In an experiment: consent to face templates (stated, else `recruited`).
+  bool SimulatedConsentBiometric(bool recruited = true) const { return consent_biometric.value_or(recruited); }
   static UserProfile FromJsonFile(const std::filesystem::path& path, const JsonLimits& limits = {});
   /// The region this user wants the object in.
   char PreferredRegion(const sim::ObjectInfo& object) const;

@@ -19,8 +19,8 @@ namespace {
 // the synset offsets a check has yet to find in a data file, with where they were read
 struct PendingOffset {
   uint64_t offset;
-  std::string file;
-  size_t line;
+  char pos;  // 'n': data.noun, 'v': data.verb
+  uint32_t line;
 };
 
 // one line's tokens, read left to right; every failure names the file and the line
@@ -47,7 +47,9 @@ class LineReader {
       Fail("its " + std::string(what) + " '" + OneLine(token.substr(0, 40)) + "' is not " +
            (width ? std::to_string(width) + " " : std::string("a number of ")) + (base == 16 ? "hex digits" : "digits"));
     }
-    return std::stoull(std::string(token), nullptr, base);
+    uint64_t value = 0;
+    for (char c : token) value = value * uint64_t(base) + uint64_t(std::isdigit(static_cast<unsigned char>(c)) ? c - '0' : std::tolower(c) - 'a' + 10);
+    return value;
   }
   char Pos(std::string_view what) {
     const std::string_view token = Next(what);
@@ -127,7 +129,7 @@ std::vector<uint64_t> CheckDataBytes(const std::string& bytes, const std::string
       const uint64_t target = r.Number("pointer offset", 8);
       const char target_pos = r.Pos("pointer part of speech");
       r.Number("pointer source/target", 4, 16);
-      if (target_pos == 'n' || target_pos == 'v') pending.push_back({target, std::string("data.") + (target_pos == 'n' ? "noun" : "verb"), line.number});
+      if (target_pos == 'n' || target_pos == 'v') pending.push_back({target, target_pos, uint32_t(line.number)});
     }
     if (pos == 'v') {
       const uint64_t frames = r.Number("frame count", 2);
@@ -147,7 +149,6 @@ std::vector<uint64_t> CheckDataBytes(const std::string& bytes, const std::string
 // an index file's lines; every offset they name goes to `pending`. Returns the offsets of `probe`.
 std::vector<uint64_t> CheckIndexBytes(const std::string& bytes, const std::string& file, char pos, std::vector<PendingOffset>& pending,
                                       std::string_view probe) {
-  const std::string data_file = std::string("data.") + (pos == 'n' ? "noun" : "verb");
   std::string_view previous;
   std::vector<uint64_t> probe_offsets;
   for (const TextLine& line : ReadLines(bytes, file, true)) {
@@ -165,7 +166,7 @@ std::vector<uint64_t> CheckIndexBytes(const std::string& bytes, const std::strin
     r.Number("tagged sense count", 0);
     for (uint64_t s = 0; s < synsets; ++s) {
       const uint64_t offset = r.Number("synset offset", 8);
-      pending.push_back({offset, data_file, line.number});
+      pending.push_back({offset, pos, uint32_t(line.number)});
       if (lemma == probe) probe_offsets.push_back(offset);
     }
     if (r.Rest().find_first_not_of(' ') != std::string_view::npos) r.Fail("more fields than its counts say (a wrong synset or pointer count)");
@@ -215,9 +216,9 @@ void CheckWordNetFolder(const std::filesystem::path& folder) {
   CheckExceptionBytes(ReadWordNetFile(folder / "noun.exc"), (folder / "noun.exc").string());
   CheckExceptionBytes(ReadWordNetFile(folder / "verb.exc"), (folder / "verb.exc").string());
   for (const PendingOffset& p : pending) {
-    const auto& starts = p.file == "data.noun" ? nouns : verbs;
+    const auto& starts = p.pos == 'n' ? nouns : verbs;
     if (!std::binary_search(starts.begin(), starts.end(), p.offset)) {
-      throw InputError((folder / p.file).string(), "offset " + std::to_string(p.offset),
+      throw InputError((folder / (p.pos == 'n' ? "data.noun" : "data.verb")).string(), "offset " + std::to_string(p.offset),
                        "no synset starts there, yet line " + std::to_string(p.line) + " of the file that names it points to it (a truncated or mismatched file)");
     }
   }

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <fstream>
 
 #include <set>
 
@@ -112,6 +113,34 @@ TEST(PaperTrials, RefuseImpossibleOptions) {
   o = {};
   o.desk_objects = 1000;
   EXPECT_THROW(PaperTrials(users, library, o, 0), InputError);
+}
+
+TEST(PaperProtocol, AProfileThatStatesNoConsentConsentsOnlyWhereTheSpecSaysItsParticipantsDid) {
+  // lena's profile without its "consent" key
+  const auto dir = std::filesystem::temp_directory_path() / ("hitf_consent_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir / "test");
+  auto profile = ReadJsonFile(DataRoot() / "scenes" / "users" / "test" / "lena.json");
+  profile.erase("consent");
+  std::ofstream(dir / "test" / "lena.json") << profile.dump();
+  const auto users = LoadUsers(dir);
+  const auto library = sim::ObjectLibrary::LoadDefault();
+  PaperTrialOptions po;
+  po.trials_per_user = 1;
+  const auto trial = PaperTrials(users, library, po, 0).front();
+  auto confirmed_decisions = [&](bool participants_consent) {
+    RunOptions o = PaperRunOptions();
+    o.identity = "oracle";  // the oracle names only people enrolled with biometric consent
+    o.perception = "oracle";
+    o.executor = "kinematic";
+    o.participants_consent = participants_consent;
+    auto reasoner = reasoning::MakeReasoner({});
+    int confirmed = 0;
+    for (const auto& d : RunEpisode(trial, users, o, *reasoner, library).decisions) confirmed += d.policy == "policy" && d.believed_user == "lena";
+    return confirmed;
+  };
+  EXPECT_GT(confirmed_decisions(true), 0) << "a recruited participant is enrolled";
+  EXPECT_EQ(confirmed_decisions(false), 0) << "without the spec's word, a profile that states nothing consents to nothing";
+  std::filesystem::remove_all(dir);
 }
 
 TEST(PaperProtocol, TheSameSeedGivesTheSameDecisionsBaselinesAndRatings) {

@@ -45,7 +45,7 @@ void Sensing::StartIdentity() {
     }
   }
   for (const auto& id : people) {
-    if (s_.users.at(id).SimulatedConsentBiometric()) genuine_.insert(id);
+    if (s_.users.at(id).SimulatedConsentBiometric(s_.options.participants_consent)) genuine_.insert(id);
   }
   identity_ = identity::MakeIdentifier(backend, setup);
   identity_sees_faces_ = !oracle;
@@ -64,8 +64,9 @@ void Sensing::StartIdentity() {
 void Sensing::Enroll(const std::string& id, identity::Gallery& gallery) {
   const UserProfile& u = s_.users.at(id);
   s_.store->EnsureUser(id, u.display_name);
-  s_.store->SetConsent(id, u.SimulatedConsentHistory(), u.SimulatedConsentBiometric());
-  if (!identity_sees_faces_ || !u.SimulatedConsentBiometric()) return;
+  const bool recruited = s_.options.participants_consent;
+  s_.store->SetConsent(id, u.SimulatedConsentHistory(recruited), u.SimulatedConsentBiometric(recruited));
+  if (!identity_sees_faces_ || !u.SimulatedConsentBiometric(recruited)) return;
   for (const auto& e : EnrollmentEmbeddings(*s_.world, *s_.renderer, *identity_, u.face, s_.options.enroll_frames,
                                             SubSeed(s_.base_seed, "enroll." + id))) {
     s_.store->AddTemplate(id, e, identity_->model_id());
