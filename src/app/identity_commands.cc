@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "app/internal/args.h"
+#include "app/internal/plots.h"
 #include "app/internal/commands.h"
 #include "app/internal/identity_args.h"
 #include "app/internal/study_args.h"
@@ -91,7 +92,7 @@ int IdentityEvalCommand(int argc, char** argv, int first) {
     o.setup = id.setup;
     o.out = args.Require("out");
     const auto eval = harness::EvaluateIdentity(o, Progress("hitf identity-eval"));
-    RunPlotTool("plot/identity", o.out, "hitf identity-eval");
+    DrawPlots("identity", o.out, o.out);
     if (args.Flag("json")) std::cout << JsonText(eval, 2) << "\n";
     else std::cout << harness::IdentityEvalMarkdown(eval);
     return 0;

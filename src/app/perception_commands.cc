@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "app/internal/args.h"
+#include "app/internal/plots.h"
 #include "app/internal/commands.h"
 #include "app/internal/perception_args.h"
 #include "app/internal/study_args.h"
@@ -173,7 +174,7 @@ int PerceptionEvalCommand(int argc, char** argv, int first) {
     } catch (const std::exception&) {
       RethrowKeepingOutput(o.out.string());
     }
-    RunPlotTool("plot/perception", o.out, "hitf perception-eval");
+    DrawPlots("perception", o.out, o.out);
     std::cout << harness::PerceptionEvalMarkdown(eval) << "\nresults: " << o.out.string() << "\n";
     return 0;
   });

@@ -27,7 +27,9 @@ void DrawPlots(const std::string& tool_name, const std::filesystem::path& input,
   int status = -1;
   if (rc == 0) waitpid(pid, &status, 0);
   if (rc == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-    std::cout << "plots: " << plots_dir.string() << "\n";
+    std::error_code ec;
+    if (std::filesystem::file_size(log, ec) == 0) std::filesystem::remove(log, ec);  // kept only when the tool noted something
+    std::cerr << "plots: " << plots_dir.string() << "\n";  // stdout may be a JSON document
     return;
   }
   std::ifstream in(log);

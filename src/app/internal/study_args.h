@@ -1,4 +1,4 @@
-// What the study commands share: progress on stderr and the plotting tools.
+// What the study commands share: progress on stderr.
 #pragma once
 
 #include <filesystem>
@@ -10,9 +10,5 @@ namespace hitf::app {
 
 /// Progress on stderr: one updating line on a terminal, a line per 100 steps otherwise.
 harness::ProgressFn Progress(const char* command);
-
-/// Runs tools/<tool> OUT with /usr/bin/python3 (matplotlib PNGs); a missing Python or plotting
-/// library only costs the PNGs, which `command` says on stderr.
-void RunPlotTool(const std::string& tool, const std::filesystem::path& out, const char* command);
 
 }  // namespace hitf::app
