@@ -170,7 +170,7 @@ std::string Comparison::Markdown() const {
                                       : "";
     md << "| " << g.config << " | " << g.split << " | " << g.measure << " | " << Fixed(g.a_pct, 1) << " | " << Fixed(g.b_pct, 1) << " | "
        << (d.gap_pct >= 0 ? "+" : "") << Fixed(d.gap_pct, 1) << clustered << (d.beyond_clustered_ci ? " *" : "") << " | "
-       << (d.ci95_pct ? Fixed(*d.ci95_pct, 1) : std::string("-")) << " | " << Fixed(d.p_value, 3) << " | " << d.users << " | "
+       << (d.ci95_pct ? Fixed(*d.ci95_pct, 1) : std::string("-")) << " | " << PValueText(d.p_value) << " | " << d.users << " | "
        << RunsNeededText(d.runs_needed) << " |\n";
   }
   md << "\n*: the clustered interval excludes 0.\n";

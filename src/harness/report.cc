@@ -38,8 +38,8 @@ std::string GapText(const GapSummary* g) {
   if (!g || g->n == 0) return "–";
   const std::string clustered = Interval(g->ci95_clustered_low_pct, g->ci95_clustered_high_pct);
   const std::string ci = g->ci95_pct ? " ± " + Fixed(*g->ci95_pct, 1) : " (no CI: one point)";
-  return (g->gap_pct >= 0 ? "+" : "") + Fixed(g->gap_pct, 1) + (clustered.empty() ? "" : " " + clustered) + ci + ", p = " +
-         Fixed(g->p_value, 3) + " (n=" + std::to_string(g->n) + ", " + std::to_string(g->users) + " users)";
+  return (g->gap_pct >= 0 ? "+" : "") + Fixed(g->gap_pct, 1) + (clustered.empty() ? "" : " " + clustered) + ci + ", p " +
+         (g->p_value < 0.001 ? std::string("") : "= ") + PValueText(g->p_value) + " (n=" + std::to_string(g->n) + ", " + std::to_string(g->users) + " users)";
 }
 
 // a markdown table's header: "| a | b |\n|---|---|\n"
@@ -254,6 +254,8 @@ std::string FormatFixed(double v, int digits) {
   s << std::fixed << std::setprecision(digits) << v;
   return s.str();
 }
+
+std::string PValueText(double p) { return p < 0.001 ? "< 0.001" : FormatFixed(p, 3); }
 
 std::string RunsNeededText(const std::optional<stats::RunsNeeded>& r) {
   if (!r) return "- (one user)";

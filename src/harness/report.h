@@ -22,6 +22,9 @@ std::string SummaryMarkdown(const Summary& summary);
 /// `value` with `digits` after the point ("3.14"), as every table prints numbers.
 std::string FormatFixed(double value, int digits);
 
+/// A p-value as tables print it: three decimals, "< 0.001" below that (never "0.000").
+std::string PValueText(double p);
+
 /// What a gap's runs_needed says in a table cell: "22 (now 3.0)" trials per user, or "none
 /// suffices: 131 users (now 17)" when only more users would do; "- (one user)" when absent.
 std::string RunsNeededText(const std::optional<stats::RunsNeeded>& runs);
