@@ -179,21 +179,6 @@ void PrintWorkerError(const Worker& w, const fs::path& out) {
   if (!log.empty() && log.back() != '\n') std::cerr << "\n";
 }
 
-// removes the scratch folders (".OUT.jobs-PID") that runs killed before their end left beside `out`
-void SweepAbandonedScratch(const fs::path& out) {
-  const std::string prefix = "." + out.filename().string() + ".jobs-";
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(out.parent_path(), ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind(prefix, 0) != 0 || entry.is_symlink(ec)) continue;
-    const std::string digits = name.substr(prefix.size());
-    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
-    const long pid = std::strtol(digits.c_str(), nullptr, 10);
-    if (pid == getpid() || !ProcessHasEnded(pid)) continue;  // alive, or not ours to judge
-    fs::remove_all(entry.path(), ec);
-  }
-}
-
 }  // namespace
 
 void DieWithParentIfWorker() {
@@ -211,7 +196,7 @@ int RunAblationWorkers(const std::vector<std::string>& args, const harness::Abla
   const fs::path out = fs::absolute(options.out).lexically_normal();
   // --out is this run's from the start (a second run on it fails now, not at the merge)
   const OutputLock lock(out, options.out.string());
-  SweepAbandonedScratch(out);
+  SweepSiblingsOfEndedProcesses(out, "." + out.filename().string() + ".jobs-");  // what killed runs left
   const fs::path scratch = out.parent_path() / ("." + out.filename().string() + ".jobs-" + std::to_string(getpid()));
   fs::remove_all(scratch);
   fs::create_directories(scratch);

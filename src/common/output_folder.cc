@@ -40,21 +40,6 @@ mode_t CurrentUmask() {
   return 022;
 }
 
-// removes staging folders of `final` left by processes of this host that are gone (killed,
-// or ended by a fatal error before their destructors ran)
-void SweepAbandonedStaging(const std::filesystem::path& final, const std::string& prefix) {
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(final.parent_path(), ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind(prefix, 0) != 0) continue;
-    const std::string rest = name.substr(prefix.size());  // "PID-XXXXXX"
-    const long pid = std::strtol(rest.c_str(), nullptr, 10);
-    if (!ProcessHasEnded(pid)) continue;  // alive, or not ours to judge
-    std::filesystem::remove_all(entry.path(), ec);
-  }
-}
-
-
 // the output locks this process holds: folder -> (descriptor, holders)
 std::mutex& HeldLocksMutex() {
   static std::mutex m;
@@ -86,9 +71,8 @@ int TakeLock(const std::filesystem::path& final, const std::string& shown) {
     throw InputError(shown, "", "cannot lock " + lock.string() + " (" + std::strerror(saved) + ")");
   }
   const std::string me = "process " + std::to_string(getpid()) + " on " + HostName();
-  if (ftruncate(fd, 0) != 0 || pwrite(fd, me.data(), me.size(), 0) < 0) {
-    // the holder's name is only for the message; the lock itself holds
-  }
+  // the holder's name is only for the message: the lock holds whether or not it is written
+  (void)!(ftruncate(fd, 0) == 0 && pwrite(fd, me.data(), me.size(), 0) >= 0);
   return fd;
 }
 
@@ -122,6 +106,19 @@ bool ProcessHasEnded(long pid) {
   if (!std::getline(stat, line)) return false;
   const size_t close = line.rfind(')');  // "pid (name) S ...": the name may hold spaces and parentheses
   return close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'Z';
+}
+
+void SweepSiblingsOfEndedProcesses(const std::filesystem::path& final, const std::string& prefix) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(final.parent_path(), ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || entry.is_symlink(ec)) continue;
+    const std::string rest = name.substr(prefix.size());  // "PID" or "PID-XXXXXX"
+    if (rest.empty() || !std::isdigit(static_cast<unsigned char>(rest[0]))) continue;
+    const long pid = std::strtol(rest.c_str(), nullptr, 10);
+    if (pid == getpid() || !ProcessHasEnded(pid)) continue;  // alive, or not ours to judge
+    std::filesystem::remove_all(entry.path(), ec);
+  }
 }
 
 bool IsInside(const std::filesystem::path& path, const std::filesystem::path& folder) {
@@ -210,7 +207,7 @@ StagedFolder::StagedFolder(std::filesystem::path final_path, std::string kind) {
     // a unique name per run (host, process and random suffix): runs on machines that share the
     // folder, or in containers with equal process ids, never meet
     const std::string prefix = "." + final_.filename().string() + ".partial-" + HostName() + "-";
-    SweepAbandonedStaging(final_, prefix);
+    SweepSiblingsOfEndedProcesses(final_, prefix);
     std::string pattern = (final_.parent_path() / (prefix + std::to_string(getpid()) + "-XXXXXX")).string();
     if (!mkdtemp(pattern.data())) {
       throw InputError(shown, "", "cannot create a folder beside it to write into (" + std::string(std::strerror(errno)) +

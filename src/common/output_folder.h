@@ -26,6 +26,11 @@ constexpr char kOutputMarkerFile[] = ".hitf-output.json";
 /// not yet reaped by a parent that may never reap it). False when it cannot be told.
 bool ProcessHasEnded(long pid);
 
+/// Removes what processes of this host that have ended (killed, or stopped by a fatal error before
+/// their destructors ran) left beside `final`: the entries of its folder named `prefix` + their
+/// process id (+ anything after it). Links, live processes and this one's are left alone.
+void SweepSiblingsOfEndedProcesses(const std::filesystem::path& final, const std::string& prefix);
+
 /// Whether `path` is `folder` or lies inside it (after resolving links and ".."); false for an
 /// empty path.
 bool IsInside(const std::filesystem::path& path, const std::filesystem::path& folder);

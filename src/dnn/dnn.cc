@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <mutex>
 
 #include "common/common.h"
 
@@ -114,7 +116,24 @@ std::string FileSha256(const fs::path& path, const std::string& option) {
 
 void RequireDigest(const fs::path& model, const std::string& expected, const std::string& manifest_field) {
   if (expected.empty()) return;
-  const std::string actual = FileSha256(model, manifest_field);
+  // every episode run builds its backends afresh: a file is hashed once per process while its
+  // size and modification time stay the same
+  static std::mutex mutex;
+  static std::map<std::string, std::string> digests;
+  std::error_code ec;
+  const auto size = fs::file_size(model, ec);
+  const auto written = fs::last_write_time(model, ec).time_since_epoch().count();
+  const std::string key = fs::absolute(model).string() + "|" + std::to_string(size) + "|" + std::to_string(written);
+  std::string actual;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (auto it = digests.find(key); it != digests.end()) actual = it->second;
+  }
+  if (actual.empty()) {
+    actual = FileSha256(model, manifest_field);
+    std::lock_guard<std::mutex> lock(mutex);
+    digests[key] = actual;
+  }
   if (actual != expected) {
     throw InputError(model.string(), "", "its SHA-256 is " + actual + ", not the " + expected + " that " + manifest_field +
                                              " records: a damaged file, or not the model the manifest was written for");

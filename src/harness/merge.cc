@@ -60,7 +60,6 @@ std::map<size_t, Held> RunsByIndex(std::vector<Part>& parts, size_t grid_runs) {
     const std::string file = (parts[k].dir / "run.json").string(), decisions = (parts[k].dir / "decisions.jsonl").string();
     size_t next_row = 0;
     for (const auto& entry : parts[k].run["runs"]) {
-      if (!entry.contains("index") || !entry["index"].is_number_unsigned()) throw InputError(file, "runs[].index", "missing: made by an older hitf");
       const size_t index = entry["index"].get<size_t>();
       const size_t n = entry.value("decisions", size_t(0));
       if (index >= grid_runs) throw InputError(file, "runs[].index", std::to_string(index) + " lies outside the grid");
@@ -143,8 +142,11 @@ void CheckRunRecord(const nlohmann::json& run, const std::string& file) {
     const JsonReader e = r.Child("runs").Element(i);
     if (!e.value().is_object()) e.Fail("", "expected an object");
     auto count = [&](const char* key, bool required) {
-      if (!required && !e.Has(key)) return;
-      const nlohmann::json& v = e.value().contains(key) ? e.value()[key] : nlohmann::json();
+      if (!e.Has(key)) {
+        if (required) e.Fail(key, "missing: made by an older hitf");
+        return;
+      }
+      const nlohmann::json& v = e.value()[key];
       if (!v.is_number_integer() || v.get<int64_t>() < 0 || v.get<int64_t>() > (int64_t(1) << 40)) {
         e.Fail(key, "expected a count (an integer from 0 to 2^40)");
       }
