@@ -60,7 +60,7 @@ hitf_test(hitf_pipeline_tests pipeline/pipeline_test.cc)
 target_link_libraries(hitf_pipeline_tests PRIVATE hitf_pipeline hitf_memory hitf_sim)
 
 hitf_test(hitf_harness_tests harness/harness_test.cc harness/paper_protocol_test.cc harness/office_protocol_test.cc harness/text_benchmark_test.cc
-  harness/perception_study_test.cc harness/identity_study_test.cc harness/policy_exec_test.cc harness/shard_test.cc
+  harness/perception_study_test.cc harness/arm_study_test.cc harness/identity_study_test.cc harness/policy_exec_test.cc harness/shard_test.cc
   harness/experiment_spec_test.cc harness/compare_test.cc)
 target_link_libraries(hitf_harness_tests PRIVATE hitf_harness hitf_sim hitf_perception hitf_memory opencv_imgcodecs opencv_videoio)
 target_compile_definitions(hitf_harness_tests PRIVATE HITF_BINARY="$<TARGET_FILE:hitf>" HITF_NN_POLICY="$<TARGET_FILE:nearest_neighbour>")

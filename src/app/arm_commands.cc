@@ -158,12 +158,15 @@ int ArmEvalCommand(int argc, char** argv, int first) {
       {"executor", "NAME", "arm | kinematic", "arm"},
       {"planner", "NAME", "OMPL planner (" + JoinNames(planning::PlannerNames()) + ")", "RRTConnect"},
       {"seed", "N", "desks and targets", "1"},
+      {"poses", "truth|perceived", "what the arm is told of the objects: the true poses, or one desk look's detections (as in an episode)", "truth"},
+      {"perception", "NAME", "perception backend for --poses perceived (a backend that reads ground truth is refused)", "embedded"},
       {"out", "DIR", "eval.json, summary.md, trials.csv", ""},
       {"json", "", "print eval.json instead of the tables", ""},
   };
   return RunCommand(specs, argc, argv, first, 0, {"hitf arm-eval [--objects LIST] [--targets N] [--clutter 0,10] --out DIR [--json]",
       "The arm study: each object picked and placed at random free targets over the whole desk, on a clear desk and\n"
-      "among other objects (poses from ground truth), tabulated per clutter level, category and grasp."},
+      "among other objects (poses from ground truth, or as one desk look perceives them), tabulated per clutter level,\n"
+      "category and grasp."},
       [&](const Args& args) -> int {
     harness::ArmEvalOptions o;
     o.scene = args.Require("scene");
@@ -188,6 +191,9 @@ int ArmEvalCommand(int argc, char** argv, int first) {
       throw UsageError("--planner: unknown planner '" + o.planner + "' (valid: " + JoinNames(planners) + ")");
     }
     o.seed = uint64_t(args.Integer("seed", 0, std::numeric_limits<long long>::max()));
+    o.poses = args.Require("poses");
+    if (o.poses != "truth" && o.poses != "perceived") throw UsageError("--poses: '" + o.poses + "' is neither truth nor perceived");
+    o.perception = args.Require("perception");
     o.out = args.Require("out");
     const auto eval = harness::EvaluateArm(o, Progress("hitf arm-eval"));
     if (args.Flag("json")) std::cout << JsonText(eval, 2) << "\n";

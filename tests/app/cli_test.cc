@@ -364,6 +364,7 @@ TEST(Cli, ArmCommandsRefuseBadInputNamingTheProblem) {
       {"calibrate --poses 2", "--poses"},
       {"calibrate --noise-mm -1", "--noise-mm"},
       {"arm-eval --targets 0 --out /tmp/never", "targets"},
+      {"arm-eval --poses guessed --out /tmp/never", "poses"},
   };
   ExpectEachExitsTwoNamingTheProblem(cases);
 }

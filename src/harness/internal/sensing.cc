@@ -168,14 +168,12 @@ perception::Observation Sensing::LookAtDesk() {
   return *last_look_;
 }
 
-// which object on the desk a detection is: the one whose true footprint holds its position (the
-// nearest centre when several do); none for a phantom
-std::optional<std::string> Sensing::TruthOf(const perception::Detection& d) const {
+std::optional<std::string> ObjectAt(const sim::World& world, const Eigen::Vector2d& xy) {
   std::optional<std::string> best;
   double best_dist = 1e9;
-  for (const auto& [name, footprint] : s_.world->FootprintsOnDesk()) {
-    if (!footprint.Contains(d.position_world_m.head<2>(), 0.01)) continue;
-    const double dist = (footprint.center_xy_m - d.position_world_m.head<2>()).norm();
+  for (const auto& [name, footprint] : world.FootprintsOnDesk()) {
+    if (!footprint.Contains(xy, 0.01)) continue;
+    const double dist = (footprint.center_xy_m - xy).norm();
     if (dist < best_dist) best = name, best_dist = dist;
   }
   return best;
@@ -185,7 +183,7 @@ perception::Observation Sensing::Look() {
   auto obs = LookAtDesk();
   truth_of_label_.clear();
   for (const auto& d : obs.detections) {
-    if (auto name = TruthOf(d)) truth_of_label_[d.label] = ever_truth_of_label_[d.label] = *name;
+    if (auto name = ObjectAt(*s_.world, d.position_world_m.head<2>())) truth_of_label_[d.label] = ever_truth_of_label_[d.label] = *name;
   }
   const int committed = s_.pipeline->snapshots_committed();
   LogEvents(s_.pipeline->Observe(obs, Believed()));

@@ -21,6 +21,11 @@
 
 namespace hitf::harness::internal {
 
+/// Which object on the desk a detection at `xy` (world, on the desk top) is: the one whose true
+/// footprint holds it (the nearest centre when several do); none for a phantom. The harness's
+/// bookkeeping for rating and studies, never shown to the system under test.
+std::optional<std::string> ObjectAt(const sim::World& world, const Eigen::Vector2d& xy);
+
 /// The desk camera and the face camera of one run. Not thread-safe; one per run.
 class Sensing {
  public:
@@ -55,7 +60,6 @@ class Sensing {
   perception::PerceptionSetup PerceptionSetupOf();
   perception::RgbdFrame DeskFrame();
   perception::Observation LookAtDesk();
-  std::optional<std::string> TruthOf(const perception::Detection& d) const;
   void LogEvents(const std::vector<pipeline::SceneEvent>& events);
   void WatchFace();
   void CountWindow();

@@ -11,9 +11,12 @@
 #include <nlohmann/json.hpp>
 
 #include "common/output_folder.h"
+#include "harness/episode.h"
 #include "harness/progress.h"
 #include "harness/studies/arm_study.h"
+#include "harness/internal/sensing.h"
 #include "harness/internal/study_util.h"
+#include "perception/perception.h"
 #include "stats/stats.h"
 #include "planning/planning.h"
 
@@ -125,6 +128,56 @@ struct PoseSampler {
   std::uniform_real_distribution<double> ux, uy, uyaw;
 };
 
+// the robot's eyes for poses "perceived": one desk look through perception, with the desk
+// camera's depth errors, at the camera pose the calibration found (as in an episode run)
+class DeskEye {
+ public:
+  DeskEye(const ArmEvalOptions& options, const sim::SceneManifest& manifest, const sim::ObjectLibrary& library) {
+    if (perception::PerceptionNeedsGroundTruth(options.perception)) {
+      throw InputError("arm-eval", "perception", "'" + options.perception + "' reads ground truth: use --poses truth for that");
+    }
+    perception::PerceptionSetup setup;
+    setup.desk = manifest.desk;
+    perception_ = perception::MakePerception(options.perception, setup);
+    // the calibration an ablation of this scene uses
+    camera_pose_ = CalibrateDeskCamera(manifest, library, SubSeed(0, "calibration." + options.scene)).world_T_camera;
+  }
+
+  /// Looks at `world` from now on (a new desk), its depth errors seeded by `seed`.
+  void Watch(const sim::World& world, uint64_t seed) {
+    renderer_ = renderer_ ? sim::Renderer::Rebind(std::move(renderer_), world) : sim::Renderer::Create(world, sim::GlBackendFromEnvironment());
+    if (renderer_->backend() == sim::GlBackend::kNone) throw std::runtime_error("--poses perceived needs a GL renderer; got " + renderer_->description());
+    noise_.emplace(sim::DepthNoiseOptions{}, seed);
+  }
+
+  /// What one look tells the arm: `object` (none when no detection is it) and the others.
+  std::pair<std::optional<planning::SeenObject>, std::vector<planning::SeenObject>> Look(const sim::World& world, const std::string& object) {
+    sim::Frame frame = renderer_->Render(world, "desk_rgbd", {true, true, true});
+    noise_->Apply(world, frame);
+    geometry::CameraModel camera = frame.camera;
+    camera.T_world_cam = camera_pose_;
+    const perception::Observation seen = perception_->Observe({camera, frame.sim_time_s, frame.rgb, frame.depth_m});
+    std::optional<planning::SeenObject> target;
+    std::vector<planning::SeenObject> others;
+    for (const auto& d : seen.detections) {
+      planning::SeenObject o{d.label, d.footprint, d.height_m};
+      if (!target && internal::ObjectAt(world, d.position_world_m.head<2>()) == object) {
+        o.name = object;
+        target = o;
+      } else {
+        others.push_back(std::move(o));
+      }
+    }
+    return {target, others};
+  }
+
+ private:
+  std::unique_ptr<perception::Perception> perception_;
+  Eigen::Isometry3d camera_pose_ = Eigen::Isometry3d::Identity();
+  std::unique_ptr<sim::Renderer> renderer_;
+  std::optional<sim::DepthNoise> noise_;
+};
+
 // the study's running state, shared by its runs (one per object and clutter level)
 struct ArmRun {
   const ArmEvalOptions& options;
@@ -132,6 +185,7 @@ struct ArmRun {
   const sim::ObjectLibrary& library;
   const ProgressFn& progress;
   planning::ExecutorConfig& config;
+  std::optional<DeskEye> eye;  // poses "perceived" only
   std::vector<Trial> trials;
   int unreachable = 0, occupied = 0, starts_moved = 0;
   int total = 0, done = 0;
@@ -185,6 +239,7 @@ void RunObject(ArmRun& run, size_t oi, const std::string& object, int clutter) {
   auto executor = planning::MakeExecutor(options.executor, run.config);
   PoseSampler draw_pose(kin, world, run.manifest.desk, run.config, rng);
   if (!MoveStartIntoReach(world, kin, object, draw_pose, &run.starts_moved)) return;
+  if (run.eye) run.eye->Watch(world, SubSeed(seed, "arm_eval.depth_noise"));
   const sim::ObjectState start = world.ObjectStateOf(object);
   for (int t = 0; t < options.targets; ++t) {
     // each trial starts from the object's starting pose with the arm at home
@@ -193,10 +248,14 @@ void RunObject(ArmRun& run, size_t oi, const std::string& object, int clutter) {
     world.SetGripperTarget(world.arm().gripper_open_gap_m, world.arm().gripper_max_force_n);
     world.SetSuction(false);
     world.Step(int(0.3 / world.timestep_s()));
-    const planning::SeenObject seen = planning::SeenFromTruth(world, object);
-    const auto obstacles = planning::SeenOthersFromTruth(world, object);
+    // what the arm is told: the truth, or one look's detections (the target drawn free among
+    // them, as the episode's target chooser sees the desk)
+    std::optional<planning::SeenObject> seen = planning::SeenFromTruth(world, object);
+    std::vector<planning::SeenObject> obstacles = planning::SeenOthersFromTruth(world, object);
+    const geometry::Footprint true_footprint = seen->footprint;
+    if (run.eye) std::tie(seen, obstacles) = run.eye->Look(world, object);
     // a free target anywhere on the desk: whether the arm reaches it is what the trial measures
-    const auto target = draw_pose(seen.footprint, obstacles, true, false, &run.unreachable, &run.occupied);
+    const auto target = draw_pose(seen ? seen->footprint : true_footprint, obstacles, true, false, &run.unreachable, &run.occupied);
     if (!target) continue;
     planning::PlaceRequest request;
     request.object = object;
@@ -252,7 +311,11 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
   if (options.targets < 1) throw InputError("arm-eval", "targets", "must be at least 1");
   planning::ExecutorConfig config;
   config.planner.planner = options.planner;
+  if (options.poses != "truth" && options.poses != "perceived") {
+    throw InputError("arm-eval", "poses", "'" + options.poses + "' is neither truth nor perceived");
+  }
   ArmRun run{options, manifest, library, progress, config};
+  if (options.poses == "perceived") run.eye.emplace(options, manifest, library);
   run.total = int(objects.size() * options.clutter.size()) * options.targets;
   for (size_t oi = 0; oi < objects.size(); ++oi) {
     for (int clutter : options.clutter) RunObject(run, oi, objects[oi], clutter);
@@ -265,7 +328,8 @@ nlohmann::json EvaluateArm(const ArmEvalOptions& options, const ProgressFn& prog
   eval["seed"] = options.seed;
   eval["objects"] = objects.size();
   eval["targets_per_object"] = options.targets;
-  eval["pose_source"] = "ground_truth";
+  eval["pose_source"] = options.poses == "truth" ? "ground_truth" : "perceived";
+  if (options.poses == "perceived") eval["perception"] = options.perception;
   eval["contact_force_limit_n"] = config.contact_force_limit_n;
   eval["target_draws_occupied"] = run.occupied;
   eval["starts_moved_into_reach"] = run.starts_moved;
@@ -289,7 +353,10 @@ std::string ArmEvalMarkdown(const nlohmann::json& eval) {
   md.precision(1);
   md << "# Arm study\n\n" << eval["objects"].get<int>() << " objects x " << eval["targets_per_object"].get<int>()
      << " random free targets over the whole desk, executor `" << eval["executor"].get<std::string>() << "`, planner `"
-     << eval["planner"].get<std::string>() << "`, object poses from ground truth. Target draws rejected as taken: "
+     << eval["planner"].get<std::string>() << "`, object poses "
+     << (eval["pose_source"] == "ground_truth" ? std::string("from ground truth")
+                                                : "as perceived (perception `" + eval.value("perception", std::string()) + "`, one desk look before each trial)")
+     << ". Target draws rejected as taken: "
      << eval["target_draws_occupied"].get<int>() << ". Starts out of the arm's reach moved into it: "
      << eval["starts_moved_into_reach"].get<int>() << ".\n\n";
   md << "| other objects | trials | success | plan ms (median / p95) | sim s | wall s | real time x | error mm (median / p95) | yaw err deg | force N (p95 / max) | over " 

@@ -14,7 +14,7 @@ namespace hitf::harness {
 
 /// `hitf arm-eval`: every chosen library object picked and placed at random free targets over the
 /// whole desk, on a clear desk and among other objects, with the object poses from ground truth
-/// (this isolates the arm from perception).
+/// (this isolates the arm from perception) or as perceived (what the arm meets in an episode).
 struct ArmEvalOptions {
   std::string scene = "desk_default";
   std::vector<std::string> objects;   // empty: the whole library
@@ -23,6 +23,11 @@ struct ArmEvalOptions {
   std::string executor = "arm";
   std::string planner = "RRTConnect";
   uint64_t seed = 1;
+  /// "truth": the arm is handed the library's box at the true pose; "perceived": one desk look
+  /// before each trial through `perception` and the desk camera's calibrated pose, the arm handed
+  /// what it detected (an object not perceived is a trial of status not_seen).
+  std::string poses = "truth";
+  std::string perception = "embedded";
   std::filesystem::path out;          // eval.json, summary.md, trials.csv
 };
 /// Runs the trials: per object and clutter level one desk (the object and `clutter` others drawn
