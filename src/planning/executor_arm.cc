@@ -310,11 +310,12 @@ class ArmExecutor : public Executor {
     const bool pinch = r.grasp.pinch;
     ExecutionOutcome& out = r.out;
     bool holding = false;
+    double open_gap = r.grasp.open_gap;  // widened where the fingers met the object on the way down
     for (out.attempts = 1; out.attempts <= config_.max_attempts && !holding; ++out.attempts) {
       // 2. straight down to the grasp, touching the target (and near the desk) allowed
       checker.SetAllowed({r.job.request.object, "desk"});
       std::string why;
-      if (!DescendToGrasp(r, &keys, &why)) {
+      if (!DescendToGrasp(r, &keys, &open_gap, &why)) {
         *blocked = why;
         return false;
       }
@@ -323,6 +324,7 @@ class ArmExecutor : public Executor {
         world.SetGripperTarget(0, config_.grip_force_n);
         Hold(world, 0.5);
         holding = world.GripperGap() > kMinPinchGap;
+        held_gap_ = world.GripperGap();
       } else {
         PressUntilContact(r);
         world.SetSuction(true);
@@ -334,7 +336,7 @@ class ArmExecutor : public Executor {
       MoveStraight(world, checker, r.kin, keys.grasp, keys.lift, 0.5, /*check=*/false);
       holding = holding && Holding(world, pinch);
       if (!holding) {
-        Release(world, pinch, r.grasp.open_gap);
+        Release(world, pinch, open_gap);
         checker.SetHeld(std::nullopt);
         MoveStraight(world, checker, r.kin, world.ArmJointPositions(), keys.pregrasp, 0.5, false);
       }
@@ -345,13 +347,17 @@ class ArmExecutor : public Executor {
 
   // 2. straight down from the pre-grasp to the grasp pose (false, with why, where the line is
   // blocked); a fingertip that meets the object on the way down (its perceived footprint lay off
-  // the object: a wrist force sensor feels it) rises, and the fingers come down again kPinchShift
-  // toward where it met it, kPinchTries descents at most, the last one unguarded
-  bool DescendToGrasp(Run& r, KeyPoses* k, std::string* why) {
+  // the object, or narrower than it: a wrist force sensor feels it) rises, the fingers open
+  // kPinchWiden wider where the gripper and the neighbours allow, and come down again shifted
+  // toward where it met the object, by kPinchShift and then by half as much each time (a fingertip
+  // met on the far side next is the object's other edge), kPinchTries descents at most, the last
+  // one unguarded. `open_gap` is the fingers' opening, widened here.
+  bool DescendToGrasp(Run& r, KeyPoses* k, double* open_gap, std::string* why) {
     std::vector<sim::ArmJoints> down = StraightPath(r.kin, k->pregrasp, k->grasp, config_.ik);
     if (!PathClear(r.checker, down, config_.planner.check_step_rad, why)) return false;
     const std::function<bool()> felt = [this] { return monitor_ && monitor_->felt_target_n > kPinchFeel; };
-    for (int descent = 1;; ++descent) {
+    double shift = kPinchShift;
+    for (int descent = 1;; ++descent, shift /= 2) {
       const bool guarded = r.grasp.pinch && descent < kPinchTries;
       if (Move(r.world, down, 0.35, Trajectory::Timing::kThroughWaypoints, guarded ? felt : nullptr)) return true;
       const Eigen::Vector2d toward = monitor_->felt_target_at_xy - r.kin.ToolPose(r.world.ArmJointPositions()).translation().head<2>();
@@ -359,9 +365,24 @@ class ArmExecutor : public Executor {
       KeyPoses shifted = *k;
       std::vector<sim::ArmJoints> shifted_down;
       std::string blocked;
-      const bool shifts = toward.norm() >= 1e-6 && ShiftPoses(r.kin, kPinchShift * toward.normalized(), {&shifted.pregrasp, &shifted.grasp, &shifted.lift});
+      const bool shifts = toward.norm() >= 1e-6 && ShiftPoses(r.kin, shift * toward.normalized(), {&shifted.pregrasp, &shifted.grasp, &shifted.lift});
       if (shifts) shifted_down = StraightPath(r.kin, shifted.pregrasp, shifted.grasp, config_.ik);
-      if (!shifts || !PathClear(r.checker, shifted_down, config_.planner.check_step_rad, &blocked)) {
+      const double wider = std::min(r.world.arm().gripper_max_gap_m, *open_gap + kPinchWiden);
+      bool clear = false;
+      for (double gap : {wider, *open_gap}) {
+        r.checker.SetGripperGap(gap);
+        if (shifts && PathClear(r.checker, shifted_down, config_.planner.check_step_rad, &blocked)) {
+          clear = true;
+          if (gap > *open_gap) {
+            *open_gap = gap;
+            r.world.SetGripperTarget(gap, r.world.arm().gripper_max_force_n);
+            Hold(r.world, 0.2);
+          }
+          break;
+        }
+      }
+      r.checker.SetGripperGap(*open_gap);
+      if (!clear) {
         Move(r.world, down, 0.35, Trajectory::Timing::kThroughWaypoints);
         return true;
       }
@@ -423,7 +444,10 @@ class ArmExecutor : public Executor {
       place_xy += shift;
     }
     if (monitor_) monitor_->stage = "letting go";
-    Release(r.world, r.grasp.pinch, r.grasp.release_gap);
+    // the fingers open past the object as they hold it (perception may have seen it narrower)
+    const double release = r.grasp.pinch ? std::max(r.grasp.release_gap, std::min(r.world.arm().gripper_max_gap_m, held_gap_ + kReleaseOpening))
+                                         : r.grasp.release_gap;
+    Release(r.world, r.grasp.pinch, release);
     r.checker.SetHeld(std::nullopt);
     if (monitor_) monitor_->stage = "rising from it";
     MoveStraight(r.world, r.checker, r.kin, k.place, k.preplace, 0.5, false);
@@ -575,6 +599,7 @@ class ArmExecutor : public Executor {
   mutable PickCache picks_;  // the pick side of the grasps solved so far
   Monitor* monitor_ = nullptr;
   std::vector<std::string> names_;
+  double held_gap_ = 0;  // the fingers' gap as they closed on the object (a pinch)
 };
 
 }  // namespace

@@ -330,6 +330,24 @@ TEST_F(ArmExecutorTest, AFingertipThatMeetsAMugSeenOffItsBodyMovesTheGraspToward
   EXPECT_LT(out.position_error_m, 0.02) << "set down where the shifted grasp took it";
 }
 
+TEST_F(ArmExecutorTest, APlantPotSeenNarrowerThanItIsIsTakenAndLetGo) {
+  // the pot is seen 1.1 cm narrower on each side (its rim's edge lost to the depth camera) and 1 cm
+  // off: the open fingers land on its rim from both sides in turn, so they open wider and close in
+  // on it by halves; at the target they open past the pot as they hold it (not past the width
+  // perception saw, which would leave it wedged between them and carried off the desk)
+  sim::World world = WorldWith({{"plant_pot_white_ceramic", Eigen::Vector2d(-0.15, 0.0), 0.0}});
+  auto executor = MakeExecutor("arm");
+  PlaceRequest request = Request(world, "plant_pot_white_ceramic", {0.2, 0.1}, 0.0);
+  request.seen->footprint.half_extents_m -= Eigen::Vector2d(0.011, 0.011);
+  request.seen->footprint.center_xy_m += Eigen::Vector2d(0.007, 0.007);
+  const auto out = executor->Place(world, request);
+  ASSERT_TRUE(out.ok()) << ExecutionStatusName(out.status) << ": " << out.detail;
+  EXPECT_EQ(out.grasp, "pinch");
+  EXPECT_TRUE(out.final_state.upright);
+  EXPECT_TRUE(out.final_state.on_desk);
+  EXPECT_LT(out.position_error_m, 0.03);
+}
+
 TEST_F(ArmExecutorTest, TheDryRunsCachesChangeNoOutcome) {
   // checks of other spots first (their pick solutions cached) leave the placement as it would be
   std::vector<Eigen::Vector3d> rests;

@@ -35,6 +35,7 @@ constexpr int kSetDownTries = 3;             // descents at the target, the last
 constexpr double kSetDownOffset = 0.025;     // the farthest the shifts take the object from its target
 constexpr double kPinchFeel = 2.0;           // a force between the open fingers and the object (N) that stops their descent
 constexpr double kPinchShift = 0.012;        // how far the grasp moves toward where a fingertip met the object before going down again
+constexpr double kPinchWiden = 0.01;         // ... and how much wider the fingers open
 constexpr int kPinchTries = 3;               // the fingers' descents to the grasp, the last one unguarded
 
 // one way to take the object: pinch or suction, the gap the fingers open to, the tool's turn
