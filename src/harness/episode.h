@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "common/common.h"
 #include "identity/identity.h"
 #include "harness/scripts.h"
 #include "harness/users.h"
@@ -159,6 +160,9 @@ perception::OracleTruth OracleTruthOf(const sim::World& world, std::function<per
 /// std::runtime_error when no GL context can be had.
 planning::CalibrationResult CalibrateDeskCamera(const sim::SceneManifest& scene, const sim::ObjectLibrary& library, uint64_t seed,
                                                 int poses = 20, double noise_m = 0.001);
+/// The seed of the desk camera's calibration of the scene named `scene` in an ablation: one fit per
+/// scene, the same in every run and shard (and in the arm study from perceived poses).
+inline uint64_t DeskCalibrationSeed(const std::string& scene) { return SubSeed(0, "calibration." + scene); }
 
 /// Runs one episode under one config with `reasoner`. Throws InputError for bad scripts and
 /// std::runtime_error when no GL context can be had (the oracle perception renders).

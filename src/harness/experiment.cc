@@ -167,7 +167,7 @@ std::map<std::string, planning::CalibrationResult> CalibrateScenes(const Experim
   for (size_t i : x.selected) {
     const auto& e = x.EpisodeOf(x.grid[i]);
     if (calibrations.count(e.scene)) continue;
-    calibrations[e.scene] = CalibrateDeskCamera(sim::SceneManifest::Resolve(e.scene), x.library, SubSeed(0, "calibration." + e.scene));
+    calibrations[e.scene] = CalibrateDeskCamera(sim::SceneManifest::Resolve(e.scene), x.library, DeskCalibrationSeed(e.scene));
   }
   return calibrations;
 }

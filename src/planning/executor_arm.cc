@@ -213,7 +213,7 @@ class ArmExecutor : public Executor {
                                               const Job& job, const GraspCandidate& c, double z, KeyPoses* k, GraspSearch* s) const {
     const double release = c.pinch ? std::min(c.gap_m, job.narrow + kReleaseOpening) : c.gap_m;
     const HeldObject held_here = HeldAt(job, HoldPoint(job.from, job.from.center_xy_m, c.along_m, 0), z, k->closing_yaw);
-    for (const Eigen::Vector2d& nudge : Nudges()) {
+    for (const Eigen::Vector2d& nudge : TargetNudges()) {
       geometry::Footprint at = job.to;
       at.center_xy_m += nudge;
       if (nudge.squaredNorm() > 0 && internal::RefuseTarget(job.desk, at, job.others, config_)) continue;
@@ -367,24 +367,26 @@ class ArmExecutor : public Executor {
       std::string blocked;
       const bool shifts = toward.norm() >= 1e-6 && ShiftPoses(r.kin, shift * toward.normalized(), {&shifted.pregrasp, &shifted.grasp, &shifted.lift});
       if (shifts) shifted_down = StraightPath(r.kin, shifted.pregrasp, shifted.grasp, config_.ik);
-      const double wider = std::min(r.world.arm().gripper_max_gap_m, *open_gap + kPinchWiden);
-      bool clear = false;
-      for (double gap : {wider, *open_gap}) {
-        r.checker.SetGripperGap(gap);
-        if (shifts && PathClear(r.checker, shifted_down, config_.planner.check_step_rad, &blocked)) {
-          clear = true;
-          if (gap > *open_gap) {
-            *open_gap = gap;
-            r.world.SetGripperTarget(gap, r.world.arm().gripper_max_force_n);
-            Hold(r.world, 0.2);
-          }
-          break;
+      // the widest opening whose shifted descent is clear: kPinchWiden wider, else as it was
+      std::optional<double> clear_gap;
+      if (shifts) {
+        const double wider = std::min(r.world.arm().gripper_max_gap_m, *open_gap + kPinchWiden);
+        for (double gap : {wider, *open_gap}) {
+          r.checker.SetGripperGap(gap);
+          if (PathClear(r.checker, shifted_down, config_.planner.check_step_rad, &blocked)) clear_gap = gap;
+          if (clear_gap || wider <= *open_gap) break;  // found, or no wider opening to fall back from
         }
+        r.checker.SetGripperGap(*open_gap);
       }
-      r.checker.SetGripperGap(*open_gap);
-      if (!clear) {
+      if (!clear_gap) {
         Move(r.world, down, 0.35, Trajectory::Timing::kThroughWaypoints);
         return true;
+      }
+      if (*clear_gap > *open_gap) {
+        *open_gap = *clear_gap;
+        r.checker.SetGripperGap(*open_gap);
+        r.world.SetGripperTarget(*open_gap, r.world.arm().gripper_max_force_n);
+        Hold(r.world, 0.2);
       }
       MoveStraight(r.world, r.checker, r.kin, k->pregrasp, shifted.pregrasp, 0.5, false);
       *k = shifted;
@@ -519,19 +521,6 @@ class ArmExecutor : public Executor {
     return r.ok();
   }
 
-  // the target first, then rings of offsets around it (1 and 2 cm, eight directions each)
-  static const std::vector<Eigen::Vector2d>& Nudges() {
-    static const std::vector<Eigen::Vector2d> nudges = [] {
-      std::vector<Eigen::Vector2d> n = {Eigen::Vector2d::Zero()};
-      for (double r : {0.5 * kTargetNudge, kTargetNudge}) {
-        for (int k = 0; k < 8; ++k) n.emplace_back(r * std::cos(k * M_PI / 4), r * std::sin(k * M_PI / 4));
-      }
-      return n;
-    }();
-    return nudges;
-  }
-
-  // follows a joint path in time, then lets the servos converge
   // follows `path` at `speed` (a fraction of the limits); false where `stop` ended it early
   bool Move(sim::World& world, const std::vector<sim::ArmJoints>& path, double speed,
             Trajectory::Timing timing = Trajectory::Timing::kStopAtWaypoints, const std::function<bool()>& stop = nullptr) {

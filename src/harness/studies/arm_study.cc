@@ -139,8 +139,7 @@ class DeskEye {
     perception::PerceptionSetup setup;
     setup.desk = manifest.desk;
     perception_ = perception::MakePerception(options.perception, setup);
-    // the calibration an ablation of this scene uses
-    camera_pose_ = CalibrateDeskCamera(manifest, library, SubSeed(0, "calibration." + options.scene)).world_T_camera;
+    camera_pose_ = CalibrateDeskCamera(manifest, library, DeskCalibrationSeed(options.scene)).world_T_camera;  // an ablation's fit
   }
 
   /// Looks at `world` from now on (a new desk), its depth errors seeded by `seed`.

@@ -38,6 +38,19 @@ constexpr double kPinchShift = 0.012;        // how far the grasp moves toward w
 constexpr double kPinchWiden = 0.01;         // ... and how much wider the fingers open
 constexpr int kPinchTries = 3;               // the fingers' descents to the grasp, the last one unguarded
 
+// where the arm may set an object down near its target: the target first, then rings of offsets
+// around it (half kTargetNudge and kTargetNudge, eight directions each)
+inline const std::vector<Eigen::Vector2d>& TargetNudges() {
+  static const std::vector<Eigen::Vector2d> nudges = [] {
+    std::vector<Eigen::Vector2d> n = {Eigen::Vector2d::Zero()};
+    for (double r : {0.5 * kTargetNudge, kTargetNudge}) {
+      for (int k = 0; k < 8; ++k) n.emplace_back(r * std::cos(k * M_PI / 4), r * std::sin(k * M_PI / 4));
+    }
+    return n;
+  }();
+  return nudges;
+}
+
 // one way to take the object: pinch or suction, the gap the fingers open to, the tool's turn
 // about the vertical from the object's closing direction (a pinch has two; the cup any) and, for
 // the cup, how far along the object's long side from its centre it takes hold
