@@ -14,10 +14,34 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
+# ccache, with paths in the compile commands taken relative to the checkout (CCACHE_BASEDIR) and the
+# checkout's path mapped out of the objects (-ffile-prefix-map below), so that a clone at another
+# path with its build folder at the same place inside it hits the same cache entries
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(HITF_CCACHE ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_SLOPPINESS=pch_defines,time_macros
+      ${CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${HITF_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HITF_CCACHE})
+endif()
+
+# Debug information of RelWithDebInfo: line tables by default (backtraces, perf and sanitizer
+# reports name the file and line; the cold build takes about a third less time), or full with
+# -DHITF_DEBUG_INFO=full (a debugger's view of locals and types).
+set(HITF_DEBUG_INFO lines CACHE STRING "RelWithDebInfo's debug information: lines or full")
+set_property(CACHE HITF_DEBUG_INFO PROPERTY STRINGS lines full)
+if(NOT HITF_DEBUG_INFO MATCHES "^(lines|full)$")
+  message(FATAL_ERROR "HITF_DEBUG_INFO is '${HITF_DEBUG_INFO}' (valid: lines, full)")
+endif()
+if(HITF_DEBUG_INFO STREQUAL "lines")
+  foreach(lang C CXX)
+    if(CMAKE_${lang}_COMPILER_ID STREQUAL "Clang")
+      set(lines_flag -gline-tables-only)
+    else()
+      set(lines_flag -g1)
+    endif()
+    string(REGEX REPLACE "(^| )-g( |$)" "\\1${lines_flag}\\2" CMAKE_${lang}_FLAGS_RELWITHDEBINFO "${CMAKE_${lang}_FLAGS_RELWITHDEBINFO}")
+  endforeach()
 endif()
 
 # Unity build: each target's sources compiled in batches of a few files, so that the headers and the
@@ -57,6 +81,10 @@ target_link_libraries(hitf_ompl INTERFACE ${HITF_OMPL_LIBRARY} Boost::serializat
 set(HITF_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+# the checkout's path out of debug information and __FILE__ (a debugger finds the sources from
+# the checkout's root, or with gdb's `directory` command)
+add_compile_options(-ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
+
 if(HITF_SANITIZE)
   # any finding fails: UB does not recover, and ASan aborts on the first error
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
@@ -68,6 +96,34 @@ if(HITF_FUZZ)
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer in every library
 endif()
+
+# Precompiled headers: the heavy third-party and standard headers that most files include,
+# compiled once (in hitf_precompiled) and reused by every module, the CLI, the tests and the
+# benchmarks; about a fifth off each compile. -DHITF_PRECOMPILED_HEADERS=OFF compiles without.
+option(HITF_PRECOMPILED_HEADERS "Reuse one precompiled header of the heavy headers in every target" ON)
+add_library(hitf_precompiled OBJECT src/common/internal/precompiled.cc)
+target_link_libraries(hitf_precompiled PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen opencv_core)
+if(HITF_PRECOMPILED_HEADERS)
+  target_precompile_headers(hitf_precompiled PRIVATE
+    <algorithm> <chrono> <cmath> <filesystem> <fstream> <functional> <map> <memory> <optional> <random>
+    <set> <sstream> <string> <string_view> <vector>
+    <nlohmann/json.hpp> <Eigen/Core> <Eigen/Geometry> <opencv2/core.hpp>)
+endif()
+# hitf_use_precompiled(TARGET...): the targets compile with hitf_precompiled's header (and its
+# include folders, so that they also compile where the header cannot be used)
+function(hitf_use_precompiled)
+  foreach(target ${ARGN})
+    target_include_directories(${target} SYSTEM PRIVATE $<TARGET_PROPERTY:hitf_precompiled,INTERFACE_INCLUDE_DIRECTORIES>)
+    if(HITF_PRECOMPILED_HEADERS)
+      target_precompile_headers(${target} REUSE_FROM hitf_precompiled)
+      # an executable's -fPIE would not match the header's -fPIC: its code is compiled as a library's
+      get_target_property(type ${target} TYPE)
+      if(type STREQUAL "EXECUTABLE")
+        target_compile_options(${target} PRIVATE -fPIC)
+      endif()
+    endif()
+  endforeach()
+endfunction()
 
 add_subdirectory(src/common)
 add_subdirectory(src/geometry)
@@ -89,6 +145,8 @@ else()
   set(HITF_PLOT_PYTHON python3)
 endif()
 add_subdirectory(src/app)
+hitf_use_precompiled(hitf_common hitf_geometry hitf_stats hitf_sim hitf_dnn hitf_memory hitf_reasoning hitf_perception
+  hitf_identity hitf_planning hitf_pipeline hitf_harness hitf_app hitf)
 if(HITF_PYTHON)
   # Debian's python3-dev is for /usr/bin/python3 (another python3 first on PATH may lack it)
   if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)

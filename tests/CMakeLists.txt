@@ -3,16 +3,19 @@ include(GoogleTest)
 
 add_library(hitf_test_main STATIC test_main.cc)
 target_link_libraries(hitf_test_main PUBLIC GTest::gtest mujoco::mujoco)
+hitf_use_precompiled(hitf_test_main)
 
 function(hitf_test name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${HITF_SOURCE_ROOT} ${HITF_SOURCE_ROOT}/src)
   target_link_libraries(${name} PRIVATE hitf_test_main)
+  hitf_use_precompiled(${name})
   target_compile_definitions(${name} PRIVATE HITF_SOURCE_ROOT="${HITF_SOURCE_ROOT}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
-hitf_test(hitf_common_tests common/common_test.cc common/output_folder_test.cc common/enum_table_test.cc common/params_test.cc)
+hitf_test(hitf_common_tests common/common_test.cc common/output_folder_test.cc common/enum_table_test.cc common/params_test.cc
+  common/stage_clock_test.cc)
 target_link_libraries(hitf_common_tests PRIVATE hitf_common)
 
 hitf_test(hitf_stats_tests stats/stats_test.cc stats/clustered_test.cc)

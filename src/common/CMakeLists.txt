@@ -6,7 +6,7 @@ add_custom_target(hitf_git_revision
   BYPRODUCTS ${git_revision_cc}
   COMMENT "Recording the git revision")
 
-add_library(hitf_common common.cc output_folder.cc params.cc ${git_revision_cc})
+add_library(hitf_common common.cc output_folder.cc params.cc stage_clock.cc ${git_revision_cc})
 add_dependencies(hitf_common hitf_git_revision)
 target_include_directories(hitf_common PUBLIC ${HITF_SOURCE_ROOT}/src)
 target_link_libraries(hitf_common PUBLIC nlohmann_json::nlohmann_json)

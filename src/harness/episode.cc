@@ -22,14 +22,17 @@ class EpisodeRun {
 
   EpisodeResult Run() {
     const auto wall_start = std::chrono::steady_clock::now();
-    BuildWorld();
-    sensing_.emplace(s_);
-    StartExecutor();
-    OpenStore();
-    recorder_.StartVideo([this] { return sensing_->BelievedNow(); });
-    sensing_->OnFaceBeat([this] { recorder_.VideoFrame(); });
-    sensing_->StartIdentity();
-    StartPipeline();
+    {
+      auto timed = s_.result.stages.Time("setup");
+      BuildWorld();
+      sensing_.emplace(s_);
+      StartExecutor();
+      OpenStore();
+      recorder_.StartVideo([this] { return sensing_->BelievedNow(); });
+      sensing_->OnFaceBeat([this] { recorder_.VideoFrame(); });
+      sensing_->StartIdentity();
+      StartPipeline();
+    }
     internal::SimulatedUsers people(s_, *sensing_);
     internal::DecisionLoop system(s_, *sensing_, recorder_);
     const auto& steps = s_.script.steps;

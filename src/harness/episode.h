@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/common.h"
+#include "common/stage_clock.h"
 #include "identity/identity.h"
 #include "harness/scripts.h"
 #include "harness/users.h"
@@ -144,6 +145,28 @@ struct EpisodeResult {
   IdentityWindows identity_windows;  // the vote against who sits (frames the identifier looked at)
   int stranger_writes = 0;          // β rows (snapshots, robot actions) written while a stranger or a refuser sat
   std::string renderer;             // the GL backend and renderer the perception used
+  StageClock stages;                // where the run's wall-clock time went (run.json's "stages_s"; see kRunStages)
+};
+
+/// The stages an episode run times (EpisodeResult::stages), in the order the summary lists them,
+/// each with what it holds. Only "arm" holds time of another stage's kind (its own physics and
+/// planning); the rest of a run's wall time (the users' moves, the rater, bookkeeping) is "other".
+struct RunStage {
+  const char* name;
+  const char* holds;
+};
+inline constexpr RunStage kRunStages[] = {
+    {"setup", "the world built, the desk camera calibrated, the store opened, faces enrolled"},
+    {"desk_render", "the desk camera's RGB-D and segmentation rendered"},
+    {"depth_noise", "the depth camera's errors applied"},
+    {"perception", "detections from a desk look"},
+    {"scene_events", "the pipeline's scene events and the snapshots it commits to β"},
+    {"face_render", "the face camera rendered"},
+    {"identity", "the identifier on a face frame (detection, embedding, vote)"},
+    {"physics", "the world stepped between the arm's motions (the users' moves, settling, waits)"},
+    {"decide", "the policy's decisions (memory and reasoning)"},
+    {"baselines", "the oracle, random and majority baselines decided and rated"},
+    {"arm", "the executor: planning and the arm's motions through dynamics, room made"},
 };
 
 /// What the oracle perception is told about a library object (its class word and attributes).

@@ -212,7 +212,7 @@ nlohmann::json RunEntry(const GridRunInfo& info, const EpisodeResult& result) {
           {"wall_s", result.wall_s}, {"snapshots", result.snapshots_committed}, {"phantom_decisions", result.phantom_decisions},
           {"extra_decisions", result.extra_decisions}, {"reused_looks", result.reused_looks}, {"face_frames", result.face_frames},
           {"stranger_writes", result.stranger_writes},
-          {"identity_windows", result.identity_windows.ToJson()}};
+          {"identity_windows", result.identity_windows.ToJson()}, {"stages_s", result.stages.ToJson()}};
 }
 
 // what the runs produced

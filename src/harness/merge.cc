@@ -156,11 +156,19 @@ void CheckRunRecord(const nlohmann::json& run, const std::string& file) {
     e.String("config");
     for (const char* key : {"episode", "lighting"}) e.String(key, "");
     e.Integer("seed", 0);
+    e.Number("wall_s", 0.0);
     if (e.Has("identity_windows")) {
       const JsonReader w = e.Child("identity_windows");
       if (!w.value().is_object()) w.Fail("", "expected an object");
       for (const auto& [key, value] : w.value().items()) {
         if (!value.is_number_integer() || value.get<int64_t>() < 0) w.Fail(key, "expected a count");
+      }
+    }
+    if (e.Has("stages_s")) {
+      const JsonReader st = e.Child("stages_s");
+      if (!st.value().is_object()) st.Fail("", "expected an object of stage: seconds");
+      for (const auto& [key, value] : st.value().items()) {
+        if (!value.is_number() || value.get<double>() < 0) st.Fail(key, "expected seconds (a number >= 0)");
       }
     }
   }

@@ -230,6 +230,33 @@ void CostLines(const Summary& summary, std::ostream& md) {
   if (!fallback.empty()) md << "\nFallbacks (the policy failed and the embedded reasoner decided; rated as made):" << fallback << "\n";
 }
 
+// where the runs' wall-clock time went, per config: seconds by stage (kRunStages) summed over the
+// runs, and their share of the runs' time
+void TimeTable(const Summary& summary, std::ostream& md) {
+  bool any = false;
+  for (const auto& [name, c] : summary.configs) any |= c.run_wall_s > 0;
+  if (!any) return;
+  std::vector<std::string> columns = {"config", "runs' wall s"};
+  for (const RunStage& stage : kRunStages) columns.push_back(stage.name);
+  columns.push_back("other");
+  md << "\nWhere the time goes (wall-clock seconds summed over the runs, and their share; workers side by side each count; "
+        "`arm` holds its own planning and physics):\n\n"
+     << Header(columns);
+  for (const auto& [name, c] : summary.configs) {
+    if (c.run_wall_s <= 0) continue;
+    auto cell = [&](double s) { return Fixed(s, 1) + " (" + Fixed(100 * s / c.run_wall_s, 0) + " %)"; };
+    double timed = 0;
+    md << "| " << name << " | " << Fixed(c.run_wall_s, 1) << " |";
+    for (const RunStage& stage : kRunStages) {
+      const auto it = c.stages.seconds().find(stage.name);
+      const double s = it == c.stages.seconds().end() ? 0 : it->second;
+      timed += s;
+      md << " " << cell(s) << " |";
+    }
+    md << " " << cell(std::max(0.0, c.run_wall_s - timed)) << " |\n";
+  }
+}
+
 void Footer(const Summary& summary, std::ostream& md) {
   md << "\n" << summary.runs << " episode runs, " << summary.decisions << " decisions (baselines included), "
      << "reasoner backend " << summary.backend << ", " << Fixed(summary.wall_s, 1) << " s wall clock"
@@ -272,6 +299,7 @@ std::string SummaryMarkdown(const Summary& summary) {
   ExecutionTables(summary, md);
   TidyAndLightingTables(summary, md);
   CostLines(summary, md);
+  TimeTable(summary, md);
   Footer(summary, md);
   return md.str();
 }

@@ -202,6 +202,8 @@ void CountIdentityAndFallbacks(const Rows& policy, ConfigSummary& c) {
 struct RunCounts {
   std::map<std::string, int> phantoms, extras, face_frames, stranger_writes;
   std::map<std::string, IdentityWindows> windows;
+  std::map<std::string, StageClock> stages;
+  std::map<std::string, double> wall_s;
 };
 
 RunCounts CountRuns(const nlohmann::json& runs) {
@@ -213,6 +215,8 @@ RunCounts CountRuns(const nlohmann::json& runs) {
     c.face_frames[config] += r.value("face_frames", 0);
     c.stranger_writes[config] += r.value("stranger_writes", 0);
     c.windows[config] += IdentityWindows::FromJson(r.value("identity_windows", nlohmann::json::object()));
+    c.stages[config] += StageClock::FromJson(r.value("stages_s", nlohmann::json::object()));
+    c.wall_s[config] += r.value("wall_s", 0.0);
   }
   return c;
 }
@@ -248,6 +252,8 @@ ConfigSummary SummarizeConfig(const SummaryInputs& in, const Variant& variant, c
   c.face_frames = counts.face_frames.count(name) ? counts.face_frames.at(name) : 0;
   c.stranger_writes = counts.stranger_writes.count(name) ? counts.stranger_writes.at(name) : 0;
   if (counts.windows.count(name)) c.identity_windows = counts.windows.at(name);
+  if (counts.stages.count(name)) c.stages = counts.stages.at(name);
+  c.run_wall_s = counts.wall_s.count(name) ? counts.wall_s.at(name) : 0;
   CountIdentityAndFallbacks(policy, c);
   c.latency_all = LatencyOf(policy);
   c.latency_reasoner = LatencyOf(Where(policy, [](const DecisionRow& r) { return r.source == "reasoner"; }));
@@ -484,6 +490,7 @@ nlohmann::json ConfigSummary::ToJson() const {
   if (!by_lighting.empty()) j["by_lighting"] = SatisfactionsJson(by_lighting);
   if (!by_session.empty()) j["by_session"] = SatisfactionsJson(by_session);
   if (!by_user.empty()) j["by_user"] = SatisfactionsJson(by_user);
+  j["time"] = {{"run_wall_s", run_wall_s}, {"stages_s", stages.ToJson()}};
   return j;
 }
 

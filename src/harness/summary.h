@@ -120,6 +120,8 @@ struct ConfigSummary {
   std::map<std::string, int> fallback_reasons;       // "exec: timeout" -> count
   std::map<std::string, Satisfaction> by_lighting, by_user;  // all decisions
   std::map<int, Satisfaction> by_session;            // new objects, the sessions protocol's learning curve
+  double run_wall_s = 0;                             // the runs' wall-clock seconds, summed (workers side by side count each)
+  StageClock stages;                                 // ... by stage (kRunStages), summed over the runs
   nlohmann::json ToJson() const;
 };
 

@@ -5,6 +5,7 @@ function(hitf_fuzz_target name source)
   target_include_directories(${name} PRIVATE ${HITF_SOURCE_ROOT} ${HITF_SOURCE_ROOT}/src)
   target_link_libraries(${name} PRIVATE ${ARGN})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  hitf_use_precompiled(${name})
 endfunction()
 
 hitf_fuzz_target(fuzz_query query_fuzz.cc hitf_reasoning)

@@ -26,7 +26,7 @@ std::string QuickShardRun(const std::filesystem::path& users, const std::filesys
 nlohmann::json WithoutClocks(nlohmann::json json) {
   if (json.is_object()) {
     for (const char* key : {"wall_s", "latency_all", "latency_reasoner", "latency_new", "plan_ms_median", "wall_s_median", "shards",
-                            "latency_ms", "perception_ms", "memory_ms", "reasoning_ms", "plan_ms", "execution_wall_s"}) {
+                            "latency_ms", "perception_ms", "memory_ms", "reasoning_ms", "plan_ms", "execution_wall_s", "time", "stages_s"}) {
       json.erase(key);
     }
     for (auto& [k, v] : json.items()) v = WithoutClocks(v);

@@ -71,7 +71,10 @@ void DecisionLoop::Tidy(int index) {
 void DecisionLoop::DecideAndExecute(int index, const UserProfile& rater, const std::string& label, std::set<std::string>& expected) {
   const auto obs = sensing_.Look();
   const auto believed = sensing_.Believed();
-  const auto d = s_.pipeline->Decide(label, obs, believed);
+  const auto d = [&] {
+    auto timed = s_.result.stages.Time("decide");
+    return s_.pipeline->Decide(label, obs, believed);
+  }();
   const auto truth = sensing_.truth_of_label().find(label);
   if (truth == sensing_.truth_of_label().end()) {
     // the desk holds nothing where perception saw this: nothing to move and nothing to rate
@@ -100,7 +103,10 @@ void DecisionLoop::DecideAndExecute(int index, const UserProfile& rater, const s
   Execute(label, object, d, obs, believed, row, placed);
   RateRest(rater, object, placed, row);
   // the baselines at the same point, on the same query (rated, never executed)
-  if (d.query && oracle_) AskBaselines(*d.query, row, index);
+  if (d.query && oracle_) {
+    auto timed = s_.result.stages.Time("baselines");
+    AskBaselines(*d.query, row, index);
+  }
   recorder_.ShowDecision(object, row, rater, true);
   s_.result.decisions.push_back(std::move(row));
 }
@@ -179,7 +185,10 @@ void DecisionLoop::Execute(const std::string& label, const std::string& object, 
 // one placement through the executor, its timings added to the row's
 planning::ExecutionOutcome DecisionLoop::PlaceOnce(const std::string& label, const std::string& object, const geometry::Footprint& at,
                                                    const perception::Observation& obs, DecisionRow& row) {
-  const auto outcome = s_.executor->Place(*s_.world, PlaceRequestFor(label, object, at, obs.detections));
+  const auto outcome = [&] {
+    auto timed = s_.result.stages.Time("arm");
+    return s_.executor->Place(*s_.world, PlaceRequestFor(label, object, at, obs.detections));
+  }();
   row.plan_ms += 1000 * outcome.plan_time_s;
   row.execution_sim_s += outcome.sim_time_s;
   row.execution_wall_s += outcome.wall_s;

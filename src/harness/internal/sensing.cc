@@ -88,7 +88,13 @@ std::optional<std::string> Sensing::BelievedNow() const { return identity_ ? ide
 void Sensing::WatchFace() {
   if (!identity_sees_faces_) return;
   s_.world->SetFaceConditions(sim::SampleFaceConditions(face_rng_));
-  identity_->Observe(FaceFrameOf(*s_.world, *s_.renderer));
+  std::optional<identity::FaceFrame> frame;
+  {
+    auto timed = s_.result.stages.Time("face_render");
+    frame = FaceFrameOf(*s_.world, *s_.renderer);
+  }
+  auto timed = s_.result.stages.Time("identity");
+  identity_->Observe(*frame);
   ++s_.result.face_frames;
   CountWindow();
 }
@@ -120,8 +126,11 @@ void Sensing::StepWatchingFaces(int steps) {
   while (steps > 0) {
     if (face_countdown_ <= 0) face_countdown_ = steps_per_face;
     const int k = std::min(steps, face_countdown_);
-    if (s_.options.skip_idle_physics) world.StepUnlessAtRest(k);
-    else world.Step(k);
+    {
+      auto timed = s_.result.stages.Time("physics");
+      if (s_.options.skip_idle_physics) world.StepUnlessAtRest(k);
+      else world.Step(k);
+    }
     steps -= k;
     face_countdown_ -= k;
     if (face_countdown_ == 0) {
@@ -144,8 +153,12 @@ void Sensing::Wait(double seconds) {
 // the desk camera: RGB, depth with the camera's errors, and (for the noise model and the oracle)
 // the segmentation
 perception::RgbdFrame Sensing::DeskFrame() {
-  last_frame_ = s_.renderer->Render(*s_.world, "desk_rgbd", {true, true, true});
+  {
+    auto timed = s_.result.stages.Time("desk_render");
+    last_frame_ = s_.renderer->Render(*s_.world, "desk_rgbd", {true, true, true});
+  }
   if (last_frame_.depth_m.empty()) throw std::runtime_error("perception needs a GL renderer (RGB-D frames); got none");
+  auto timed = s_.result.stages.Time("depth_noise");
   last_clean_depth_ = last_frame_.depth_m.clone();
   depth_noise_->Apply(*s_.world, last_frame_);
   geometry::CameraModel camera = last_frame_.camera;
@@ -162,7 +175,11 @@ perception::Observation Sensing::LookAtDesk() {
     obs.elapsed_ms = 0;
     return obs;
   }
-  last_look_ = perception_->Observe(DeskFrame());
+  const perception::RgbdFrame frame = DeskFrame();
+  {
+    auto timed = s_.result.stages.Time("perception");
+    last_look_ = perception_->Observe(frame);
+  }
   looked_at_rest_ = s_.world->AtRest();
   look_revision_ = s_.world->revision();
   return *last_look_;
@@ -186,7 +203,9 @@ perception::Observation Sensing::Look() {
     if (auto name = ObjectAt(*s_.world, d.position_world_m.head<2>())) truth_of_label_[d.label] = ever_truth_of_label_[d.label] = *name;
   }
   const int committed = s_.pipeline->snapshots_committed();
-  LogEvents(s_.pipeline->Observe(obs, Believed()));
+  const auto believed = Believed();
+  auto timed = s_.result.stages.Time("scene_events");
+  LogEvents(s_.pipeline->Observe(obs, believed));
   if (StrangerSeated()) s_.result.stranger_writes += s_.pipeline->snapshots_committed() - committed;
   return obs;
 }
