@@ -244,7 +244,8 @@ void TimeTable(const Summary& summary, std::ostream& md) {
      << Header(columns);
   for (const auto& [name, c] : summary.configs) {
     if (c.run_wall_s <= 0) continue;
-    auto cell = [&](double s) { return Fixed(s, 1) + " (" + Fixed(100 * s / c.run_wall_s, 0) + " %)"; };
+    const double wall = c.run_wall_s;  // (clang 14 captures no structured binding)
+    auto cell = [wall](double s) { return Fixed(s, 1) + " (" + Fixed(100 * s / wall, 0) + " %)"; };
     double timed = 0;
     md << "| " << name << " | " << Fixed(c.run_wall_s, 1) << " |";
     for (const RunStage& stage : kRunStages) {
