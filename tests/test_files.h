@@ -11,6 +11,10 @@
 
 namespace hitf::testing_files {
 
+/// The checkout the tests were built from (its tests/data, scenes/, assets/). Defined once, in
+/// test_main.cc, so that no other test file's compile command holds the checkout's path.
+std::filesystem::path SourceRoot();
+
 /// A fresh, empty folder for the running test: /tmp/hitf_<prefix>_<test name>_<pid>.
 inline std::filesystem::path TestTempDir(const std::string& prefix) {
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();

@@ -11,6 +11,10 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include "tests/test_files.h"
+
+std::filesystem::path hitf::testing_files::SourceRoot() { return HITF_SOURCE_ROOT; }
+
 namespace {
 
 // the scratch folder under the $TMPDIR the process was given (or /tmp); removed at exit

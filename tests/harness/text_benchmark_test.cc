@@ -9,11 +9,12 @@
 
 #include "harness/studies/text_benchmark.h"
 #include "tests/harness/run_command.h"
+#include "tests/test_files.h"
 
 namespace hitf::harness {
 namespace {
 
-const std::filesystem::path kBenchmark = std::filesystem::path(HITF_SOURCE_ROOT) / "tests" / "data" / "placement_benchmark.jsonl";
+const std::filesystem::path kBenchmark = testing_files::SourceRoot() / "tests" / "data" / "placement_benchmark.jsonl";
 
 // accuracy floors per split when the reasoner was last changed (right answers of the split's queries)
 const std::map<std::string, std::pair<int, int>> kFloor = {{"dev", {257, 283}}, {"test", {156, 180}}};

@@ -23,7 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kFixtures = fs::path(HITF_SOURCE_ROOT) / "tests" / "data" / "identity";
+const fs::path kFixtures = testing_files::SourceRoot() / "tests" / "data" / "identity";
 const fs::path kYunet = kFixtures / "tiny_yunet.onnx";
 const fs::path kSface = kFixtures / "tiny_sface.onnx";
 

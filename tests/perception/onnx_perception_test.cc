@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 using internal::Letterbox;
 using internal::YoloBox;
 
-const fs::path kFixtures = fs::path(HITF_SOURCE_ROOT) / "tests" / "data" / "onnx";
+const fs::path kFixtures = testing_files::SourceRoot() / "tests" / "data" / "onnx";
 
 std::filesystem::path TempDir() { return testing_files::TestTempDir("onnx"); }
 
