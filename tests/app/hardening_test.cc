@@ -145,7 +145,7 @@ TEST(Hardening, InvalidUtf8IdsInAForeignStorePrintAsJson) {
   EXPECT_EQ(users[1]["user_id"], "u\xef\xbf\xbd");
   r = RunHitf("db --db " + db.string() + " freq \"$(printf 'u\\377')\" --json");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NO_THROW((void)nlohmann::json::parse(r.output)) << r.output;
+  EXPECT_NO_THROW(static_cast<void>(nlohmann::json::parse(r.output).is_object())) << r.output;
 }
 
 TEST(Hardening, RenderWritesWholeFoldersOrNothing) {

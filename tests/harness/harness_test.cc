@@ -286,8 +286,12 @@ TEST(Ablation, QuickPaperRunWritesTheResultsFolderWithBaselinesAndStrata) {
     if (j["policy"] == "policy") {
       ++policy_rows;
       // a retry and a slide say what they did
-      if (j["retried"].get<bool>()) EXPECT_NE(j["target_note"].get<std::string>().find("retried: "), std::string::npos) << line;
-      if (j["made_room"].get<int>() > 0) EXPECT_NE(j["target_note"].get<std::string>().find("slid "), std::string::npos) << line;
+      if (j["retried"].get<bool>()) {
+        EXPECT_NE(j["target_note"].get<std::string>().find("retried: "), std::string::npos) << line;
+      }
+      if (j["made_room"].get<int>() > 0) {
+        EXPECT_NE(j["target_note"].get<std::string>().find("slid "), std::string::npos) << line;
+      }
       EXPECT_EQ(j["analysis"].get<std::string>().find(j["object"].get<std::string>()), std::string::npos) << line;
     }
     ++rows;

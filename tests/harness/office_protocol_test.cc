@@ -42,7 +42,9 @@ TEST(OfficeProtocol, StaffsTheOfficeFromTheProfilesAndBuildsDaysOfSittings) {
       swaps += s.kind == StepKind::kSwap;
       earlier += s.kind == StepKind::kArrange && s.earlier_session;
       if ((s.kind == StepKind::kArrive || s.kind == StepKind::kSwap) && !s.earlier_session) sat.insert(s.user);
-      if (s.kind == StepKind::kArrive || s.kind == StepKind::kSwap) EXPECT_FALSE(office.people.at(s.user).source.rfind("office protocol", 0) == 0);
+      if (s.kind == StepKind::kArrive || s.kind == StepKind::kSwap) {
+        EXPECT_FALSE(office.people.at(s.user).source.rfind("office protocol", 0) == 0);
+      }
     }
     EXPECT_EQ(tidies, o.visits * o.new_objects) << day.name;
     EXPECT_EQ(earlier, int(office.members.size()) * o.history_sessions) << day.name;

@@ -64,7 +64,9 @@ TEST_P(PerceptionContract, DetectionsAreSortedUniqueOnTheDeskAndInsideTheImage) 
   int inside_truth = 0;
   for (size_t i = 0; i < obs.detections.size(); ++i) {
     const Detection& d = obs.detections[i];
-    if (i) EXPECT_LT(obs.detections[i - 1].label, d.label);
+    if (i) {
+      EXPECT_LT(obs.detections[i - 1].label, d.label);
+    }
     EXPECT_TRUE(labels.insert(d.label).second) << d.label;
     EXPECT_FALSE(d.class_name.empty());
     for (const char* tag : {"color", "shape", "material"}) {

@@ -108,7 +108,9 @@ TEST(TargetResolver, FindsFreeSpotsBesideAnchorsAndInRegions) {
   ASSERT_TRUE(in_e.found);
   EXPECT_EQ(desk.RegionAt(in_e.xy_m.x(), in_e.xy_m.y()), 'E');
   for (const auto& d : scene) {
-    if (d.label != "obj") EXPECT_GE((d.position_world_m.head<2>() - in_e.xy_m).norm(), 0.08 + 0.015 - 1e-9);
+    if (d.label != "obj") {
+      EXPECT_GE((d.position_world_m.head<2>() - in_e.xy_m).norm(), 0.08 + 0.015 - 1e-9);
+    }
   }
   // a full region has no spot
   std::vector<perception::Detection> full = {Det("obj", -0.45, -0.3)};
@@ -318,7 +320,9 @@ TEST_F(PipelineTest, S1AndS2HaveNoHistoryAndAskTheReasonerForEverything) {
     EXPECT_EQ(d.source, "reasoner");
     ASSERT_TRUE(d.reasoning.has_value());
     EXPECT_EQ(d.memory_ms, 0);
-    if (config == reasoning::AblationConfig::kS2) EXPECT_EQ(d.decided_region, 'A') << d.reasoning->rationale;  // colour is visible
+    if (config == reasoning::AblationConfig::kS2) {
+      EXPECT_EQ(d.decided_region, 'A') << d.reasoning->rationale;  // colour is visible
+    }
   }
   EXPECT_FALSE(store_->FindUser("u1").has_value());  // nothing was ever stored
 }

@@ -355,7 +355,7 @@ TEST_F(ArmExecutorTest, TheDryRunsCachesChangeNoOutcome) {
     sim::World world = Desk();
     auto executor = MakeExecutor("arm");
     if (checked) {
-      for (const Eigen::Vector2d spot : {Eigen::Vector2d(-0.3, 0.2), Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(0.25, 0.2)}) {
+      for (const Eigen::Vector2d& spot : {Eigen::Vector2d(-0.3, 0.2), Eigen::Vector2d(0.3, -0.2), Eigen::Vector2d(0.25, 0.2)}) {
         executor->Check(world, Request(world, "cup_white_ceramic", spot, 1.0));
       }
     }
