@@ -20,7 +20,22 @@ std::vector<OptionSpec> RandomDeskSpecs() {
       {"min-objects", "N", "fewest objects on a desk", "3"},
       {"max-objects", "N", "most objects on a desk", "12"},
       {"no-depth-noise", "", "depth without a structured-light camera's errors", ""},
+      {"desk-camera-size", "WxH", "the desk camera's resolution instead of the scene's (e.g. 480x360)", ""},
   };
+}
+
+// --desk-camera-size WxH: each side 64 to 4096 pixels
+std::optional<std::array<int, 2>> DeskCameraSizeFrom(const Args& args) {
+  const auto text = args.Get("desk-camera-size");
+  if (!text) return std::nullopt;
+  const size_t x = text->find('x');
+  auto side = [&](const std::string& s) {
+    if (s.empty() || s.size() > 4 || s.find_first_not_of("0123456789") != std::string::npos) return 0;
+    return std::stoi(s);
+  };
+  const int w = x == std::string::npos ? 0 : side(text->substr(0, x)), h = x == std::string::npos ? 0 : side(text->substr(x + 1));
+  if (w < 64 || h < 64 || w > 4096 || h > 4096) throw UsageError("--desk-camera-size must be WxH with each side 64 to 4096 pixels (got '" + *text + "')");
+  return std::array<int, 2>{w, h};
 }
 
 harness::RandomDeskOptions RandomDeskFrom(const Args& args) {
@@ -30,6 +45,7 @@ harness::RandomDeskOptions RandomDeskFrom(const Args& args) {
   o.max_objects = int(args.Integer("max-objects", 1, 60));
   if (o.max_objects < o.min_objects) throw UsageError("--max-objects must be at least --min-objects");
   o.depth_noise = !args.Flag("no-depth-noise");
+  o.desk_camera_size = DeskCameraSizeFrom(args);
   return o;
 }
 

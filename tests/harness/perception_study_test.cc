@@ -98,6 +98,29 @@ TEST(PerceptionEval, TheOracleScoresPerfectlyOnBothLightings) {
   fs::remove_all(dir);
 }
 
+// the resolution study: the desk camera rendered at another size than the scene's, recorded in
+// eval.json; a size that is not WxH of 64 to 4096 pixels is a usage error
+TEST(PerceptionEval, RendersTheDeskCameraAtTheSizeAskedFor) {
+  const fs::path dir = testing_files::TestTempDir("perception_size");
+  PerceptionEvalOptions o;
+  o.frames = 1;
+  o.lighting = {"bright"};
+  o.perception = "oracle";
+  o.desk.desk_camera_size = std::array<int, 2>{320, 240};
+  o.out = dir / "eval";
+  const auto eval = EvaluatePerception(o);
+  EXPECT_EQ(eval["desk_camera_size"], nlohmann::json::array({320, 240}));
+  EXPECT_EQ(eval["lighting"]["bright"]["recall"].get<double>(), 1.0);
+  std::string out;
+  for (const char* bad : {"12x3", "640", "640x", "x480", "640x480x2", "-64x64", "99999x64"}) {
+    out.clear();
+    EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " perception-eval --desk-camera-size " + bad + " --out " + (dir / "bad").string(), out), 2) << bad;
+    EXPECT_NE(out.find("--desk-camera-size"), std::string::npos) << out;
+  }
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+
 // tools/train_perception on a few frames: the tool works end to end and its model loads (CI does
 // not retrain the shipped model)
 TEST(TrainPerception, ATinyModelTrainsAndTheEmbeddedBackendLoadsIt) {

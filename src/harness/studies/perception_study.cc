@@ -54,7 +54,8 @@ class RandomDesk {
     if (options_.min_objects < 1 || options_.max_objects < options_.min_objects) {
       throw InputError("--objects", "", "the object count range must be 1 <= min <= max");
     }
-    const auto manifest = sim::SceneManifest::Resolve(options_.scene);
+    auto manifest = sim::SceneManifest::Resolve(options_.scene);
+    if (options_.desk_camera_size) manifest.camera_sizes["desk_rgbd"] = *options_.desk_camera_size;
     sim::WorldOptions wo;
     wo.seed = SubSeed(seed, "random_desk.world");
     for (const auto& o : library_.objects()) wo.objects.push_back({o.name, std::nullopt, std::nullopt, true});
@@ -485,6 +486,7 @@ nlohmann::json EvaluatePerception(const PerceptionEvalOptions& options, const Pr
   StagedFolder staged(options.out, "perception-eval");
   nlohmann::json eval = {{"frames_per_lighting", options.frames}, {"seed", options.seed}, {"perception", options.perception},
                          {"scene", options.desk.scene}, {"depth_noise", options.desk.depth_noise},
+                         {"desk_camera_size", options.desk.desk_camera_size ? nlohmann::json(*options.desk.desk_camera_size) : nlohmann::json(nullptr)},
                          {"objects_per_frame", {options.desk.min_objects, options.desk.max_objects}},
                          {"matching", "a detection matches the object whose true footprint (grown by 1 cm) holds its position; each object once, most confident first"},
                          {"tool_version", std::string(ToolVersion())}, {"git_revision", std::string(GitRevision())}};

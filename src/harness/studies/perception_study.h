@@ -1,8 +1,10 @@
 // hitf_harness studies: randomized desks for training data, and the recognition study (the paper's Tables 1-2).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@ struct RandomDeskOptions {
   bool vary_lighting = true;   // false: the named presets only (the recognition study's bright and dim)
   double camera_jitter_m = 0.02, camera_jitter_deg = 1.5;
   bool depth_noise = true;     // the structured-light camera's errors
+  std::optional<std::array<int, 2>> desk_camera_size;  // the desk camera's width and height instead of the scene's
 };
 
 /// `hitf dataset`: randomized desk frames with labels for training a detector.
