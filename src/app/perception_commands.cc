@@ -124,19 +124,22 @@ int PerceiveCommand(int argc, char** argv, int first) {
     const auto obs = backend->Observe({frame.camera, frame.sim_time_s, frame.rgb, frame.depth_m});
 
     nlohmann::json detections = nlohmann::json::array(), truth = nlohmann::json::array();
+    auto footprint_json = [](const geometry::Footprint& f) -> nlohmann::json {
+      return {{"center_xy_m", {f.center_xy_m.x(), f.center_xy_m.y()}}, {"half_extents_m", {f.half_extents_m.x(), f.half_extents_m.y()}},
+              {"yaw_rad", f.yaw_rad}};
+    };
     for (const auto& d : obs.detections) {
       detections.push_back({{"label", d.label}, {"class", d.class_name}, {"tags", d.tags}, {"tag_confidence", d.tag_confidence},
                             {"position_world_m", {d.position_world_m.x(), d.position_world_m.y(), d.position_world_m.z()}},
-                            {"footprint", {{"center_xy_m", {d.footprint.center_xy_m.x(), d.footprint.center_xy_m.y()}},
-                                           {"half_extents_m", {d.footprint.half_extents_m.x(), d.footprint.half_extents_m.y()}},
-                                           {"yaw_rad", d.footprint.yaw_rad}}},
-                            {"height_m", d.height_m}, {"bbox_px", d.bbox_px}, {"pixels", d.pixels}, {"confidence", d.confidence}});
+                            {"footprint", footprint_json(d.footprint)}, {"height_m", d.height_m}, {"bbox_px", d.bbox_px},
+                            {"pixels", d.pixels}, {"confidence", d.confidence}});
     }
     for (const auto& [name, footprint] : world.FootprintsOnDesk()) {
       const auto& info = library.Get(name);
       truth.push_back({{"name", name}, {"class", harness::ObjectTruthOf(info).class_name},
                        {"tags", {{"color", info.color}, {"shape", info.shape}, {"material", info.material}}},
-                       {"position_world_m", {footprint.center_xy_m.x(), footprint.center_xy_m.y(), manifest.desk.top_z_m}}});
+                       {"position_world_m", {footprint.center_xy_m.x(), footprint.center_xy_m.y(), manifest.desk.top_z_m}},
+                       {"footprint", footprint_json(footprint)}});
     }
     const nlohmann::json out = {{"perception", p.backend}, {"scene", manifest.name}, {"seed", wo.seed}, {"lighting", world.lighting().name},
                                 {"depth_noise", p.depth_noise}, {"elapsed_ms", obs.elapsed_ms}, {"detections", detections}, {"truth", truth}};

@@ -161,6 +161,8 @@ TEST(PerceiveCommand, PrintsDetectionsBesideTheTruth) {
   ASSERT_EQ(json["detections"].size(), 2u);
   for (const char* key : {"label", "class", "tags", "position_world_m", "bbox_px", "confidence"}) EXPECT_TRUE(json["detections"][0].contains(key)) << key;
   EXPECT_EQ(json["truth"].size(), 2u);
+  for (const char* key : {"name", "class", "tags", "position_world_m", "footprint"}) EXPECT_TRUE(json["truth"][0].contains(key)) << key;
+  EXPECT_EQ(json["truth"][0]["footprint"]["half_extents_m"].size(), 2u);
   out.clear();
   EXPECT_EQ(RunCommand(std::string(HITF_BINARY) + " perceive --perception embedded --yolo x.onnx", out), 2);
   EXPECT_NE(out.find("--yolo is for --perception onnx"), std::string::npos) << out;
