@@ -29,7 +29,7 @@ std::optional<std::array<int, 2>> DeskCameraSizeFrom(const Args& args) {
   const auto text = args.Get("desk-camera-size");
   if (!text) return std::nullopt;
   const size_t x = text->find('x');
-  auto side = [&](const std::string& s) {
+  auto side = [](const std::string& s) {
     if (s.empty() || s.size() > 4 || s.find_first_not_of("0123456789") != std::string::npos) return 0;
     return std::stoi(s);
   };

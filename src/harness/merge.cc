@@ -2,8 +2,10 @@
 #include <algorithm>
 #include <map>
 #include <set>
+#include <stdexcept>
 
 #include "common/output_folder.h"
+#include "common/stage_clock.h"
 #include "harness/experiment.h"
 #include "harness/internal/results_folder.h"
 #include "harness/internal/run_record.h"
@@ -165,10 +167,10 @@ void CheckRunRecord(const nlohmann::json& run, const std::string& file) {
       }
     }
     if (e.Has("stages_s")) {
-      const JsonReader st = e.Child("stages_s");
-      if (!st.value().is_object()) st.Fail("", "expected an object of stage: seconds");
-      for (const auto& [key, value] : st.value().items()) {
-        if (!value.is_number() || value.get<double>() < 0) st.Fail(key, "expected seconds (a number >= 0)");
+      try {
+        StageClock::FromJson(e.value()["stages_s"]);
+      } catch (const std::invalid_argument& bad) {
+        e.Fail("stages_s", bad.what());
       }
     }
   }

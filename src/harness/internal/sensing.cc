@@ -88,13 +88,12 @@ std::optional<std::string> Sensing::BelievedNow() const { return identity_ ? ide
 void Sensing::WatchFace() {
   if (!identity_sees_faces_) return;
   s_.world->SetFaceConditions(sim::SampleFaceConditions(face_rng_));
-  std::optional<identity::FaceFrame> frame;
-  {
+  const identity::FaceFrame frame = [&] {
     auto timed = s_.result.stages.Time("face_render");
-    frame = FaceFrameOf(*s_.world, *s_.renderer);
-  }
+    return FaceFrameOf(*s_.world, *s_.renderer);
+  }();
   auto timed = s_.result.stages.Time("identity");
-  identity_->Observe(*frame);
+  identity_->Observe(frame);
   ++s_.result.face_frames;
   CountWindow();
 }
@@ -176,10 +175,10 @@ perception::Observation Sensing::LookAtDesk() {
     return obs;
   }
   const perception::RgbdFrame frame = DeskFrame();
-  {
+  last_look_ = [&] {
     auto timed = s_.result.stages.Time("perception");
-    last_look_ = perception_->Observe(frame);
-  }
+    return perception_->Observe(frame);
+  }();
   looked_at_rest_ = s_.world->AtRest();
   look_revision_ = s_.world->revision();
   return *last_look_;
